@@ -1,0 +1,1 @@
+"""antenna stage."""
