@@ -1,0 +1,128 @@
+"""Readers and writers for Habitat-style top-down grids: ``.glb_topdownmap.out``, ``.npy``, ``.png``.
+
+All three hold the same codes (0 outside, 1 free floor, 2 border), one row of the grid per image
+row; row 0 is world y = 0 and y decreases downwards (see :mod:`wdtgen.floorplan.model`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import MalformedFileError
+from .model import BORDER, Floorplan, sha256_bytes
+
+HABITAT_RESOLUTION_M = 0.05
+
+
+def _check_codes(grid: np.ndarray, path: Path) -> np.ndarray:
+    bad = ~np.isin(grid, (0, 1, 2))
+    if bad.any():
+        r, c = np.argwhere(bad)[0]
+        raise MalformedFileError(
+            f"{path}: cell ({r}, {c}) holds {grid[r, c]!r}; a top-down map may only hold 0 (outside), "
+            "1 (free floor) and 2 (border)"
+        )
+    return grid.astype(np.uint8)
+
+
+def parse_topdown_text(data: bytes, path: Path) -> np.ndarray:
+    """Parse comma-separated integer rows into a (rows, cols) uint8 grid.
+
+    Fast path for the usual single-digit files; falls back to a general parser otherwise.
+    """
+    text = data.strip()
+    if not text:
+        raise MalformedFileError(f"{path}: the file is empty; expected rows of comma-separated 0/1/2")
+    raw = np.frombuffer(text, dtype=np.uint8)
+    digits = (raw >= 48) & (raw <= 57)
+    allowed = digits | (raw == ord(",")) | (raw == ord("\n")) | (raw == ord("\r")) | (raw == ord(" "))
+    single = not np.any(digits[1:] & digits[:-1])
+    if allowed.all() and single:
+        lines = text.replace(b"\r", b"").replace(b" ", b"").split(b"\n")
+        lines = [ln for ln in lines if ln]
+        widths = {ln.count(b",") + 1 for ln in lines}
+        if len(widths) != 1:
+            raise MalformedFileError(
+                f"{path}: rows have different lengths {sorted(widths)[:5]}; expected a rectangular grid"
+            )
+        vals = raw[digits] - 48
+        n_cols = widths.pop()
+        if vals.size != n_cols * len(lines):
+            raise MalformedFileError(f"{path}: empty fields found; expected one integer between commas")
+        return _check_codes(vals.reshape(len(lines), n_cols), path)
+    try:
+        rows = [
+            [int(v) for v in ln.split(",")] for ln in text.decode("ascii").splitlines() if ln.strip()
+        ]
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise MalformedFileError(
+            f"{path}: not a top-down map ({exc}); expected rows of comma-separated integers 0/1/2"
+        ) from None
+    if len({len(r) for r in rows}) != 1:
+        raise MalformedFileError(f"{path}: rows have different lengths; expected a rectangular grid")
+    return _check_codes(np.array(rows), path)
+
+
+def _png_to_codes(img: np.ndarray, path: Path) -> np.ndarray:
+    if img.ndim == 3:
+        img = img[..., :3].mean(axis=2)
+    img = np.asarray(img)
+    if img.max() <= BORDER:
+        return _check_codes(np.rint(img).astype(np.int64), path)
+    # A visual grayscale map: white free, black outside, anything between is border.
+    codes = np.full(img.shape, BORDER, np.uint8)
+    codes[img >= 200] = 1
+    codes[img < 50] = 0
+    return codes
+
+
+def read_topdown(path: str | Path, resolution_m: float = HABITAT_RESOLUTION_M) -> Floorplan:
+    """Read a ``.glb_topdownmap.out``, ``.npy`` or ``.png`` top-down grid as a :class:`Floorplan`."""
+    path = Path(path)
+    data = path.read_bytes()
+    suffix = path.suffix.lower()
+    if suffix == ".npy":
+        import io
+
+        try:
+            grid = np.load(io.BytesIO(data), allow_pickle=False)
+        except Exception as exc:
+            raise MalformedFileError(f"{path}: not a readable .npy array ({exc})") from None
+        if grid.ndim != 2:
+            raise MalformedFileError(f"{path}: expected a 2D array of 0/1/2, got shape {grid.shape}")
+        grid = _check_codes(grid, path)
+    elif suffix == ".png":
+        from PIL import Image, UnidentifiedImageError
+
+        import io
+
+        try:
+            grid = _png_to_codes(np.asarray(Image.open(io.BytesIO(data))), path)
+        except UnidentifiedImageError:
+            raise MalformedFileError(f"{path}: not a readable PNG image") from None
+    else:
+        grid = parse_topdown_text(data, path)
+    name = path.name.split(".")[0]
+    return Floorplan(
+        grid=grid, resolution_m=resolution_m, origin_xy_m=(0.0, 0.0), name=name,
+        source=str(path), sha256=sha256_bytes(data),
+    )
+
+
+def write_topdown(floorplan: Floorplan, path: str | Path) -> Path:
+    """Write the grid codes to ``.out`` (text), ``.npy`` or ``.png`` (8-bit, literal codes 0/1/2)."""
+    path = Path(path)
+    grid = floorplan.grid
+    suffix = path.suffix.lower()
+    if suffix == ".npy":
+        np.save(path, grid)
+    elif suffix == ".png":
+        from PIL import Image
+
+        Image.fromarray(grid, mode="L").save(path)
+    else:
+        lines = [",".join(map(str, row)) for row in grid.tolist()]
+        path.write_text("\n".join(lines) + "\n")
+    return path

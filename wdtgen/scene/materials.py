@@ -1,0 +1,47 @@
+"""ITU-R P.2040 material table (package data ``materials.toml``), evaluated at a carrier frequency."""
+
+from __future__ import annotations
+
+import tomllib
+from functools import cache
+from importlib import resources
+
+from ..errors import ConfigError
+from .model import Material
+
+
+@cache
+def material_table() -> dict[str, dict]:
+    """Name -> raw table entry (a, b, c, d, f_min_ghz, f_max_ghz, thickness_m, source)."""
+    text = resources.files("wdtgen.scene").joinpath("materials.toml").read_text()
+    return tomllib.loads(text)
+
+
+def material_names() -> list[str]:
+    return sorted(material_table())
+
+
+def material(name: str, frequency_hz: float, thickness_m: float | None = None) -> Material:
+    """Evaluate material ``name`` at ``frequency_hz``: eta' = a f^b, sigma = c f^d (f in GHz)."""
+    table = material_table()
+    if name not in table:
+        raise ConfigError(
+            f"unknown material {name!r}; expected one of {', '.join(material_names())}"
+        )
+    e = table[name]
+    f_ghz = frequency_hz / 1e9
+    if not (e["f_min_ghz"] <= f_ghz <= e["f_max_ghz"]):
+        raise ConfigError(
+            f"material {name!r} is valid from {e['f_min_ghz']} to {e['f_max_ghz']} GHz "
+            f"(ITU-R P.2040); the carrier is {f_ghz:g} GHz — choose another material or frequency"
+        )
+    thickness = e["thickness_m"] if thickness_m is None else thickness_m
+    if not thickness > 0:
+        raise ConfigError(f"material {name!r}: thickness must be > 0 m, got {thickness}")
+    return Material(
+        name=name,
+        relative_permittivity=float(e["a"] * f_ghz ** e["b"]),
+        conductivity_s_per_m=float(e["c"] * f_ghz ** e["d"]),
+        thickness_m=float(thickness),
+        frequency_hz=float(frequency_hz),
+    )
