@@ -21,7 +21,7 @@ def _check_codes(grid: np.ndarray, path: Path) -> np.ndarray:
     if bad.any():
         r, c = np.argwhere(bad)[0]
         raise MalformedFileError(
-            f"{path}: cell ({r}, {c}) holds {grid[r, c]!r}; a top-down map may only hold 0 (outside), "
+            f"{path}: cell ({r}, {c}) holds {grid[r, c].item()!r}; a top-down map may only hold 0 (outside), "
             "1 (free floor) and 2 (border)"
         )
     return grid.astype(np.uint8)

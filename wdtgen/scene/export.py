@@ -1,0 +1,129 @@
+"""Scene export: one PLY and one OBJ mesh per material, a Mitsuba 3 XML scene that Sionna RT
+loads as is (``sionna.rt.load_scene(path/"scene.xml")``), and a top-view PNG.
+
+Sionna RT reads ``radio-material`` BSDFs with ``relative_permittivity``, ``conductivity`` [S/m]
+and ``thickness`` [m]; the values are the ones wdtgen evaluated at the carrier frequency, so both
+tracers see the same materials. Files are written into a temporary folder and moved into place at
+the end, so a failed export leaves nothing half-written.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+from ..errors import OutputError
+from .model import FACE_KIND_NAMES, Scene
+
+
+def _safe(name: str) -> str:
+    return "".join(ch if ch.isalnum() or ch in "-_" else "-" for ch in name)
+
+
+def mitsuba_xml(scene: Scene, mesh_files: dict[int, str]) -> str:
+    """The Mitsuba 3 / Sionna RT scene XML referencing ``mesh_files`` (material index -> path)."""
+    lines = ['<scene version="2.1.0">', f"    <!-- wdtgen scene {scene.name!s}, "
+             f"carrier {scene.frequency_hz / 1e9:g} GHz -->"]
+    for i, m in enumerate(scene.materials):
+        if i not in mesh_files:
+            continue
+        lines += [
+            f'    <bsdf type="radio-material" id={quoteattr("mat-" + _safe(m.name))}>',
+            f'        <float name="relative_permittivity" value="{m.relative_permittivity:.9g}"/>',
+            f'        <float name="conductivity" value="{m.conductivity_s_per_m:.9g}"/>',
+            f'        <float name="thickness" value="{m.thickness_m:.9g}"/>',
+            "    </bsdf>",
+        ]
+    for i, path in mesh_files.items():
+        m = scene.materials[i]
+        lines += [
+            f'    <shape type="ply" id={quoteattr("mesh-" + _safe(m.name))}>',
+            f'        <string name="filename" value={quoteattr(path)}/>',
+            f'        <ref id={quoteattr("mat-" + _safe(m.name))} name="bsdf"/>',
+            '        <boolean name="face_normals" value="true"/>',
+            "    </shape>",
+        ]
+    lines.append("</scene>")
+    return "\n".join(lines) + "\n"
+
+
+def _submesh(scene: Scene, mask: np.ndarray):
+    import trimesh
+
+    faces = scene.faces[mask]
+    used, inverse = np.unique(faces, return_inverse=True)
+    return trimesh.Trimesh(scene.vertices[used], inverse.reshape(-1, 3), process=False)
+
+
+def export_scene(scene: Scene, out_dir: str | Path, png: bool = True) -> list[Path]:
+    """Write ``meshes/<material>.ply|.obj``, ``scene.xml`` and ``top_view.png`` into ``out_dir``.
+
+    Returns the written paths. Existing files of the same names are replaced.
+    """
+    out_dir = Path(out_dir)
+    created = not out_dir.exists()
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=".wdtgen-export-", dir=out_dir))
+    except OSError as exc:
+        raise OutputError(f"cannot write to {out_dir}: {exc.strerror}; choose a writable -o folder") from None
+    try:
+        (tmp / "meshes").mkdir()
+        mesh_files: dict[int, str] = {}
+        for i, m in enumerate(scene.materials):
+            mask = scene.face_material == i
+            if not mask.any():
+                continue
+            sub = _submesh(scene, mask)
+            stem = _safe(m.name)
+            sub.export(tmp / "meshes" / f"{stem}.ply")
+            sub.export(tmp / "meshes" / f"{stem}.obj")
+            mesh_files[i] = f"meshes/{stem}.ply"
+        (tmp / "scene.xml").write_text(mitsuba_xml(scene, mesh_files))
+        if png:
+            save_top_view(scene, tmp / "top_view.png")
+        written = []
+        for src in sorted(tmp.rglob("*")):
+            if src.is_file():
+                dst = out_dir / src.relative_to(tmp)
+                dst.parent.mkdir(parents=True, exist_ok=True)
+                os.replace(src, dst)
+                written.append(dst)
+        return written
+    except BaseException:
+        if created:
+            shutil.rmtree(out_dir, ignore_errors=True)
+        raise
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def save_top_view(scene: Scene, path: str | Path, dpi: int = 150) -> Path:
+    """A top view of the scene: floor triangles shaded, walls coloured by material."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import LineCollection, PolyCollection
+
+    fig, ax = plt.subplots(figsize=(7, 7))
+    floor = scene.face_kind == FACE_KIND_NAMES.index("floor")
+    tris = scene.vertices[scene.faces[floor]][:, :, :2]
+    ax.add_collection(PolyCollection(tris, facecolors="0.93", edgecolors="0.8", linewidths=0.2))
+    segs = np.stack([scene.wall_start, scene.wall_end], axis=1)
+    ax.add_collection(LineCollection(segs, colors="k", linewidths=1.5))
+    ax.autoscale()
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    walls_mat = scene.materials[int(scene.wall_material[0])].name if scene.n_walls else "-"
+    ax.set_title(f"{scene.name}: {scene.n_walls} walls ({walls_mat}), height {scene.height_m:g} m")
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return Path(path)
