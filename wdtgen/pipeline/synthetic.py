@@ -1,0 +1,163 @@
+"""A synthetic but physical unit computation: free space plus floor / ceiling reflections.
+
+Used by the store and runner tests and benchmarks, and to exercise a build end to end before (or
+without) the real scene / tracer / channel stages. For each link the image method gives up to five
+paths between two infinite horizontal planes (floor z = 0, ceiling z = ceiling_m): direct,
+floor, ceiling, floor-ceiling and ceiling-floor, with Friis amplitude lambda / (4 pi d), phase
+-k d, reflection coefficients per bounce, exact delays and angles. Seeded random blockage (from
+the unit's SeedSequence) removes paths so all four link states occur; links beyond max_range_m
+are in outage. Estimates are the strongest paths with seeded measurement noise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..extract.estimates import Estimates
+from ..store.convert import unit_arrays
+from ..trace.paths import REFLECTION, Paths, link_states
+from .units import Unit
+
+C0 = 299_792_458.0  # [m/s]
+
+
+def _wrap_deg(a: np.ndarray) -> np.ndarray:
+    """Angles [deg] wrapped into (-180, 180]."""
+    w = np.mod(a + 180.0, 360.0) - 180.0
+    return np.where(w == -180.0, 180.0, w)
+
+
+@dataclass(frozen=True, eq=False)
+class FreeSpaceCompute:
+    """compute_fn(unit) -> store arrays, for a map with TX ``tx_position (T, 3)`` and RX
+    ``rx_position (R, 3)`` [m].
+
+    frequency_hz carrier [Hz]; ceiling_m ceiling height [m]; gamma_floor / gamma_ceiling amplitude
+    reflection coefficients; p_block (5,) blockage probability of the direct, floor, ceiling and
+    the two double-bounce paths; max_range_m outage distance [m]; snr_offset_db link budget added to
+    the path gain to give SNR [dB]; n_path / n_est / n_hop the store's sizes.
+    """
+
+    tx_position: np.ndarray
+    rx_position: np.ndarray
+    frequency_hz: float = 28e9
+    ceiling_m: float = 3.0
+    gamma_floor: float = -0.6
+    gamma_ceiling: float = -0.5
+    p_block: tuple[float, ...] = (0.35, 0.5, 0.5, 0.3, 0.3)
+    max_range_m: float = 15.0
+    snr_offset_db: float = 115.0
+    n_path: int = 25
+    n_est: int = 5
+    n_hop: int = 6
+
+    def paths(self, unit: Unit, rng: np.random.Generator) -> Paths:
+        """The traced paths of the unit's links (K = 5 paths, D = 2 hops)."""
+        tx = np.asarray(self.tx_position, np.float64)[unit.tx]
+        rx = np.asarray(self.rx_position, np.float64)[unit.rx_slice]
+        L, H = rx.shape[0], self.ceiling_m
+        # image source z, reflection count, unfolded plane levels and real z of hits (TX -> RX)
+        recipes = [
+            (tx[2], 0, [], []),
+            (-tx[2], 1, [0.0], [0.0]),
+            (2 * H - tx[2], 1, [H], [H]),
+            (2 * H + tx[2], 2, [2 * H, H], [0.0, H]),
+            (tx[2] - 2 * H, 2, [-H, 0.0], [H, 0.0]),
+        ]
+        coef = [1.0, self.gamma_floor, self.gamma_ceiling, self.gamma_floor * self.gamma_ceiling]
+        coef.append(coef[-1])
+        K, D = len(recipes), 2
+        lam = C0 / self.frequency_hz
+        k = 2 * np.pi / lam
+        gain = np.zeros((L, K), np.complex128)
+        delay = np.zeros((L, K))
+        ang = np.zeros((4, L, K))
+        n_int = np.zeros((L, K), np.int8)
+        kinds = np.full((L, K, D), -1, np.int8)
+        points = np.full((L, K, D, 3), np.nan, np.float32)
+        for p, (sz, n, levels, zs) in enumerate(recipes):
+            src = np.array([tx[0], tx[1], sz])
+            v = rx - src  # (L, 3) unfolded propagation vector
+            d = np.linalg.norm(v, axis=1)
+            gain[:, p] = coef[p] * lam / (4 * np.pi * d) * np.exp(-1j * k * d)
+            delay[:, p] = d / C0
+            horiz = np.hypot(v[:, 0], v[:, 1])
+            ang[0, :, p] = np.degrees(np.arctan2(-v[:, 1], -v[:, 0]))  # AoA az: arrives from
+            ang[1, :, p] = np.degrees(np.arctan2(-v[:, 2], horiz))  # AoA el
+            ang[2, :, p] = np.degrees(np.arctan2(v[:, 1], v[:, 0]))  # AoD az
+            ang[3, :, p] = np.degrees(np.arctan2((-1.0) ** n * v[:, 2], horiz))  # AoD el
+            n_int[:, p] = n
+            for h, (level, z) in enumerate(zip(levels, zs, strict=True)):
+                t = (level - src[2]) / v[:, 2]
+                points[:, p, h, 0] = src[0] + t * v[:, 0]
+                points[:, p, h, 1] = src[1] + t * v[:, 1]
+                points[:, p, h, 2] = z
+                kinds[:, p, h] = REFLECTION
+        dist = np.linalg.norm(rx - tx, axis=1)
+        valid = rng.random((L, K)) >= np.asarray(self.p_block)[None, :]
+        valid &= (dist <= self.max_range_m)[:, None]
+        # sort by received power, strongest (valid) first
+        power = np.where(valid, np.abs(gain) ** 2, -1.0)
+        order = np.argsort(-power, axis=1, kind="stable")
+        take = lambda a: np.take_along_axis(a, order.reshape(order.shape + (1,) * (a.ndim - 2)), 1)  # noqa: E731
+        gain, delay, n_int, valid = take(gain), take(delay), take(n_int), take(valid)
+        kinds, points = take(kinds), take(points)
+        ang = np.stack([take(a) for a in ang])
+        nanf = np.where(valid, 1.0, np.nan)
+        with np.errstate(divide="ignore"):
+            gain_db = np.where(valid, 20 * np.log10(np.abs(gain)), -np.inf)
+        state, strongest = link_states(gain_db, n_int, valid)
+        return Paths(
+            tx_position=tx,
+            rx_position=rx,
+            gain=np.where(valid, gain, 0).astype(np.complex64),
+            delay_s=delay * nanf,
+            aoa_az_deg=(ang[0] * nanf).astype(np.float32),
+            aoa_el_deg=(ang[1] * nanf).astype(np.float32),
+            aod_az_deg=(ang[2] * nanf).astype(np.float32),
+            aod_el_deg=(ang[3] * nanf).astype(np.float32),
+            n_interactions=np.where(valid, n_int, -1).astype(np.int8),
+            kinds=np.where(valid[..., None], kinds, -1).astype(np.int8),
+            points=np.where(valid[..., None, None], points, np.nan).astype(np.float32),
+            valid=valid,
+            link_state=state,
+            strongest_n_interactions=strongest,
+        )
+
+    def estimates(self, paths: Paths, rng: np.random.Generator) -> Estimates:
+        """Noisy estimates of the strongest ``n_est`` paths (SNR sigma 0.5 dB, angles 1 deg)."""
+        E = self.n_est
+        L, K = paths.gain.shape
+        idx = np.arange(E)
+        take = idx[idx < K]
+        valid = np.zeros((L, E), bool)
+        valid[:, : take.size] = paths.valid[:, take]
+        gdb = np.full((L, E), np.nan)
+        gdb[:, : take.size] = np.where(valid[:, : take.size], paths.gain_db[:, take], np.nan)
+        snr = gdb + self.snr_offset_db + rng.normal(0.0, 0.5, (L, E))
+        valid &= snr > 0.0
+        pad = lambda a: np.pad(np.asarray(a, np.float64)[:, take], ((0, 0), (0, E - take.size)))  # noqa: E731
+        aoa = _wrap_deg(pad(paths.aoa_az_deg) + rng.normal(0.0, 1.0, (L, E)))
+        aod = _wrap_deg(pad(paths.aod_az_deg) + rng.normal(0.0, 1.0, (L, E)))
+        d = pad(paths.delay_s)
+        delay = d - np.where(valid[:, :1], d[:, :1], np.nan)
+        lin = np.where(valid, 10 ** (np.nan_to_num(snr) / 10), 0.0)
+        tot = lin.sum(axis=1, keepdims=True)
+        frac = np.divide(lin, tot, out=np.zeros_like(lin), where=tot > 0)
+        f32 = lambda a: np.where(valid, a, np.nan).astype(np.float32)  # noqa: E731
+        return Estimates(
+            snr_db=f32(snr),
+            aoa_az_deg=f32(aoa),
+            aod_az_deg=f32(aod),
+            delay_s=f32(delay),
+            peak_frac=f32(frac),
+            valid=valid,
+        )
+
+    def __call__(self, unit: Unit) -> dict[str, np.ndarray]:
+        rng = unit.rng()
+        paths = self.paths(unit, rng)
+        est = self.estimates(paths, rng)
+        return unit_arrays(paths, est, self.n_path, self.n_est, self.n_hop)

@@ -1,0 +1,288 @@
+"""THE schema of a wdtgen Zarr v3 store: every dimension, variable, attribute and chunk rule.
+
+One store per map (e.g. ``Bowlus.zarr``): a flat root group that ``xarray.open_zarr(path)`` reads,
+because every array carries Zarr v3 ``dimension_names``. Variables fall in three groups:
+
+* ``static``  written once when the store is created (positions, grids);
+* ``unit``    written per (tx, rx-block) unit by the runner, dims start with ``(tx, rx)``;
+* ``record``  bookkeeping (``unit_done``), written after the data of each unit.
+
+Padding: float variables use NaN, integer variables -1 (``fill`` below), so a reader can tell a
+missing path from a real one. Everything else in :mod:`wdtgen.store` and ``docs/dataset.md`` is
+derived from the tables in this module.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ..errors import ConfigError
+
+#: Bumped when a variable, dimension or attribute changes meaning.
+SCHEMA_VERSION = 1
+
+#: Root attribute that marks a group as a wdtgen store (value: SCHEMA_VERSION).
+SCHEMA_ATTR = "wdtgen_schema"
+
+#: link_state codes (same as :mod:`wdtgen.trace.paths`).
+LINK_STATE_CODES = {0: "LOS", 1: "first-order NLOS", 2: "higher-order NLOS", 3: "outage"}
+
+#: path_kinds codes (same as :mod:`wdtgen.trace.paths`).
+KIND_CODES = {0: "reflection", 1: "diffraction", 2: "transmission"}
+
+
+@dataclass(frozen=True)
+class Dimension:
+    name: str
+    description: str
+
+
+DIMENSIONS: tuple[Dimension, ...] = (
+    Dimension("tx", "transmitter (target) index"),
+    Dimension("rx", "receiver index, row-major over the RX lattice points on free floor"),
+    Dimension("path", "stored ground-truth path, strongest first (default 25)"),
+    Dimension("est", "estimated path, strongest SNR first (5)"),
+    Dimension("hop", "interaction along a path, from TX to RX (max interactions)"),
+    Dimension("xyz", "world coordinate x, y, z"),
+    Dimension("grid_axis", "lattice axis (row, col)"),
+    Dimension("floor_row", "row of the native floorplan grid"),
+    Dimension("floor_col", "column of the native floorplan grid"),
+    Dimension("nav_row", "row of the navigation grid"),
+    Dimension("nav_col", "column of the navigation grid"),
+    Dimension("rx_block", "block of rx_block consecutive receivers (one work unit per tx)"),
+)
+DIMENSION_NAMES = tuple(d.name for d in DIMENSIONS)
+
+
+@dataclass(frozen=True)
+class Variable:
+    """One stored array: name, dims, numpy dtype, fill/padding value, units, description."""
+
+    name: str
+    dims: tuple[str, ...]
+    dtype: str
+    fill: float | int
+    units: str
+    description: str
+    group: str  # "static" | "unit" | "record"
+    extra_attrs: tuple[tuple[str, object], ...] = ()
+
+    @property
+    def np_dtype(self) -> np.dtype:
+        return np.dtype(self.dtype)
+
+    def attrs(self) -> dict:
+        """The attributes stored on the array (units, description and any extras)."""
+        out: dict = {"units": self.units, "description": self.description}
+        out.update(dict(self.extra_attrs))
+        return out
+
+
+_NAN = math.nan
+_LS_FLAGS = (("flag_values", list(LINK_STATE_CODES)), ("flag_meanings", "LOS NLOS1 NLOS2 outage"))
+_KIND_FLAGS = (
+    ("flag_values", [-1, *KIND_CODES]),
+    ("flag_meanings", "padding reflection diffraction transmission"),
+)
+
+_TRP = ("tx", "rx", "path")
+_TRE = ("tx", "rx", "est")
+
+VARIABLES: tuple[Variable, ...] = (
+    # --- static --------------------------------------------------------------------------
+    Variable("tx_position", ("tx", "xyz"), "float64", _NAN, "m",
+             "transmitter position, world frame", "static"),
+    Variable("rx_position", ("rx", "xyz"), "float64", _NAN, "m",
+             "receiver position, world frame", "static"),
+    Variable(
+        "rx_grid_index", ("rx", "grid_axis"), "int32", -1, "1",
+        "(row, col) of the receiver on the world-anchored RX lattice: x = col * spacing, "
+        "y = -row * spacing (0-based; the nyu-csv export writes them 1-based)", "static",
+    ),
+    Variable(
+        "floor_map", ("floor_row", "floor_col"), "uint8", 0, "1",
+        "native floorplan grid: 0 outside, 1 free floor, 2 border; cell (row, col) centre at "
+        "x = origin_x + col * resolution_m, y = origin_y - row * resolution_m", "static",
+    ),
+    Variable(
+        "nav_map", ("nav_row", "nav_col"), "uint8", 0, "1",
+        "navigation occupancy grid: 1 free, 0 blocked; same cell convention as floor_map", "static",
+    ),
+    # --- per unit: link summary ----------------------------------------------------------
+    Variable(
+        "link_state", ("tx", "rx"), "int8", -1, "1",
+        "0 LOS, 1 first-order NLOS, 2 higher-order NLOS, 3 outage (-1: not computed yet)",
+        "unit", _LS_FLAGS,
+    ),
+    Variable(
+        "strongest_interactions", ("tx", "rx"), "int8", -1, "1",
+        "number of interactions of the strongest path (-1 in outage)", "unit",
+    ),
+    # --- per unit: ground-truth paths ----------------------------------------------------
+    Variable("path_gain_db", _TRP, "float32", _NAN, "dB",
+             "path gain 20 log10 |a| between isotropic antennas (NaN padding)", "unit"),
+    Variable("path_phase_deg", _TRP, "float32", _NAN, "deg",
+             "phase of the complex path gain a, in (-180, 180] (NaN padding)", "unit"),
+    Variable("path_delay_s", _TRP, "float32", _NAN, "s",
+             "absolute propagation delay (NaN padding)", "unit"),
+    Variable("path_aoa_az_deg", _TRP, "float32", _NAN, "deg",
+             "azimuth of arrival (direction the wave arrives from, seen at the RX), world frame, "
+             "(-180, 180] counter-clockwise from +x (NaN padding)", "unit"),
+    Variable("path_aoa_el_deg", _TRP, "float32", _NAN, "deg",
+             "elevation of arrival above the horizontal (NaN padding)", "unit"),
+    Variable("path_aod_az_deg", _TRP, "float32", _NAN, "deg",
+             "azimuth of departure at the TX, world frame, (-180, 180] (NaN padding)", "unit"),
+    Variable("path_aod_el_deg", _TRP, "float32", _NAN, "deg",
+             "elevation of departure above the horizontal (NaN padding)", "unit"),
+    Variable("path_interactions", _TRP, "int8", -1, "1",
+             "number of interactions of the path, 0 = direct (-1 padding)", "unit"),
+    Variable(
+        "path_kinds", ("tx", "rx", "path", "hop"), "int8", -1, "1",
+        "kind of each interaction from TX to RX: 0 reflection, 1 diffraction, 2 transmission "
+        "(-1 padding)", "unit", _KIND_FLAGS,
+    ),
+    # --- per unit: estimates -------------------------------------------------------------
+    Variable("est_snr_db", _TRE, "float32", _NAN, "dB",
+             "SNR of the estimated path (beam sweep + CP decomposition; NaN invalid)", "unit"),
+    Variable("est_aoa_az_deg", _TRE, "float32", _NAN, "deg",
+             "estimated azimuth of arrival, world frame, (-180, 180] (NaN invalid)", "unit"),
+    Variable("est_aod_az_deg", _TRE, "float32", _NAN, "deg",
+             "estimated azimuth of departure, world frame, (-180, 180] (NaN invalid)", "unit"),
+    Variable("est_delay_s", _TRE, "float32", _NAN, "s",
+             "estimated delay relative to the strongest tap of the link (NaN invalid)", "unit"),
+    Variable("est_peak_frac", _TRE, "float32", _NAN, "1",
+             "share of the component's power in the measured tensor (NaN invalid)", "unit"),
+    # --- record ---------------------------------------------------------------------------
+    Variable(
+        "unit_done", ("tx", "rx_block"), "uint8", 0, "1",
+        "1 once every unit variable of this (tx, rx block) is written (written after the data)",
+        "record",
+    ),
+)  # fmt: skip
+
+VARIABLES_BY_NAME = {v.name: v for v in VARIABLES}
+STATIC_VARIABLES = tuple(v.name for v in VARIABLES if v.group == "static")
+UNIT_VARIABLES = tuple(v.name for v in VARIABLES if v.group == "unit")
+
+#: Root attributes, name -> description (documented in docs/dataset.md).
+ROOT_ATTRIBUTES: dict[str, str] = {
+    SCHEMA_ATTR: "schema version of this store (marks the group as a wdtgen store)",
+    "wdtgen_version": "version of wdtgen that created the store",
+    "config": "the full resolved configuration (JSON); rebuilding from it gives the same store",
+    "config_sha256": "sha256 of the canonical JSON of `config`; guards against mixing builds",
+    "seed": "run seed; unit seeds derive from it (see wdtgen.pipeline.units.unit_seed)",
+    "map_name": "floorplan name",
+    "map_source": "where the floorplan came from (file path or procedural:<name>)",
+    "map_sha256": "sha256 of the floorplan input bytes (or of the generator recipe)",
+    "layout": "array sizes and chunking (n_tx, n_rx, n_path, n_est, n_hop, rx_block, ...)",
+    "created_utc": "ISO 8601 creation time (volatile)",
+    "complete": "true only once every unit is written and the store is finalised",
+    "completed_utc": "ISO 8601 completion time (volatile)",
+    "stage_timings_s": "wall-clock seconds per pipeline stage (volatile)",
+    "link_state_counts": "number of links per link state over the whole store",
+}
+
+#: Root attributes that legitimately differ between two builds of the same configuration.
+VOLATILE_ATTRS = frozenset({"created_utc", "completed_utc", "stage_timings_s"})
+
+#: Attributes of floor_map / nav_map holding their geometry.
+GRID_ATTRS = ("resolution_m", "origin_xy_m")
+
+
+@dataclass(frozen=True)
+class StoreLayout:
+    """Sizes and chunking of one store.
+
+    n_tx, n_rx       transmitters and receivers
+    n_path           stored ground-truth paths per link (default 25)
+    n_est            estimated paths per link (5)
+    n_hop            max interactions per path
+    floor_shape      (rows, cols) of the native floorplan grid
+    nav_shape        (rows, cols) of the navigation grid
+    rx_block         receivers per work unit and per chunk along ``rx`` (default 1024)
+    blocks_per_shard rx blocks per shard file (default 16: one shard per tx for 16k receivers)
+    """
+
+    n_tx: int
+    n_rx: int
+    floor_shape: tuple[int, int]
+    nav_shape: tuple[int, int]
+    n_path: int = 25
+    n_est: int = 5
+    n_hop: int = 6
+    rx_block: int = 1024
+    blocks_per_shard: int = 16
+
+    def __post_init__(self) -> None:
+        for name in ("n_tx", "n_rx", "n_path", "n_est", "n_hop", "rx_block", "blocks_per_shard"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+                raise ConfigError(f"store layout: {name} must be an integer >= 1, got {value!r}")
+            object.__setattr__(self, name, int(value))
+        for name in ("floor_shape", "nav_shape"):
+            shape = tuple(int(s) for s in getattr(self, name))
+            if len(shape) != 2 or min(shape) < 1:
+                raise ConfigError(f"store layout: {name} must be (rows, cols) >= 1, got {shape}")
+            object.__setattr__(self, name, shape)
+
+    @property
+    def n_blocks(self) -> int:
+        """Number of rx blocks, ceil(n_rx / rx_block)."""
+        return -(-self.n_rx // self.rx_block)
+
+    def sizes(self) -> dict[str, int]:
+        """Dimension name -> size."""
+        return {
+            "tx": self.n_tx,
+            "rx": self.n_rx,
+            "path": self.n_path,
+            "est": self.n_est,
+            "hop": self.n_hop,
+            "xyz": 3,
+            "grid_axis": 2,
+            "floor_row": self.floor_shape[0],
+            "floor_col": self.floor_shape[1],
+            "nav_row": self.nav_shape[0],
+            "nav_col": self.nav_shape[1],
+            "rx_block": self.n_blocks,
+        }
+
+    def shape(self, var: Variable) -> tuple[int, ...]:
+        sizes = self.sizes()
+        return tuple(sizes[d] for d in var.dims)
+
+    def chunks_and_shards(self, var: Variable) -> tuple[tuple[int, ...], tuple[int, ...] | None]:
+        """Chunk shape and shard shape (None: unsharded) of a variable.
+
+        Unit variables: chunk (1, rx_block, ...), shard (1, rx_block * blocks_per_shard, ...)
+        capped at the padded rx extent, so a map is a few files per variable and tx.
+        Static and record variables: one chunk.
+        """
+        shape = self.shape(var)
+        if var.group != "unit":
+            return tuple(max(1, s) for s in shape), None
+        rest = shape[2:]
+        chunk = (1, min(self.rx_block, self.n_rx), *rest)
+        per_shard = min(self.blocks_per_shard, self.n_blocks)
+        if per_shard <= 1:
+            return chunk, None
+        return chunk, (1, chunk[1] * per_shard, *rest)
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["floor_shape"] = list(self.floor_shape)
+        d["nav_shape"] = list(self.nav_shape)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> StoreLayout:
+        return cls(
+            **{**d, "floor_shape": tuple(d["floor_shape"]), "nav_shape": tuple(d["nav_shape"])}
+        )
+
+
+#: Compression of every chunk (zstd, deterministic for identical bytes).
+ZSTD_LEVEL = 3
