@@ -202,7 +202,8 @@ def test_transmission_phase_is_excess_optical_path():
 
 
 def test_transition_function_against_published_values():
-    # Values tabulated in the test suite of sampotter/jmm (src/test_utd.c), same e^{jwt} F(x).
+    # Eight-digit values tabulated in the C sources of the jmm project (github.com/sampotter/jmm,
+    # UTD module), same F(x) definition and e^{jwt} convention.
     x = np.array([0.3, 0.5, 0.7, 1.0, 1.5, 2.3, 4.0, 5.5])
     ref = np.array(
         [
