@@ -143,6 +143,17 @@ def test_lossless_slab_conserves_energy(eta, d):
     np.testing.assert_allclose(np.abs(r_tm) ** 2 + np.abs(t_tm) ** 2, 1.0, atol=1e-12)
 
 
+def test_slab_exact_grazing_incidence():
+    # Lossless slab whose grazing-incidence round trip phase is 2 pi: 0/0 in the textbook form.
+    eta = 4.0
+    d = LAMBDA / (2 * np.sqrt(eta - 1))
+    r_te, r_tm, t_te, t_tm = slab_coefficients(eta, [d, 0.7 * d], F_HZ, 0.0)
+    np.testing.assert_allclose(r_te, -1.0, atol=1e-12)
+    np.testing.assert_allclose(r_tm, -1.0, atol=1e-12)
+    np.testing.assert_allclose(t_te, 0.0, atol=1e-12)
+    np.testing.assert_allclose(t_tm, 0.0, atol=1e-12)
+
+
 def test_lossy_slab_absorbs():
     r_te, r_tm, t_te, t_tm = slab_coefficients(ETA_DRYWALL, 0.1, F_HZ, COS[1:])
     assert np.all(np.abs(r_te) ** 2 + np.abs(t_te) ** 2 < 1)

@@ -19,7 +19,7 @@ References:
         on radiowave propagation above about 100 MHz", eqs. (37a,b) (air -> material Fresnel
         coefficients), (43a,b) (single-layer slab with multiple internal reflections), (44) (q).
     [KP74] R. G. Kouyoumjian, P. H. Pathak, "A uniform geometrical theory of diffraction for an edge
-        in a perfectly conducting surface", Proc. IEEE 62(11), 1448-1461, 1974, eqs. (25)-(31).
+        in a perfectly conducting surface", Proc. IEEE 62(11), 1448-1461, 1974.
     [L84] R. J. Luebbers, "Finite conductivity uniform GTD versus knife edge diffraction in
         prediction of propagation path loss", IEEE TAP 32(1), 70-76, 1984.
     [H00] P. D. Holm, "A new heuristic UTD diffraction coefficient for nonperfectly conducting
@@ -45,7 +45,6 @@ SPEED_OF_LIGHT = 299_792_458.0
 _F_ASYMPTOTIC_X = 100.0
 _F_ASYMPTOTIC_TERMS = 8
 
-_SQRT_PI = np.sqrt(np.pi)
 _SQRT_HALF_PI = np.sqrt(np.pi / 2.0)
 _SQRT_2_OVER_PI = np.sqrt(2.0 / np.pi)
 _E_MJ_PI4 = np.exp(-0.25j * np.pi)
@@ -136,8 +135,14 @@ def slab_coefficients(
     out = []
     for rp in (r_te_p, r_tm_p):
         rp2 = rp * rp
-        inv = 1.0 / (1.0 - rp2 * e2)
-        out.append((rp * (1.0 - e2) * inv, (1.0 - rp2) * e1 * inv))
+        den = 1.0 - rp2 * e2
+        # den = 0 only at exact grazing incidence (R' = -1) on a lossless slab with e^{-2jq} = 1:
+        # the limit there is r = R' = -1, t = 0.
+        bad = den == 0
+        inv = 1.0 / np.where(bad, 1.0, den)
+        out.append(
+            (np.where(bad, rp, rp * (1.0 - e2) * inv), np.where(bad, 0.0, (1.0 - rp2) * e1 * inv))
+        )
     (r_te, t_te), (r_tm, t_tm) = out
     return r_te, r_tm, t_te, t_tm
 
@@ -162,7 +167,7 @@ def _fresnel_tail_g(u: np.ndarray) -> np.ndarray:
     s, c = fresnel(u_small * _SQRT_2_OVER_PI)
     tail = _SQRT_HALF_PI * ((0.5 - c) - 1j * (0.5 - s))
     g_small = 2j * np.exp(1j * u_small * u_small) * tail
-    # Large arguments: F(x) ~ sum_m (2m-1)!! (j / (2x))^m  ([KP74] eq. 31 continued).
+    # Large arguments: F(x) ~ sum_m (2m-1)!! (j / (2x))^m  (asymptotic expansion, [KP74]).
     x_big = np.where(big, x, _F_ASYMPTOTIC_X)
     z = 1j / (2.0 * x_big)
     term = np.ones_like(z)
@@ -178,7 +183,7 @@ def utd_transition_function(x) -> np.ndarray:
     """UTD transition function F(x) = 2j sqrt(x) e^{jx} int_{sqrt x}^inf e^{-j t^2} dt [KP74].
 
     x  real argument >= 0 (negative values are clipped to 0), any shape. Returns complex128.
-    Accurate to ~1e-13 relative for all x >= 0: scipy Fresnel integrals for x < 100, the
+    Accurate to ~1e-12 relative for all x >= 0: scipy Fresnel integrals for x < 100, the
     asymptotic series 1 + j/(2x) - 3/(4x^2) - ... above. Limits: F(x) ~ sqrt(pi x) e^{j(pi/4 + x)}
     for x -> 0, F(x) -> 1 for x -> inf (phase > 0 for the e^{jwt} convention).
     """
@@ -188,9 +193,9 @@ def utd_transition_function(x) -> np.ndarray:
 
 
 def _wedge_term(beta: np.ndarray, sign: int, n: np.ndarray, two_kl: np.ndarray) -> np.ndarray:
-    """cot((pi + sign beta) / (2n)) F(kL a^sign(beta)) of [KP74] eq. 25, exact at the boundaries.
+    """cot((pi + sign beta) / (2n)) F(kL a^sign(beta)) of [KP74], exact at the boundaries.
 
-    With N = N^sign the integer nearest to satisfying 2 pi n N - beta = sign pi ([KP74] eq. 28),
+    With N = N^sign the integer nearest to satisfying 2 pi n N - beta = sign pi ([KP74]),
     eps = pi + sign (beta - 2 pi n N) (eps -> 0 on the shadow/reflection boundary of the term,
     eps > 0 on its lit side), cot(.) = cot(eps / 2n) and a = 2 sin^2(eps / 2), so the term equals
     sgn(eps) cos(eps/2n) [sin(|eps|/2) / sin(|eps|/2n)] sqrt(2kL) G(sqrt(2kL) sin(|eps|/2)),
@@ -246,7 +251,7 @@ def utd_wedge_coefficients(
                       (only when a permittivity is given), see below
     All broadcast; returns two complex128 arrays of the broadcast shape.
 
-    Perfect conductor ([KP74] eq. 25):
+    Perfect conductor ([KP74]):
         D_{s,h} = -e^{-j pi/4} / (2 n sqrt(2 pi k) sin beta0)
                   [D1 + D2 -/+ (D3 + D4)],
         D1,2 = cot((pi +/- (phi_d - phi_i)) / 2n) F(k L a^{+/-}(phi_d - phi_i)),
