@@ -380,7 +380,7 @@ def test_half_plane_field_continuous_across_reflection_boundary(offset):
 
 
 def _keller(n, k, phi_i, phi, beta0=np.pi / 2):
-    """Keller GTD wedge coefficient (Balanis eq. 13-?; [KP74] eq. 5): no transition functions."""
+    """Keller GTD wedge coefficient (Keller 1962; Balanis ch. 13): no transition functions."""
     pref = np.exp(-0.25j * np.pi) * np.sin(np.pi / n) / (n * np.sqrt(2 * np.pi * k) * np.sin(beta0))
     t_minus = 1 / (np.cos(np.pi / n) - np.cos((phi - phi_i) / n))
     t_plus = 1 / (np.cos(np.pi / n) - np.cos((phi + phi_i) / n))
