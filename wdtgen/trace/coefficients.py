@@ -236,7 +236,7 @@ def utd_wedge_coefficients(
     eta_0face=None,
     eta_nface=None,
     *,
-    face_angle: Literal["luebbers", "reciprocal"] = "luebbers",
+    face_angle: Literal["luebbers", "reciprocal"] = "reciprocal",
 ) -> tuple[np.ndarray, np.ndarray]:
     """(d_soft, d_hard) UTD diffraction coefficients [sqrt(m)] of a wedge of exterior angle n pi.
 
