@@ -11,14 +11,17 @@ are in outage. Estimates are the strongest paths with seeded measurement noise.
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..extract.estimates import Estimates
 from ..store.convert import unit_arrays
+from ..store.schema import StoreLayout
+from ..store.store import StaticData, map_attrs
 from ..trace.paths import REFLECTION, Paths, link_states
-from .units import Unit
+from .units import Unit, make_units, map_key
 
 C0 = 299_792_458.0  # [m/s]
 
@@ -161,3 +164,104 @@ class FreeSpaceCompute:
         paths = self.paths(unit, rng)
         est = self.estimates(paths, rng)
         return unit_arrays(paths, est, self.n_path, self.n_est, self.n_hop)
+
+
+@dataclass(frozen=True, eq=False)
+class SyntheticBuild:
+    """Everything a build needs for a procedural rectangular room with the free-space model."""
+
+    layout: StoreLayout
+    static: StaticData
+    config: dict
+    attrs: dict
+    compute: FreeSpaceCompute
+
+    def units(self) -> list[Unit]:
+        lay = self.layout
+        return make_units(
+            lay.n_tx, lay.n_rx, lay.rx_block, self.attrs["map_name"], self.attrs["seed"]
+        )
+
+
+def synthetic_build(
+    room_m: tuple[float, float] = (6.0, 4.5),
+    n_tx: int = 2,
+    rx_spacing_m: float = 0.3,
+    rx_block: int = 64,
+    seed: int = 7,
+    name: str = "synth-room",
+    n_path: int = 8,
+    n_hop: int = 3,
+) -> SyntheticBuild:
+    """A small rectangular room (5 cm grid with a border), its RX lattice and nav grid, TXs placed
+    on free floor reproducibly from ``seed``, and a :class:`FreeSpaceCompute` for it."""
+    from ..floorplan.grids import RxGridConfig, nav_grid, rx_grid
+    from ..floorplan.model import Floorplan, with_border
+
+    res = 0.05
+    rows, cols = int(round(room_m[1] / res)) + 2, int(round(room_m[0] / res)) + 2
+    free = np.zeros((rows, cols), bool)
+    free[1:-1, 1:-1] = True
+    recipe = f"synthetic_build:{room_m}:{name}".encode()
+    fp = Floorplan(
+        with_border(free),
+        res,
+        (0.0, 0.0),
+        name,
+        f"procedural:{name}",
+        hashlib.sha256(recipe).hexdigest(),
+    )
+    grid = rx_grid(fp, RxGridConfig(spacing_m=rx_spacing_m))
+    nav = nav_grid(fp)
+    rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed, map_key(name)])))
+    pick = rng.choice(len(grid), size=n_tx, replace=False)
+    tx = grid.positions[np.sort(pick)].copy()
+    tx[:, 2] = 2.0  # above the receivers (1.5 m): no zero-length link
+    compute = FreeSpaceCompute(tx, grid.positions, n_path=n_path, n_hop=n_hop)
+    layout = StoreLayout(
+        n_tx=n_tx,
+        n_rx=len(grid),
+        floor_shape=fp.shape,
+        nav_shape=nav.free.shape,
+        n_path=n_path,
+        n_hop=n_hop,
+        rx_block=rx_block,
+    )
+    config = {
+        "map": name,
+        "room_m": list(room_m),
+        "rx": {"spacing_m": rx_spacing_m},
+        "model": {
+            "kind": "free-space+floor/ceiling",
+            "frequency_hz": compute.frequency_hz,
+            "ceiling_m": compute.ceiling_m,
+        },
+        "store": {"n_path": n_path, "n_hop": n_hop, "rx_block": rx_block},
+        "seed": seed,
+    }
+    return SyntheticBuild(
+        layout=layout,
+        static=StaticData.from_stages(fp, grid, nav, tx),
+        config=config,
+        attrs=map_attrs(fp, seed),
+        compute=compute,
+    )
+
+
+def build_synthetic_store(
+    path, build: SyntheticBuild, workers: int = 1, scheduler=None, overwrite: bool = False
+):
+    """create_store -> run_units -> mark_complete for a :class:`SyntheticBuild`; returns the
+    :class:`~wdtgen.pipeline.runner.RunReport`."""
+    import time
+
+    from ..store.store import create_store, mark_complete
+    from .runner import run_units
+
+    t0 = time.perf_counter()
+    create_store(path, build.layout, build.config, build.attrs, build.static, overwrite=overwrite)
+    report = run_units(
+        path, build.units(), build.compute, workers=workers, scheduler=scheduler, progress=False
+    )
+    mark_complete(path, {"total": time.perf_counter() - t0, "units": report.seconds})
+    return report

@@ -367,7 +367,13 @@ def create_store(
     if status.exists:
         old = parent / f".{path.name}.replaced-{uuid.uuid4().hex[:12]}"
         os.rename(path, old)
-    os.rename(tmp, path)
+    try:
+        os.rename(tmp, path)
+    except OSError as exc:
+        shutil.rmtree(tmp, ignore_errors=True)
+        if old is not None:
+            os.rename(old, path)
+        raise OutputError(f"cannot move the new store into place at {path}: {exc}") from exc
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)
     return _open_group(path, "r+")

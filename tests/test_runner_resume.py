@@ -1,0 +1,204 @@
+"""Resumable, deterministic unit runner: kill -9 and resume, worker-count determinism, seeds."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import numpy as np
+import pytest
+
+from wdtgen.errors import ConfigError
+from wdtgen.pipeline.runner import run_units
+from wdtgen.pipeline.synthetic import build_synthetic_store, synthetic_build
+from wdtgen.pipeline.units import Unit, link_seed, link_seeds, make_units, unit_seed
+from wdtgen.store import create_store, mark_complete, store_status
+from wdtgen.store.compare import store_differences
+from wdtgen.store.store import UnitWriter
+
+BUILD_KW = dict(n_tx=3, room_m=(6.0, 4.5), rx_block=32)  # 300 receivers -> 3 x 10 units
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """An uninterrupted in-process build."""
+    build = synthetic_build(**BUILD_KW)
+    path = tmp_path_factory.mktemp("ref") / "synth-room.zarr"
+    build_synthetic_store(path, build, workers=1)
+    return build, path
+
+
+SCRIPT = """
+import sys, time
+from wdtgen.pipeline.runner import run_units
+from wdtgen.pipeline.synthetic import synthetic_build
+from wdtgen.store import create_store
+
+class Slow:
+    def __init__(self, fn, delay):
+        self.fn, self.delay = fn, delay
+    def __call__(self, unit):
+        time.sleep(self.delay)
+        return self.fn(unit)
+
+if __name__ == "__main__":
+    path, delay, workers = sys.argv[1], float(sys.argv[2]), int(sys.argv[3])
+    b = synthetic_build(**{kw})
+    create_store(path, b.layout, b.config, b.attrs, b.static)
+    run_units(path, b.units(), Slow(b.compute, delay), workers=workers, progress=False)
+    print("FINISHED")
+"""
+
+
+def _start_and_kill(script, path, delay, workers, min_done, timeout=60.0):
+    """Start a build in a subprocess, kill -9 it once ``min_done`` units are recorded."""
+    proc = subprocess.Popen(
+        [sys.executable, str(script), str(path), str(delay), str(workers)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        start_new_session=True,  # its own process group: kill the pool workers too
+    )
+    t0 = time.monotonic()
+    try:
+        while time.monotonic() - t0 < timeout:
+            if proc.poll() is not None:
+                break
+            st = store_status(path) if (path / "zarr.json").exists() else None
+            if st is not None and st.is_store and st.units_done >= min_done:
+                break
+            time.sleep(0.01)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+        out, err = proc.communicate()
+    assert b"FINISHED" not in out, "the build finished before it could be killed"
+    assert proc.returncode == -signal.SIGKILL, err.decode()[-2000:]
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_kill9_then_resume_is_bitwise_identical(tmp_path, reference, workers):
+    build, ref_path = reference
+    script = tmp_path / "build_script.py"
+    script.write_text(textwrap.dedent(SCRIPT).replace("{kw}", repr(BUILD_KW)))
+    path = tmp_path / "synth-room.zarr"
+    # first kill while computing (slow units), second at any moment of fast writes
+    _start_and_kill(script, path, delay=0.15, workers=workers, min_done=3)
+    first = store_status(path)
+    assert 3 <= first.units_done < first.units_total and not first.complete
+    _start_and_kill(script, path, delay=0.0 if workers == 1 else 0.05, workers=workers,
+                    min_done=first.units_done + 1)  # fmt: skip
+    second = store_status(path)
+    assert first.units_done < second.units_done < second.units_total
+    # resume with the same command: only the missing units run
+    create_store(path, build.layout, build.config, build.attrs, build.static)
+    report = run_units(path, build.units(), build.compute, workers=1, progress=False)
+    assert report.units_skipped == second.units_done
+    assert report.units_run == second.units_total - second.units_done
+    mark_complete(path, {"total": 0.0, "units": 0.0})
+    assert store_differences(ref_path, path) == []
+
+
+def test_unit_written_but_not_recorded_is_redone(tmp_path, reference):
+    """A kill between a unit's data and its record: the garbage is overwritten identically."""
+    build, ref_path = reference
+    path = tmp_path / "synth-room.zarr"
+    create_store(path, build.layout, build.config, build.attrs, build.static)
+    units = build.units()
+    run_units(path, units[:4], build.compute, progress=False)
+    writer = UnitWriter(path)
+    victim = units[5]
+    arrays = build.compute(victim)
+    garbage = {k: np.full_like(v, 7) for k, v in arrays.items()}
+    for name in list(garbage)[:6]:  # half the variables written, then "killed"
+        writer.arrays[name][victim.tx : victim.tx + 1, victim.rx_slice] = garbage[name][None]
+    (path / "link_state" / "c" / "0" / "0.deadbeef.partial").write_bytes(b"torn write")
+    assert not writer.done()[victim.tx, victim.block]
+    report = run_units(path, units, build.compute, workers=1, progress=False)
+    assert report.units_skipped == 4
+    mark_complete(path, {"total": 0.0, "units": 0.0})
+    assert store_differences(ref_path, path) == []
+
+
+def test_worker_counts_give_identical_stores(tmp_path, reference):
+    build, ref_path = reference
+    path = tmp_path / "w2.zarr"
+    report = build_synthetic_store(path, build, workers=2)
+    assert report.units_run == len(build.units()) and report.links_per_s > 0
+    assert store_differences(ref_path, path) == []
+    # the comparison itself is sensitive: one changed value is found
+    other = tmp_path / "changed.zarr"
+    build_synthetic_store(other, build)
+    w = UnitWriter(other)
+    w.arrays["est_snr_db"][0, 0, 0] = 1.0
+    diffs = store_differences(ref_path, other)
+    assert len(diffs) == 1 and diffs[0].startswith("bytes differ: est_snr_db/")
+
+
+def test_complete_store_reruns_nothing(tmp_path, reference):
+    build, ref_path = reference
+    report = run_units(ref_path, build.units(), build.compute, progress=False)
+    assert report.units_run == 0 and report.units_skipped == len(build.units())
+
+
+def test_runner_rejects_bad_units_and_options(tmp_path, reference):
+    build, _ = reference
+    path = tmp_path / "x.zarr"
+    create_store(path, build.layout, build.config, build.attrs, build.static)
+    with pytest.raises(ConfigError, match="workers"):
+        run_units(path, build.units(), build.compute, workers=0)
+    wrong = make_units(3, 300, rx_block=50)
+    with pytest.raises(ConfigError, match="rx_block"):
+        run_units(path, wrong, build.compute, progress=False)
+    twice = build.units()[:1] * 2
+    with pytest.raises(ConfigError, match="twice"):
+        run_units(path, twice, build.compute, progress=False)
+    outside = [Unit(9, 0, 0, 32)]
+    with pytest.raises(ConfigError, match="outside"):
+        run_units(path, outside, build.compute, progress=False)
+
+
+def _boom(unit):
+    if unit.block == 2:
+        raise RuntimeError("stage failed")
+    return _boom.inner(unit)
+
+
+def test_compute_error_propagates_and_keeps_finished_units(tmp_path, reference):
+    build, ref_path = reference
+    path = tmp_path / "err.zarr"
+    create_store(path, build.layout, build.config, build.attrs, build.static)
+    _boom.inner = build.compute
+    with pytest.raises(RuntimeError, match="stage failed"):
+        run_units(path, build.units(), _boom, progress=False)
+    assert store_status(path).units_done == 2  # blocks 0, 1 of tx 0
+    run_units(path, build.units(), build.compute, progress=False)
+    mark_complete(path, {"total": 0.0, "units": 0.0})
+    assert store_differences(ref_path, path) == []
+
+
+def test_seeds_are_deterministic_and_distinct():
+    a = unit_seed(42, "Bowlus", 3, 1).generate_state(4)
+    np.testing.assert_array_equal(a, unit_seed(42, "Bowlus", 3, 1).generate_state(4))
+    others = [
+        unit_seed(43, "Bowlus", 3, 1),
+        unit_seed(42, "Arkansaw", 3, 1),
+        unit_seed(42, "Bowlus", 2, 1),
+        unit_seed(42, "Bowlus", 3, 0),
+        link_seed(42, "Bowlus", 3, 1),
+    ]
+    states = {tuple(s.generate_state(4)) for s in others} | {tuple(a)}
+    assert len(states) == 6
+    u = make_units(4, 100, 32, "Bowlus", 42)[5]
+    np.testing.assert_array_equal(u.rng().random(3), u.rng().random(3))
+    np.testing.assert_array_equal(
+        u.seed().generate_state(4), unit_seed(42, "Bowlus", 1, 1).generate_state(4)
+    )
+    s = link_seeds(42, "Bowlus", 0, np.arange(10))
+    assert s.dtype == np.uint64 and len(set(s.tolist())) == 10
+    assert s[7] == link_seed(42, "Bowlus", 0, 7).generate_state(1, np.uint64)[0]
+    with pytest.raises(ConfigError):
+        unit_seed(-1, "m", 0, 0)
