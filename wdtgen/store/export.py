@@ -1,0 +1,189 @@
+"""Exports of a store to other formats, and the summary ``wdtgen inspect`` prints.
+
+``nyu-csv``: one ``{map}_Tx_{n}_beam_search.csv`` per transmitter (n from 1) in the column layout
+the public mmWave navigation datasets were written with (MATLAB ``writetable`` of ``lineIndex,
+rxPos, rxPosInd, los, linkState, Nlos1st, aoaAzResult, aodAzResult, snrResult, peakFracResult``:
+matrix columns split into ``_1.._k``, no index column), so code that reads those files with
+``pandas.read_csv`` and selects columns by name uses wdtgen data unchanged.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import uuid
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import OutputError
+from . import schema
+from .store import link_state_counts, open_dataset, store_size_bytes, store_status
+
+#: wdtgen link_state -> linkState of the public datasets (1 LOS, 2 NLOS1, 3 NLOS2, 0 outage).
+NYU_LINK_STATE = np.array([1, 2, 3, 0], dtype=np.int64)
+
+NYU_RESULTS = ("aoaAzResult", "aodAzResult", "snrResult", "peakFracResult")
+_RESULT_VARS = ("est_aoa_az_deg", "est_aod_az_deg", "est_snr_db", "est_peak_frac")
+
+
+def nyu_columns(n_est: int = 5) -> list[str]:
+    """The header of a ``*_beam_search.csv`` file."""
+    cols = ["lineIndex", "rxPos_1", "rxPos_2", "rxPosInd_1", "rxPosInd_2", "los", "linkState"]
+    cols.append("Nlos1st")
+    for name in NYU_RESULTS:
+        cols += [f"{name}_{i}" for i in range(1, n_est + 1)]
+    return cols
+
+
+def nyu_table(ds, tx: int) -> tuple[list[str], np.ndarray, list[str]]:
+    """(columns, (n_rx, n_cols) float64 values, printf formats) of transmitter ``tx``.
+
+    Outage links and invalid estimates are written as 0, as in the original files.
+    """
+    n_rx = ds.sizes["rx"]
+    state = ds.link_state.isel(tx=tx).values.astype(np.int64)
+    nyu_state = np.where((state >= 0) & (state <= 3), NYU_LINK_STATE[np.clip(state, 0, 3)], 0)
+    pos = ds.rx_position.values
+    ind = ds.rx_grid_index.values.astype(np.int64) + 1
+    cols = [
+        np.arange(1, n_rx + 1),
+        pos[:, 0],
+        pos[:, 1],
+        ind[:, 0],
+        ind[:, 1],
+        (state == 0).astype(np.int64),
+        nyu_state,
+        (state == 1).astype(np.int64),
+    ]
+    fmts = ["%d", "%.6f", "%.6f", "%d", "%d", "%d", "%d", "%d"]
+    for var in _RESULT_VARS:
+        vals = ds[var].isel(tx=tx).values.astype(np.float64)
+        vals = np.where(np.isfinite(vals) & (nyu_state != 0)[:, None], vals, 0.0)
+        cols += list(vals.T)
+        fmts += ["%.7g"] * vals.shape[1]
+    table = np.column_stack([np.asarray(c, np.float64) for c in cols])
+    return nyu_columns(ds.sizes["est"]), table, fmts
+
+
+def export_nyu_csv(
+    store, out_dir, overwrite: bool = False, allow_incomplete: bool = False
+) -> list[Path]:
+    """Write ``{map}_Tx_{n}_beam_search.csv`` (n = tx + 1) for every transmitter; returns the
+    files. Existing files are kept unless ``overwrite`` (OutputError naming --overwrite)."""
+    ds = open_dataset(store, allow_incomplete=allow_incomplete)
+    name = ds.attrs["map_name"]
+    out = Path(out_dir)
+    targets = [out / f"{name}_Tx_{t + 1}_beam_search.csv" for t in range(ds.sizes["tx"])]
+    existing = [p for p in targets if p.exists()]
+    if existing and not overwrite:
+        raise OutputError(
+            f"{existing[0]} already exists ({len(existing)} of {len(targets)} files); pass "
+            "--overwrite to replace them or choose another -o directory"
+        )
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"cannot create the export directory {out}: {exc}") from exc
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise OutputError(f"the export directory {out} is not writable")
+    for t, target in enumerate(targets):
+        cols, table, fmts = nyu_table(ds, t)
+        tmp = target.with_name(f".{target.name}.{uuid.uuid4().hex[:8]}.tmp")
+        try:
+            np.savetxt(tmp, table, fmt=fmts, delimiter=",", header=",".join(cols), comments="")
+            os.replace(tmp, target)
+        except OSError as exc:
+            tmp.unlink(missing_ok=True)
+            raise OutputError(f"cannot write {target}: {exc}") from exc
+    return targets
+
+
+# --- inspect ------------------------------------------------------------------------------------
+
+
+def inspect_store(path) -> dict:
+    """A JSON-able summary: completeness, size on disk, counts, attributes, variables."""
+    status = store_status(path)
+    with warnings.catch_warnings():  # incompleteness is reported in the summary itself
+        warnings.simplefilter("ignore", RuntimeWarning)
+        ds = open_dataset(path, allow_incomplete=True)
+    attrs = dict(ds.attrs)
+    counts = attrs.get("link_state_counts")
+    if counts is None:  # incomplete: count the links written so far
+        ls = ds.link_state.values
+        counts = link_state_counts(ls[ls >= 0])
+    size, files = store_size_bytes(path)
+    variables = []
+    for var in schema.VARIABLES:
+        if var.name in ds:
+            da = ds[var.name]
+            variables.append(
+                {
+                    "name": var.name,
+                    "dims": list(da.dims),
+                    "shape": list(da.shape),
+                    "dtype": str(da.dtype),
+                    "units": da.attrs.get("units", ""),
+                    "description": da.attrs.get("description", ""),
+                }
+            )
+    return {
+        "path": str(path),
+        "complete": status.complete,
+        "units_done": status.units_done,
+        "units_total": status.units_total,
+        "size_bytes": size,
+        "files": files,
+        "dims": {k: int(v) for k, v in ds.sizes.items()},
+        "link_state_counts": counts,
+        "attributes": attrs,
+        "variables": variables,
+    }
+
+
+def _human(n: float) -> str:
+    for unit in ("B", "kB", "MB", "GB"):
+        if n < 1000 or unit == "GB":
+            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
+        n /= 1000
+    return f"{n:.1f} GB"  # pragma: no cover
+
+
+def format_inspect(summary: dict) -> str:
+    """The human-readable text of :func:`inspect_store`."""
+    a = summary["attributes"]
+    state = "complete" if summary["complete"] else "INCOMPLETE"
+    lines = [
+        f"{summary['path']}: wdtgen store (schema {a.get(schema.SCHEMA_ATTR)}), {state}, "
+        f"{summary['units_done']}/{summary['units_total']} units, "
+        f"{_human(summary['size_bytes'])} in {summary['files']} files",
+        f"map {a.get('map_name')} ({a.get('map_source')}, sha256 {str(a.get('map_sha256'))[:12]}), "
+        f"seed {a.get('seed')}, wdtgen {a.get('wdtgen_version')}, created {a.get('created_utc')}",
+        "dims: " + ", ".join(f"{k}={v}" for k, v in summary["dims"].items()),
+    ]
+    counts = summary["link_state_counts"]
+    total = max(1, sum(counts.values()))
+    lines.append(
+        "links by state: "
+        + ", ".join(f"{k} {v} ({100 * v / total:.1f}%)" for k, v in counts.items())
+    )
+    timings = a.get("stage_timings_s") or {}
+    if timings:
+        lines.append("stage timings: " + ", ".join(f"{k} {v:.2f} s" for k, v in timings.items()))
+    lines += ["", "variables:"]
+    width = max(len(v["name"]) for v in summary["variables"])
+    for v in summary["variables"]:
+        dims = "(" + ", ".join(v["dims"]) + ")"
+        lines.append(f"  {v['name']:<{width}}  {dims:<24} {v['dtype']:<8} [{v['units']}]")
+    skip = {"config", "layout", "link_state_counts", "stage_timings_s"}
+    lines += ["", "attributes:"]
+    for k, v in a.items():
+        if k not in skip:
+            lines.append(f"  {k}: {v}")
+    lines.append(f"  layout: {json.dumps(a.get('layout'), sort_keys=True)}")
+    lines.append(f"  config: {json.dumps(a.get('config'), sort_keys=True)}")
+    if not summary["complete"]:
+        lines += ["", "incomplete: run the same `wdtgen build` command again to finish it"]
+    return "\n".join(lines)
