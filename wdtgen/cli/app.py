@@ -6,6 +6,7 @@ import click
 
 from .. import __version__
 from .errors import ErrorMappingGroup
+from .build import build_cmd, config_group
 from .maps import maps_group
 from .scene import scene_group
 
@@ -28,5 +29,5 @@ def cli():
     """
 
 
-cli.add_command(maps_group)
-cli.add_command(scene_group)
+for command in (maps_group, scene_group, build_cmd, config_group):
+    cli.add_command(command)

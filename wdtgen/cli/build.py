@@ -1,0 +1,159 @@
+"""``wdtgen build`` and ``wdtgen config show``."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import click
+
+from ..errors import ConfigError, InputError
+from .options import maps_dir_option
+
+
+def _parse_value(text: str):
+    import tomllib
+
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def _floats(text: str, n: int, what: str) -> tuple[float, ...]:
+    try:
+        vals = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise click.BadParameter(f"{what} must be {n} comma-separated numbers [m], got {text!r}") from None
+    if len(vals) != n:
+        raise click.BadParameter(f"{what} must be {n} comma-separated numbers [m], got {text!r}")
+    return vals
+
+
+def resolve_config(config_file, sets, seed, max_reflections, diffraction, tx, tx_file, start):
+    """BuildConfig from --config, then --set overrides, then the dedicated flags."""
+    from ..pipeline.config import BuildConfig, load_config_file
+    from ..pipeline.targets import read_tx_csv
+
+    extra = {}
+    config = BuildConfig()
+    if config_file:
+        config, extra = load_config_file(config_file)
+    overrides = {}
+    for item in sets:
+        if "=" not in item:
+            raise ConfigError(f"--set expects KEY=VALUE (e.g. trace.max_reflections=4), got {item!r}")
+        key, value = item.split("=", 1)
+        overrides[key.strip()] = _parse_value(value.strip())
+    if seed is not None:
+        overrides["seed"] = seed
+    if max_reflections is not None:
+        overrides["trace.max_reflections"] = max_reflections
+    if diffraction is not None:
+        overrides["trace.diffraction"] = diffraction
+    positions = [_floats(t, 3, "--tx") for t in tx]
+    if tx_file:
+        positions += [tuple(p) for p in read_tx_csv(tx_file)]
+    if positions:
+        overrides["targets.mode"] = "explicit"
+        overrides["targets.positions"] = [list(p) for p in positions]
+    if start:
+        overrides["targets.start_xy_m"] = list(_floats(start, 2, "--start"))
+    if overrides:
+        config = config.replace(overrides)
+    return config, extra
+
+
+@click.command("build")
+@click.option("--map", "maps", multiple=True, metavar="NAME|PATH",
+              help="Map to build (repeatable): built-in (synth-A..synth-U, demo), a name in "
+              "--maps-dir, or a file.")
+@click.option("--maps", "map_range", default=None, metavar="RANGE",
+              help="Several maps at once, e.g. synth-A..synth-U or Bowlus,Adrian.")
+@maps_dir_option
+@click.option("-o", "--out", "out_dir", default="stores", show_default=True,
+              type=click.Path(file_okay=False), help="Folder for the stores (<map>.zarr each).")
+@click.option("--tx", multiple=True, metavar="X,Y,Z",
+              help="Transmitter position [m] (repeatable); replaces the auto targets.")
+@click.option("--tx-file", type=click.Path(dir_okay=False), default=None,
+              help="CSV of transmitter positions with columns x, y, z [m] (optional index column).")
+@click.option("--targets", type=click.Choice(["auto"]), default="auto", show_default=True,
+              help="Without --tx: 10 targets chosen from the start point (3 LOS, 3 first-order "
+              "NLOS, 4 higher-order NLOS).")
+@click.option("--start", default=None, metavar="X,Y",
+              help="Agent start [m] for auto targets [default: the most open RX point].")
+@click.option("--config", "config_file", type=click.Path(), default=None,
+              help="A TOML file (see `wdtgen config show`) or an existing store to rebuild.")
+@click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
+              help="Override one setting, e.g. --set trace.max_reflections=4 (repeatable).")
+@click.option("--seed", type=click.IntRange(min=0), default=None, help="Run seed [default 0].")
+@click.option("--max-reflections", type=click.IntRange(0, 6), default=None,
+              help="Specular reflections per path [default 3].")
+@click.option("--diffraction/--no-diffraction", default=None,
+              help="First-order UTD edge diffraction [default on].")
+@click.option("--workers", type=click.IntRange(min=1), default=None,
+              help="Local worker processes [default: all cores].")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="dask.distributed scheduler (e.g. tcp://host:8786) to run the units on.")
+@click.option("--overwrite", is_flag=True, help="Replace an existing complete store.")
+@click.option("--progress/--no-progress", default=True, show_default=True, help="Progress bars.")
+def build_cmd(maps, map_range, maps_dir, out_dir, tx, tx_file, targets, start, config_file, sets,
+              seed, max_reflections, diffraction, workers, scheduler, overwrite, progress):
+    """Build one Zarr store per map: scene, RX grid, ray tracing, antenna measurements and the
+    top-5 path estimates of every (TX, RX) link.
+
+    A killed build resumes when the same command runs again; stores are bitwise identical for
+    any --workers and with --scheduler.
+
+    \b
+    Examples:
+      wdtgen build --map demo
+      wdtgen build --map Bowlus --tx-file Bowlus_tx_pos.csv --maps-dir data/gibson-topdown
+      wdtgen build --maps synth-A..synth-U -o stores/
+      wdtgen build --config stores/demo.zarr --overwrite     (rebuild a store exactly)
+    """
+    from ..floorplan import expand_map_range
+    from ..pipeline.build import build_store
+
+    config, extra = resolve_config(config_file, sets, seed, max_reflections, diffraction, tx,
+                                   tx_file, start)
+    names = list(maps)
+    if map_range:
+        names += expand_map_range(map_range)
+    if not names:
+        names = list(extra.get("map", [])) + [m for r in extra.get("maps", []) for m in expand_map_range(r)]
+    if not names:
+        raise InputError("no map given: use --map NAME (e.g. --map demo) or --maps synth-A..synth-U")
+    workers = workers or os.cpu_count() or 1
+    out = Path(out_dir)
+    for name in names:
+        map_name = Path(name).name.split(".")[0] if os.sep in name or Path(name).suffix else name
+        if map_name == "mesh_z_up":
+            map_name = Path(name).parent.name
+        path = out / f"{map_name}.zarr"
+        r = build_store(name, path, config, maps_dir=maps_dir, workers=workers,
+                        scheduler=scheduler, overwrite=overwrite, progress=progress)
+        counts = ", ".join(f"{k} {v}" for k, v in r.counts.items())
+        stages = ", ".join(f"{k} {v:.1f}" for k, v in r.stage_seconds.items())
+        click.echo(
+            f"{r.map_name}: {r.n_tx} TX x {r.n_rx} RX = {r.n_tx * r.n_rx} links ({counts})\n"
+            f"  seconds: {stages}\n"
+            f"  store: {r.path} ({r.size_bytes / 1e6:.1f} MB in {r.n_files} files)"
+            + (f", resumed ({r.resumed_units} units were already done)" if r.resumed_units else "")
+        )
+
+
+@click.group("config")
+def config_group():
+    """Show build configurations."""
+
+
+@config_group.command("show")
+@click.option("--config", "config_file", type=click.Path(), default=None,
+              help="Show this TOML file or store's configuration instead of the defaults.")
+def show_cmd(config_file):
+    """Print every build setting with its unit and default, as TOML usable with --config."""
+    from ..pipeline.config import BuildConfig, load_config_file, to_toml
+
+    config = load_config_file(config_file)[0] if config_file else BuildConfig()
+    click.echo(to_toml(config), nl=False)

@@ -1,0 +1,144 @@
+"""``wdtgen build``: one floorplan -> one complete, reproducible Zarr store.
+
+Steps per map:
+1. floorplan -> scene, RX grid (15 cm), navigation grid (25 cm);
+2. targets: explicit positions (validated on free floor) or auto targets relative to the start
+   (:mod:`wdtgen.pipeline.targets`);
+3. the store is created (or reopened to resume: same configuration, same static arrays);
+4. work units (tx, rx block) run through :func:`wdtgen.pipeline.runner.run_units`: each traces
+   its links, synthesises the beam-sweep measurement with per-link seeds from (run seed, map, tx,
+   rx), extracts the top-5 paths and returns the store arrays;
+5. the store is marked complete with counts, per-stage timings and the target report.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..antenna import load_device
+from ..channel import link_seeds, synthesize
+from ..extract import estimate
+from ..floorplan import Floorplan, load_floorplan, nav_grid, rx_grid
+from ..scene import Scene, build_scene
+from ..store import StaticData, StoreLayout, create_store, mark_complete
+from ..store.convert import unit_arrays_for_layout
+from ..store.store import map_attrs, store_size_bytes
+from ..trace import Tracer
+from .config import BuildConfig
+from .runner import run_units
+from .targets import Targets, auto_targets, explicit_targets
+from .units import Unit, make_units
+
+#: Keys a compute function returns next to the store arrays: seconds spent per stage.
+TIMING_PREFIX = "timing_"
+
+_TRACERS: dict[int, Tracer] = {}
+
+
+@dataclass(frozen=True, eq=False)
+class BuildCompute:
+    """The picklable per-unit computation: trace -> channel -> extract -> store arrays."""
+
+    scene: Scene
+    rx_positions: np.ndarray
+    tx_positions: np.ndarray
+    config: BuildConfig
+    layout: StoreLayout
+    map_name: str
+    token: int = field(default_factory=lambda: time.monotonic_ns())
+
+    def _tracer(self) -> Tracer:
+        tracer = _TRACERS.get(self.token)
+        if tracer is None:  # one Embree scene per process and build
+            _TRACERS.clear()
+            tracer = _TRACERS[self.token] = Tracer(self.scene, self.config.trace)
+        return tracer
+
+    def __call__(self, unit: Unit) -> dict[str, np.ndarray]:
+        cfg = self.config
+        t0 = time.perf_counter()
+        paths = self._tracer().trace(self.tx_positions[unit.tx], self.rx_positions[unit.rx_slice])
+        t1 = time.perf_counter()
+        rx_dev, tx_dev = load_device(cfg.channel.rx_device), load_device(cfg.channel.tx_device)
+        seeds = link_seeds(cfg.seed, self.map_name, unit.tx, np.arange(unit.rx_start, unit.rx_stop))
+        meas = synthesize(paths, rx_dev, tx_dev, cfg.channel, seeds)
+        t2 = time.perf_counter()
+        est = estimate(meas, rx_dev, tx_dev, cfg.extract)
+        t3 = time.perf_counter()
+        out = unit_arrays_for_layout(paths, est, self.layout)
+        out[TIMING_PREFIX + "trace"] = np.float64(t1 - t0)
+        out[TIMING_PREFIX + "channel"] = np.float64(t2 - t1)
+        out[TIMING_PREFIX + "extract"] = np.float64(t3 - t2)
+        return out
+
+
+@dataclass(frozen=True)
+class BuildResult:
+    path: Path
+    map_name: str
+    n_tx: int
+    n_rx: int
+    counts: dict
+    stage_seconds: dict
+    size_bytes: int
+    n_files: int
+    resumed_units: int
+
+
+def prepare(floorplan: Floorplan, config: BuildConfig) -> tuple[Scene, object, object, Targets]:
+    """Scene, RX grid, nav grid and targets of a map (steps 1-2)."""
+    scene = build_scene(floorplan, config.scene)
+    rx = rx_grid(floorplan, config.rx)
+    nav = nav_grid(floorplan, config.nav_resolution_m)
+    if config.targets.mode == "explicit":
+        targets = explicit_targets(floorplan, config.targets, rx)
+    else:
+        targets = auto_targets(floorplan, scene, rx, config.targets, config.trace)
+    return scene, rx, nav, targets
+
+
+def build_store(
+    map_spec: str | Floorplan,
+    out: str | Path,
+    config: BuildConfig = BuildConfig(),
+    maps_dir=None,
+    workers: int = 1,
+    scheduler=None,
+    overwrite: bool = False,
+    progress: bool = True,
+) -> BuildResult:
+    """Build (or resume) the store of one map at ``out`` (see the module docstring)."""
+    t_start = time.perf_counter()
+    floorplan = map_spec if isinstance(map_spec, Floorplan) else load_floorplan(map_spec, maps_dir)
+    scene, rx, nav, targets = prepare(floorplan, config)
+    t_prep = time.perf_counter() - t_start
+    layout = StoreLayout(
+        n_tx=len(targets.positions), n_rx=len(rx), floor_shape=floorplan.shape,
+        nav_shape=nav.free.shape, n_path=config.store.stored_paths, n_est=config.extract.n_paths,
+        n_hop=config.trace.max_depth, rx_block=config.store.rx_block,
+    )
+    static = StaticData.from_stages(floorplan, rx, nav, targets.positions)
+    attrs = {
+        **map_attrs(floorplan, config.seed),
+        "wdtgen_version": __version__,
+        "targets": {**targets.report, "category": targets.category.tolist()},
+        "scene": {"n_walls": scene.n_walls, "n_faces": scene.n_faces},
+    }
+    store_config = {"build": config.to_dict(), "map": floorplan.source or floorplan.name}
+    create_store(out, layout, store_config, attrs, static, overwrite=overwrite)
+    units = make_units(layout.n_tx, layout.n_rx, layout.rx_block, floorplan.name, config.seed)
+    compute = BuildCompute(scene, rx.positions, targets.positions, config, layout, floorplan.name)
+    report = run_units(out, units, compute, workers=workers, scheduler=scheduler, progress=progress,
+                       desc=f"{floorplan.name}")
+    stage = {"prepare": t_prep, **report.stage_seconds, "total": time.perf_counter() - t_start}
+    counts = mark_complete(out, stage, {"links": layout.n_tx * layout.n_rx})
+    size, n_files = store_size_bytes(out)
+    return BuildResult(
+        path=Path(out), map_name=floorplan.name, n_tx=layout.n_tx, n_rx=layout.n_rx, counts=counts,
+        stage_seconds=stage, size_bytes=size, n_files=n_files, resumed_units=report.units_skipped,
+    )
