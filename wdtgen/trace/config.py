@@ -1,0 +1,86 @@
+"""Configuration of the ray tracer (:class:`TraceConfig`) and its numerical tolerances."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+from ..errors import ConfigError
+
+#: Engines: ``embree`` (production: ray-shooting discovery + exact 2D image method + Embree
+#: occlusion) and ``reference`` (exhaustive 3D image method, brute-force occlusion; small scenes).
+ENGINES = ("embree", "reference")
+
+#: Geometric tolerances [m] (one place, as trimesh.constants does). Occlusion legs are shortened
+#: by ``OCCLUSION_EPS_M`` at both ends so the facets a path touches do not block it.
+OCCLUSION_EPS_M = 1e-4
+#: A reflection point must lie on its wall segment within this tolerance [m] (containment).
+CONTAINMENT_EPS_M = 1e-9
+#: Points closer than this to a wall's plane count as *on* it (not in front) [m].
+SIDE_EPS_M = 1e-9
+#: Ring vertices whose free-space angle exceeds pi by more than this [rad] are diffracting wedges
+#: (convex corners, wall ends, door frames). Nearly flat vertices of simplified curved walls are not.
+MIN_WEDGE_TURN_RAD = 0.2618  # 15 degrees
+#: Strict-mode tolerance on the law of reflection (|cos in - cos out|, coplanarity).
+STRICT_ANGLE_TOL = 1e-6
+
+
+@dataclass(frozen=True)
+class TraceConfig:
+    """What the tracer traces and how.
+
+    max_reflections      specular reflections per path on walls, floor and ceiling (0..6, default 3)
+    diffraction          first-order UTD edge diffraction on vertical wedges (default True)
+    transmission         legs may cross walls, multiplied by the slab transmission coefficient
+                         (default False)
+    max_transmissions    at most this many wall crossings per path when ``transmission`` (1..4)
+    max_paths            paths kept per link, strongest first (1..10000, default 250)
+    outage_threshold_db  a path counts for the link state above this path gain [dB] (-200)
+    rx_block_size        receivers refined per block (memory bound; results do not depend on it)
+    n_discovery_rays     azimuths shot from the TX to discover wall sequences (2^10..2^22); the
+                         discovery is refined by bisection wherever neighbouring rays disagree
+    engine               "embree" (default) or "reference" (slow exhaustive engine for tests)
+    strict               check the law of reflection and facet containment at every vertex of every
+                         path and raise :class:`StrictCheckError` on violation (tests switch it on)
+    """
+
+    max_reflections: int = 3
+    diffraction: bool = True
+    transmission: bool = False
+    max_transmissions: int = 1
+    max_paths: int = 250
+    outage_threshold_db: float = -200.0
+    rx_block_size: int = 1024
+    n_discovery_rays: int = 1 << 16
+    engine: str = "embree"
+    strict: bool = False
+
+    def __post_init__(self) -> None:
+        def _int(name: str, lo: int, hi: int) -> None:
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+                raise ConfigError(f"TraceConfig.{name} must be an integer in {lo}..{hi}, got {v!r}")
+
+        _int("max_reflections", 0, 6)
+        _int("max_transmissions", 1, 4)
+        _int("max_paths", 1, 10000)
+        _int("rx_block_size", 1, 1 << 20)
+        _int("n_discovery_rays", 1 << 10, 1 << 22)
+        for name in ("diffraction", "transmission", "strict"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(
+                    f"TraceConfig.{name} must be True or False, got {getattr(self, name)!r}"
+                )
+        thr = self.outage_threshold_db
+        if isinstance(thr, bool) or not isinstance(thr, int | float) or not -400.0 <= thr <= 0.0:
+            raise ConfigError(f"TraceConfig.outage_threshold_db must be in -400..0 dB, got {thr!r}")
+        if self.engine not in ENGINES:
+            raise ConfigError(f"TraceConfig.engine must be one of {ENGINES}, got {self.engine!r}")
+
+    @property
+    def max_depth(self) -> int:
+        """D: interactions a path can hold (reflections, one diffraction, transmissions)."""
+        d = max(self.max_reflections, 1 if self.diffraction else 0, 1)
+        return d + (self.max_transmissions if self.transmission else 0)
+
+    def to_dict(self) -> dict:
+        return asdict(self)

@@ -1,0 +1,106 @@
+"""The tracer's entry point :func:`trace`: one TX to many receivers -> :class:`Paths`.
+
+Embree engine (default), per TX:
+
+1. Scene preprocessing (``Geometry``, walls-only Embree scene ``WallRays``), once per call.
+2. Candidate discovery: wall sequences up to ``max_reflections`` by ray shooting from the TX with
+   bisection refinement (``discovery.py``); the wedges the TX sees (``diffraction.py``).
+3. Receivers in blocks of ``rx_block_size``: specular paths by the exact 2D image method with
+   Embree occlusion and analytic floor/ceiling unfolding (``specular.py``, optional wall
+   transmission); first-order UTD edge diffraction (``diffraction.py``).
+4. Per block: strongest ``max_paths`` per link, interaction points, angles, link states
+   (``assemble.py``); blocks concatenated. Every per-link result depends only on that link, so
+   the output is bitwise identical for any block size or thread count.
+
+Reference engine (``engine="reference"``, ``reference.py``): exhaustive 3D image method over all
+facet sequences (walls, floor, ceiling) with brute-force occlusion, for small scenes in tests.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..scene.model import Scene
+from .assemble import assemble, concatenate
+from .config import TraceConfig
+from .diffraction import diffraction_group, visible_wedges
+from .discovery import discover_sequences
+from .geometry import Geometry, WallRays
+from .paths import Paths
+from .specular import specular_groups
+
+
+def _check_points(scene: Scene, tx_position, rx_positions) -> tuple[np.ndarray, np.ndarray]:
+    tx = np.asarray(tx_position, dtype=np.float64)
+    rx = np.asarray(rx_positions, dtype=np.float64)
+    if tx.shape != (3,) or not np.all(np.isfinite(tx)):
+        raise ConfigError(f"tx_position must be 3 finite coordinates [m], got shape {tx.shape}")
+    if rx.ndim != 2 or rx.shape[1] != 3 or not np.all(np.isfinite(rx)):
+        raise ConfigError(f"rx_positions must be an (L, 3) finite array [m], got shape {rx.shape}")
+    h = scene.height_m
+    for name, z in (("tx_position", tx[2:3]), ("rx_positions", rx[:, 2])):
+        if np.any((z <= 0.0) | (z >= h)):
+            raise ConfigError(
+                f"{name}: heights must lie strictly between the floor (0 m) and the ceiling "
+                f"({h} m); got z in [{z.min():g}, {z.max():g}] m"
+            )
+    return tx, rx
+
+
+class Tracer:
+    """A scene prepared for tracing (geometry arrays + Embree scene), reusable across TXs."""
+
+    def __init__(self, scene: Scene, config: TraceConfig = TraceConfig()) -> None:
+        self.scene = scene
+        self.config = config
+        self.geometry = Geometry.from_scene(scene)
+        self.rays = WallRays(scene) if config.engine == "embree" else None
+        self.stats: dict[str, float] = {}
+
+    def trace(self, tx_position, rx_positions) -> Paths:
+        """Paths from ``tx_position (3,)`` to ``rx_positions (L, 3)`` [m]."""
+        cfg = self.config
+        tx, rx = _check_points(self.scene, tx_position, rx_positions)
+        if cfg.engine == "reference":
+            from .reference import trace_reference
+
+            return trace_reference(self.scene, self.geometry, tx, rx, cfg)
+        geom, rays = self.geometry, self.rays
+        n_rays0 = rays.n_rays
+        depth = cfg.max_depth
+        n_tr = cfg.max_transmissions if cfg.transmission else 0
+        sequences = discover_sequences(
+            rays, geom, tx[:2], cfg.max_reflections, cfg.n_discovery_rays
+        )
+        n_rays_disc = rays.n_rays - n_rays0
+        if cfg.diffraction:
+            wedge_idx, phi_i = visible_wedges(geom, tx, rays.occluded)
+        blocks = []
+        for start in range(0, max(len(rx), 1), cfg.rx_block_size):
+            block = rx[start : start + cfg.rx_block_size]
+            groups = specular_groups(
+                geom, rays, tx, block, sequences, cfg.max_reflections, n_tr, depth, cfg.strict
+            )
+            if cfg.diffraction and len(wedge_idx):
+                groups.append(
+                    diffraction_group(geom, tx, block, wedge_idx, phi_i, rays.occluded, depth)
+                )
+            blocks.append(
+                assemble(groups, tx, block, cfg.max_paths, depth, cfg.outage_threshold_db)
+            )
+        self.stats = {
+            "n_sequences": float(sum(len(s) for s in sequences)),
+            "embree_rays_discovery": float(n_rays_disc),
+            "embree_rays": float(rays.n_rays - n_rays0),
+        }
+        return concatenate(blocks, tx)
+
+
+def trace(scene: Scene, tx_position, rx_positions, config: TraceConfig = TraceConfig()) -> Paths:
+    """Trace one TX ``tx_position (3,)`` [m] to the receivers ``rx_positions (L, 3)`` [m].
+
+    Returns :class:`Paths` with at most ``config.max_paths`` paths per link, strongest first. See
+    the module docstring for the algorithm and ``docs/tracer.md`` for the physics and numbers.
+    """
+    return Tracer(scene, config).trace(tx_position, rx_positions)

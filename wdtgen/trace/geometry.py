@@ -1,0 +1,256 @@
+"""Scene preprocessing for the tracer: wall arrays, materials, diffracting wedges, Embree queries.
+
+The scene is 2.5D (:mod:`wdtgen.scene.model`): walls are vertical rectangles over 2D segments from
+the floor to the ceiling. Two consequences used throughout the tracer:
+
+1. A straight 3D leg between two points inside the room (0 < z < H) is blocked exactly when its
+   horizontal projection crosses a wall segment, so every occlusion query is a *horizontal* Embree
+   ray at mid height against the walls-only mesh (the floor and ceiling cannot block an interior
+   leg). One query answers for every vertical variant of a 2D path.
+2. The horizontal projection of a specular path is a 2D path reflecting on wall segments; floor and
+   ceiling bounces only change the path's height profile (unfolded analytically, ``specular.py``).
+"""
+
+from __future__ import annotations
+
+import atexit
+import weakref
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..scene.model import WALL, Scene
+from .config import MIN_WEDGE_TURN_RAD, OCCLUSION_EPS_M
+
+#: Speed of light in vacuum [m/s].
+SPEED_OF_LIGHT = 299_792_458.0
+
+
+@dataclass(frozen=True, eq=False)
+class Geometry:
+    """Arrays the tracer needs, derived once per scene.
+
+    a, b          (W, 2) float64 [m] wall start / end; u (W, 2) unit direction a -> b;
+    n             (W, 2) unit normal into the free side; length (W,) [m]
+    wall_eta      (W,) complex128 relative permittivity; wall_thickness (W,) [m]
+    floor_eta, ceiling_eta, floor_thickness, ceiling_thickness   the horizontal facets
+    height_m      ceiling height H [m]; frequency_hz, wavelength_m, wavenumber (k [rad/m])
+    Wedges (vertical edges where the free-space angle exceeds pi, see ``wedges``):
+    wedge_pos     (E, 2) [m] edge position; wedge_u0 (E, 2) unit direction of the 0-face
+    wedge_n       (E,) exterior (free-space) angle / pi, in (1, 2]
+    wedge_wall0, wedge_walln  (E,) int32: the walls forming the 0-face and the n-face
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    u: np.ndarray
+    n: np.ndarray
+    length: np.ndarray
+    wall_eta: np.ndarray
+    wall_thickness: np.ndarray
+    floor_eta: complex
+    ceiling_eta: complex
+    floor_thickness: float
+    ceiling_thickness: float
+    height_m: float
+    frequency_hz: float
+    wavelength_m: float
+    wavenumber: float
+    wedge_pos: np.ndarray
+    wedge_u0: np.ndarray
+    wedge_n: np.ndarray
+    wedge_wall0: np.ndarray
+    wedge_walln: np.ndarray
+
+    @property
+    def n_walls(self) -> int:
+        return int(self.a.shape[0])
+
+    @classmethod
+    def from_scene(cls, scene: Scene) -> Geometry:
+        a = np.asarray(scene.wall_start, dtype=np.float64)
+        b = np.asarray(scene.wall_end, dtype=np.float64)
+        d = b - a
+        length = np.hypot(d[:, 0], d[:, 1])
+        u = d / length[:, None]
+        n = np.stack([-u[:, 1], u[:, 0]], axis=1)  # left of a -> b = free side
+        mats = scene.materials
+        eta = np.array([m.complex_permittivity() for m in mats], dtype=np.complex128)
+        thick = np.array([m.thickness_m for m in mats], dtype=np.float64)
+        wm = np.asarray(scene.wall_material, dtype=np.int64)
+        freq = float(scene.frequency_hz)
+        lam = SPEED_OF_LIGHT / freq
+        pos, u0, nw, w0, wn = wedges(a, b, u, np.asarray(scene.wall_next, dtype=np.int64))
+        return cls(
+            a=a,
+            b=b,
+            u=u,
+            n=n,
+            length=length,
+            wall_eta=eta[wm],
+            wall_thickness=thick[wm],
+            floor_eta=complex(eta[scene.floor_material]),
+            ceiling_eta=complex(eta[scene.ceiling_material]),
+            floor_thickness=float(thick[scene.floor_material]),
+            ceiling_thickness=float(thick[scene.ceiling_material]),
+            height_m=float(scene.height_m),
+            frequency_hz=freq,
+            wavelength_m=lam,
+            wavenumber=2.0 * np.pi / lam,
+            wedge_pos=pos,
+            wedge_u0=u0,
+            wedge_n=nw,
+            wedge_wall0=w0,
+            wedge_walln=wn,
+        )
+
+
+def wedges(a, b, u, wall_next) -> tuple[np.ndarray, ...]:
+    """Diffracting vertical wedges of the wall rings.
+
+    At the vertex ``v = b[i] = a[j]`` (``j = wall_next[i]``) the free side turns by the signed angle
+    ``turn`` from ``u[i]`` to ``u[j]``; the free-space (exterior) angle is ``pi - turn``. A right turn
+    by more than ``MIN_WEDGE_TURN_RAD`` makes a wedge with the 0-face along ``u[j]`` (angles are
+    measured counter-clockwise from it through free space) and the n-face along ``-u[i]``.
+    Returns pos (E, 2), u0 (E, 2), n (E,), wall0 (E,) int32, walln (E,) int32.
+    """
+    i = np.arange(len(a))
+    j = wall_next
+    ui, uj = u[i], u[j]
+    turn = np.arctan2(ui[:, 0] * uj[:, 1] - ui[:, 1] * uj[:, 0], (ui * uj).sum(axis=1))
+    # Antiparallel (a wall end of zero thickness) gives turn = +-pi: treat it as a half plane.
+    turn = np.where(np.abs(np.abs(turn) - np.pi) < 1e-12, -np.pi, turn)
+    keep = turn < -MIN_WEDGE_TURN_RAD
+    ext = np.pi - turn[keep]
+    return (
+        b[i[keep]].copy(),
+        uj[keep].copy(),
+        np.clip(ext / np.pi, 1.0, 2.0),
+        j[keep].astype(np.int32),
+        i[keep].astype(np.int32),
+    )
+
+
+def ccw_angle(u0: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """Counter-clockwise angle [rad] in [0, 2 pi) from unit vectors ``u0`` to vectors ``d`` (..., 2)."""
+    ang = np.arctan2(u0[..., 0] * d[..., 1] - u0[..., 1] * d[..., 0], (u0 * d).sum(axis=-1))
+    return np.where(ang < 0.0, ang + 2.0 * np.pi, ang)
+
+
+def azimuth_elevation_deg(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Azimuth in (-180, 180] counter-clockwise from +x and elevation [deg] of vectors ``v (N, 3)``."""
+    az = np.degrees(np.arctan2(v[:, 1], v[:, 0]))
+    az = np.where(az <= -180.0, az + 360.0, az)
+    el = np.degrees(np.arctan2(v[:, 2], np.hypot(v[:, 0], v[:, 1])))
+    return az, el
+
+
+#: Live Embree scenes. embreex crashes when a scene outlives its device during interpreter
+#: teardown, so every scene still alive at exit is released first (``atexit`` runs before it).
+_LIVE_RAYS: weakref.WeakSet = weakref.WeakSet()
+
+
+@atexit.register
+def _release_all() -> None:
+    for r in list(_LIVE_RAYS):
+        r.close()
+
+
+class WallRays:
+    """Embree (embreex) queries against the walls-only mesh, as horizontal rays at mid height.
+
+    All inputs are 2D float64 [m]; Embree works in float32 and every leg is shortened by
+    ``OCCLUSION_EPS_M`` at both ends, so a leg that starts or ends on a facet is not blocked by it.
+    ``n_rays`` counts the rays sent to Embree (for throughput reports).
+    """
+
+    def __init__(self, scene: Scene) -> None:
+        from embreex import rtcore_scene
+        from embreex.mesh_construction import TriangleMesh
+
+        walls = np.flatnonzero(np.asarray(scene.face_kind) == WALL)
+        tri = np.asarray(scene.vertices)[np.asarray(scene.faces)[walls]]
+        self._scene = rtcore_scene.EmbreeScene()
+        self._tri = np.ascontiguousarray(tri, dtype=np.float32)  # Embree may share this buffer
+        self._mesh = TriangleMesh(self._scene, self._tri)
+        self._prim_wall = np.asarray(scene.face_wall)[walls].astype(np.int32)
+        self._z = np.float32(0.5 * scene.height_m)
+        self.n_rays = 0
+        _LIVE_RAYS.add(self)
+
+    def close(self) -> None:
+        """Release the Embree scene (also done at interpreter exit, see ``_release_all``)."""
+        self.__dict__.pop("_mesh", None)
+        self.__dict__.pop("_scene", None)
+
+    def _rays(self, p: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        o = np.empty((len(p), 3), dtype=np.float32)
+        o[:, :2] = p
+        o[:, 2] = self._z
+        dd = np.zeros((len(p), 3), dtype=np.float32)
+        dd[:, :2] = d
+        return o, dd
+
+    def first_hit(self, p: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Nearest wall hit of rays from ``p (N, 2)`` along unit ``d (N, 2)``.
+
+        Returns wall (N,) int32 (-1 on a miss) and distance t (N,) float64 [m] (inf on a miss).
+        """
+        if len(p) == 0:
+            return np.zeros(0, np.int32), np.zeros(0)
+        o, dd = self._rays(p, d)
+        self.n_rays += len(p)
+        res = self._scene.run(o, dd, output=1)
+        prim = res["primID"]
+        hit = prim >= 0
+        wall = np.where(hit, self._prim_wall[np.where(hit, prim, 0)], -1).astype(np.int32)
+        t = np.where(hit, res["tfar"].astype(np.float64), np.inf)
+        return wall, t
+
+    def occluded(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """(N,) bool: the segment ``p -> q`` (N, 2) crosses a wall (ends trimmed by the epsilon)."""
+        out = np.zeros(len(p), dtype=bool)
+        if len(p) == 0:
+            return out
+        v = q - p
+        dist = np.hypot(v[:, 0], v[:, 1])
+        live = dist > 2.0 * OCCLUSION_EPS_M
+        if not live.any():
+            return out
+        d = v[live] / dist[live, None]
+        o, dd = self._rays(p[live] + OCCLUSION_EPS_M * d, d)
+        self.n_rays += len(o)
+        hit = self._scene.run(
+            o, dd, dists=(dist[live] - 2.0 * OCCLUSION_EPS_M).astype(np.float32), query="OCCLUDED"
+        )
+        out[live] = hit != -1
+        return out
+
+    def crossings(self, p: np.ndarray, q: np.ndarray, max_count: int) -> tuple[np.ndarray, ...]:
+        """Walls crossed by the segments ``p -> q`` (N, 2), in order, at most ``max_count + 1``.
+
+        Returns walls (N, max_count + 1) int32 (-1 padding), along-leg distances (N, max_count + 1)
+        float64 [m] from ``p`` (inf padding) and count (N,) int64 (``max_count + 1`` means "more").
+        """
+        n_rows = len(p)
+        walls = np.full((n_rows, max_count + 1), -1, dtype=np.int32)
+        dist_at = np.full((n_rows, max_count + 1), np.inf)
+        count = np.zeros(n_rows, dtype=np.int64)
+        v = q - p
+        dist = np.hypot(v[:, 0], v[:, 1])
+        act = np.flatnonzero(dist > 2.0 * OCCLUSION_EPS_M)
+        d = np.zeros_like(v)
+        d[act] = v[act] / dist[act, None]
+        start = np.full(n_rows, OCCLUSION_EPS_M)
+        for c in range(max_count + 1):
+            if len(act) == 0:
+                break
+            w, t = self.first_hit(p[act] + start[act, None] * d[act], d[act])
+            at = start[act] + t
+            hit = (w >= 0) & (at < dist[act] - OCCLUSION_EPS_M)
+            act = act[hit]
+            walls[act, c] = w[hit]
+            dist_at[act, c] = at[hit]
+            count[act] += 1
+            start[act] = at[hit] + OCCLUSION_EPS_M
+        return walls, dist_at, count

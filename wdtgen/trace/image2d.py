@@ -1,0 +1,134 @@
+"""Exact 2D image method for many receivers at once (numba).
+
+For one wall sequence ``(w_1 .. w_m)`` and the TX at ``p_0``:
+
+1. Images: ``I_0 = TX``, ``I_j`` = mirror of ``I_{j-1}`` across the line of wall ``w_j``. The
+   sequence is impossible unless every ``I_{j-1}`` lies strictly in front of ``w_j``.
+2. Per receiver X (back-tracking, j = m .. 1): X must lie strictly in front of ``w_j``; the segment
+   X -> I_j must cross the line of ``w_j`` strictly between its ends (``0 < lambda < 1``) at a point
+   P_j inside the wall segment (containment within ``CONTAINMENT_EPS_M``); then X := P_j.
+   The first failing test rejects the receiver, so the last wall acts as a beam pre-filter.
+3. Two passes over (sequence, receiver) pairs, parallel over sequences: count, prefix sum, fill.
+   The output order (sequence-major, receivers ascending) does not depend on the thread count.
+
+Occlusion of the legs is tested afterwards with Embree (``specular.py``).
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from .config import CONTAINMENT_EPS_M, SIDE_EPS_M
+
+
+def images(
+    tx_xy: np.ndarray, seq: np.ndarray, a: np.ndarray, n: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Image sources ``(S, m, 2)`` float64 of ``seq (S, m)`` and a (S,) bool "geometrically possible"."""
+    s_count, m = seq.shape
+    img = np.empty((s_count, m, 2))
+    ok = np.ones(s_count, dtype=bool)
+    prev = np.broadcast_to(np.asarray(tx_xy, dtype=np.float64), (s_count, 2))
+    for j in range(m):
+        w = seq[:, j]
+        h = ((prev - a[w]) * n[w]).sum(axis=1)
+        ok &= h > SIDE_EPS_M
+        cur = prev - 2.0 * h[:, None] * n[w]
+        img[:, j] = cur
+        prev = cur
+    return img, ok
+
+
+@nb.njit(cache=True, inline="always")
+def _backtrack(x0, x1, s, seq, img, a, u, n, length, pts, write):
+    """Back-track receiver (x0, x1) through sequence ``s``; fill ``pts (m, 2)`` when ``write``."""
+    m = seq.shape[1]
+    for jj in range(m):
+        j = m - 1 - jj
+        w = seq[s, j]
+        ax = a[w, 0]
+        ay = a[w, 1]
+        nx = n[w, 0]
+        ny = n[w, 1]
+        h = (x0 - ax) * nx + (x1 - ay) * ny
+        if h <= SIDE_EPS_M:
+            return False
+        dx = img[s, j, 0] - x0
+        dy = img[s, j, 1] - x1
+        den = dx * nx + dy * ny
+        if den >= 0.0:
+            return False
+        lam = -h / den
+        if lam <= 0.0 or lam >= 1.0:
+            return False
+        px = x0 + lam * dx
+        py = x1 + lam * dy
+        t = (px - ax) * u[w, 0] + (py - ay) * u[w, 1]
+        if t < -CONTAINMENT_EPS_M or t > length[w] + CONTAINMENT_EPS_M:
+            return False
+        if write:
+            pts[j, 0] = px
+            pts[j, 1] = py
+        x0 = px
+        x1 = py
+    return True
+
+
+@nb.njit(cache=True, parallel=True)
+def _count(seq, img, a, u, n, length, rx):
+    s_count = seq.shape[0]
+    counts = np.zeros(s_count, dtype=np.int64)
+    dummy = np.empty((1, 2))
+    for s in nb.prange(s_count):
+        c = 0
+        for r in range(rx.shape[0]):
+            if _backtrack(rx[r, 0], rx[r, 1], s, seq, img, a, u, n, length, dummy, False):
+                c += 1
+        counts[s] = c
+    return counts
+
+
+@nb.njit(cache=True, parallel=True)
+def _fill(seq, img, a, u, n, length, rx, offsets, out_seq, out_rx, out_pts):
+    s_count, m = seq.shape
+    for s in nb.prange(s_count):
+        k = offsets[s]
+        scratch = np.empty((m, 2))  # a failed back-track must not touch another slot
+        for r in range(rx.shape[0]):
+            if _backtrack(rx[r, 0], rx[r, 1], s, seq, img, a, u, n, length, scratch, True):
+                out_pts[k] = scratch
+                out_seq[k] = s
+                out_rx[k] = r
+                k += 1
+
+
+def solve(
+    seq: np.ndarray,
+    img: np.ndarray,
+    a: np.ndarray,
+    u: np.ndarray,
+    n: np.ndarray,
+    length: np.ndarray,
+    rx_xy: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """All geometrically valid (sequence, receiver) pairs of ``seq (S, m)`` for ``rx_xy (L, 2)``.
+
+    Returns seq_index (N,) int64, rx_index (N,) int64, points (N, m, 2) float64 [m] (reflection
+    points in path order), sequence-major with receivers ascending.
+    """
+    m = seq.shape[1]
+    rx = np.ascontiguousarray(rx_xy, dtype=np.float64)
+    if len(seq) == 0 or len(rx) == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, m, 2))
+    args = (np.ascontiguousarray(seq, dtype=np.int64), np.ascontiguousarray(img), a, u, n, length)
+    counts = _count(*args, rx)
+    offsets = np.zeros(len(seq), dtype=np.int64)
+    np.cumsum(counts[:-1], out=offsets[1:])
+    total = int(counts.sum())
+    out_seq = np.empty(total, dtype=np.int64)
+    out_rx = np.empty(total, dtype=np.int64)
+    out_pts = np.empty((total, m, 2))
+    if total:
+        _fill(*args, rx, offsets, out_seq, out_rx, out_pts)
+    return out_seq, out_rx, out_pts
