@@ -51,6 +51,8 @@ def test_different_configuration_is_never_mixed(tmp_path, build):
     with pytest.raises(StoreError, match=r"model\.ceiling_m: 3\.0 -> 2\.5") as err:
         create_store(path, build.layout, other, build.attrs, build.static)
     assert "--overwrite" in str(err.value)
+    with pytest.raises(StoreError, match="seed: 7 -> 8"):
+        create_store(path, build.layout, build.config, dict(build.attrs, seed=8), build.static)
     # same configuration: reopened for resume, the finished units kept
     _create(path, build)
     assert store_status(path).units_done == 2

@@ -13,6 +13,7 @@ so a killed build resumes; any other existing store is refused (see its docstrin
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
 import datetime as _dt
 import hashlib
@@ -29,6 +30,7 @@ from pathlib import Path
 import numpy as np
 import zarr
 from zarr.codecs import ZstdCodec
+from zarr.core.sync import sync as zarr_sync
 
 from .. import __version__
 from ..errors import ConfigError, OutputError, StoreError
@@ -275,7 +277,9 @@ def _write_skeleton(
         zarr.consolidate_metadata(str(path))
 
 
-def _check_resumable(path: Path, layout: StoreLayout, config: dict, static: dict) -> zarr.Group:
+def _check_resumable(
+    path: Path, layout: StoreLayout, config: dict, new_attrs: dict, static: dict
+) -> zarr.Group:
     group = _open_group(path, "r+")
     attrs = group.attrs.asdict()
     if attrs.get(SCHEMA_ATTR) != schema.SCHEMA_VERSION:
@@ -290,6 +294,13 @@ def _check_resumable(path: Path, layout: StoreLayout, config: dict, static: dict
             f"builds. Differences (stored -> requested):\n  {diff}\nRerun with the stored "
             f"configuration (`wdtgen build --config {path}`) to finish it, or pass --overwrite "
             "to start again."
+        )
+    changed = [k for k in REQUIRED_ATTRS if attrs.get(k) != new_attrs.get(k)]
+    if changed:
+        diff = ", ".join(f"{k}: {attrs.get(k)!r} -> {new_attrs.get(k)!r}" for k in changed)
+        raise StoreError(
+            f"{path} is an unfinished store of another run ({diff}); refusing to mix builds. "
+            "Use the stored seed and map to finish it, or pass --overwrite to start again."
         )
     stored = attrs.get("layout")
     if stored != layout.to_dict():
@@ -344,7 +355,7 @@ def create_store(
                 f"{path} is a complete wdtgen store; pass --overwrite (overwrite=True) to "
                 "replace it, or choose another output path"
             )
-        return _check_resumable(path, layout, config, static_arrays)
+        return _check_resumable(path, layout, config, attrs, static_arrays)
 
     parent = path.parent if str(path.parent) else Path(".")
     try:
@@ -424,8 +435,17 @@ class UnitWriter:
     def write(self, tx_index: int, rx_slice: slice, arrays: Mapping[str, np.ndarray]) -> None:
         data = self.check(tx_index, rx_slice, arrays)
         sl = slice(rx_slice.start or 0, rx_slice.stop)
-        for name, arr in data.items():
-            self.arrays[name][tx_index : tx_index + 1, sl] = arr[None]
+        region = (slice(tx_index, tx_index + 1), sl)
+
+        async def _write_all() -> None:  # the unit's variables concurrently (distinct files)
+            await asyncio.gather(
+                *(
+                    self.arrays[name].async_array.setitem(region, arr[None])
+                    for name, arr in data.items()
+                )
+            )
+
+        zarr_sync(_write_all())  # every data write has finished before the record below
         block = sl.start // self.layout.rx_block
         self.arrays["unit_done"][tx_index, block] = 1
 
