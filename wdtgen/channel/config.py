@@ -1,0 +1,76 @@
+"""Configuration of the channel-synthesis stage."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+from wdtgen.antenna.registry import DEFAULT_RX_DEVICE, DEFAULT_TX_DEVICE
+from wdtgen.errors import ConfigError
+
+BOLTZMANN_DBM_HZ = -174.0
+
+
+@dataclass(frozen=True)
+class ChannelConfig:
+    """Beam-sweep measurement model (defaults: the original study).
+
+    carrier_hz        carrier frequency [Hz]
+    sample_rate_hz    complex baseband sampling rate = noise bandwidth [Hz]
+    tx_power_dbm      TX power [dBm], the same for every codeword
+    noise_psd_dbm_hz  thermal noise density [dBm/Hz]
+    noise_loss_db     extra loss incl. the receiver noise figure [dB]
+    max_paths         strongest traced paths used per link
+    half_window       delay taps kept on each side of the strongest tap (window 2 h + 1)
+    rx_device, tx_device  antenna registry names (``wdtgen antennas list``)
+    random_path_phase, random_array_phase, random_timing_offset, add_noise: switches for the
+                      random parts (the draws are made either way, so toggling one does not
+                      change the others)
+    """
+
+    carrier_hz: float = 28e9
+    sample_rate_hz: float = 400e6
+    tx_power_dbm: float = 23.0
+    noise_psd_dbm_hz: float = BOLTZMANN_DBM_HZ
+    noise_loss_db: float = 6.0
+    max_paths: int = 25
+    half_window: int = 5
+    rx_device: str = DEFAULT_RX_DEVICE
+    tx_device: str = DEFAULT_TX_DEVICE
+    random_path_phase: bool = True
+    random_array_phase: bool = True
+    random_timing_offset: bool = True
+    add_noise: bool = True
+
+    def __post_init__(self) -> None:
+        for key in ("carrier_hz", "sample_rate_hz"):
+            v = getattr(self, key)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise ConfigError(f"ChannelConfig.{key} must be a positive number, got {v!r}")
+        for key in ("tx_power_dbm", "noise_psd_dbm_hz", "noise_loss_db"):
+            v = getattr(self, key)
+            if not (isinstance(v, int | float) and math.isfinite(v)):
+                raise ConfigError(f"ChannelConfig.{key} must be a finite number, got {v!r}")
+        if not (isinstance(self.max_paths, int) and 1 <= self.max_paths <= 1000):
+            raise ConfigError(f"ChannelConfig.max_paths must be in [1, 1000], got {self.max_paths}")
+        if not (isinstance(self.half_window, int) and 0 <= self.half_window <= 64):
+            raise ConfigError(
+                f"ChannelConfig.half_window must be an int in [0, 64], got {self.half_window!r}"
+            )
+
+    @property
+    def n_delay(self) -> int:
+        return 2 * self.half_window + 1
+
+    @property
+    def noise_power_w(self) -> float:
+        """Noise power per complex sample [W]: kTB plus loss/noise figure."""
+        dbm = self.noise_psd_dbm_hz + 10 * math.log10(self.sample_rate_hz) + self.noise_loss_db
+        return 10 ** ((dbm - 30) / 10)
+
+    @property
+    def tx_power_w(self) -> float:
+        return 10 ** ((self.tx_power_dbm - 30) / 10)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
