@@ -202,3 +202,27 @@ def test_seeds_are_deterministic_and_distinct():
     assert s[7] == link_seed(42, "Bowlus", 0, 7).generate_state(1, np.uint64)[0]
     with pytest.raises(ConfigError):
         unit_seed(-1, "m", 0, 0)
+
+
+def test_progress_bar_counts_links(tmp_path, reference, capsys):
+    build, _ = reference
+    path = tmp_path / "p.zarr"
+    create_store(path, build.layout, build.config, build.attrs, build.static)
+    run_units(path, build.units()[:3], build.compute, progress=False)
+    assert capsys.readouterr().err == ""
+    run_units(path, build.units(), build.compute, progress=True, desc="synth")
+    err = capsys.readouterr().err
+    assert "synth" in err and "link/s" in err
+    assert " 96.0/900 " in err and " 900/900 " in err  # resumed at 96 links, ends at all
+
+
+def test_unreachable_scheduler_is_a_config_error(tmp_path, reference, monkeypatch):
+    pytest.importorskip("distributed")
+    import wdtgen.pipeline.runner as runner
+
+    build, _ = reference
+    path = tmp_path / "s.zarr"
+    create_store(path, build.layout, build.config, build.attrs, build.static)
+    monkeypatch.setattr(runner, "CONNECT_TIMEOUT_S", 0.5)
+    with pytest.raises(ConfigError, match="cannot connect to the dask scheduler"):
+        run_units(path, build.units(), build.compute, scheduler="tcp://127.0.0.1:9", progress=False)

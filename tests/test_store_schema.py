@@ -8,6 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from wdtgen.extract.estimates import Estimates
 from wdtgen.pipeline.synthetic import C0, build_synthetic_store, synthetic_build
@@ -15,7 +17,7 @@ from wdtgen.pipeline.units import make_units
 from wdtgen.store import VARIABLES, open_dataset, unit_arrays
 from wdtgen.store.docs import render_markdown
 from wdtgen.store.schema import DIMENSION_NAMES, UNIT_VARIABLES, VARIABLES_BY_NAME
-from wdtgen.trace.paths import LOS, NLOS1, OUTAGE, REFLECTION, Paths
+from wdtgen.trace.paths import LOS, OUTAGE, REFLECTION, Paths, link_states
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -116,6 +118,9 @@ def _paths(gain: np.ndarray, n_int: np.ndarray, valid: np.ndarray, D: int = 2) -
     L, K = gain.shape
     kinds = np.where(np.arange(D)[None, None, :] < n_int[..., None], REFLECTION, -1).astype(np.int8)
     f = np.arange(L * K, dtype=np.float32).reshape(L, K)
+    with np.errstate(divide="ignore"):
+        gdb = np.where(valid, 20 * np.log10(np.abs(gain)), -np.inf)
+    state, strongest = link_states(gdb, n_int, valid)
     return Paths(
         tx_position=np.zeros(3),
         rx_position=np.ones((L, 3)),
@@ -129,8 +134,8 @@ def _paths(gain: np.ndarray, n_int: np.ndarray, valid: np.ndarray, D: int = 2) -
         kinds=kinds,
         points=np.zeros((L, K, D, 3), np.float32),
         valid=valid,
-        link_state=np.array([NLOS1, OUTAGE][:L], np.int8),
-        strongest_n_interactions=np.array([1, -1][:L], np.int8),
+        link_state=state,
+        strongest_n_interactions=strongest,
     )
 
 
@@ -192,3 +197,34 @@ def test_docs_dataset_md_is_up_to_date():
     assert doc.read_text() == text, (
         "docs/dataset.md is stale: python -m wdtgen.store.docs > docs/dataset.md"
     )
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    L=st.integers(1, 4),
+    K=st.integers(1, 7),
+    D=st.integers(1, 4),
+    n_path=st.integers(1, 8),
+    seed=st.integers(0, 2**16),
+)
+def test_unit_arrays_keeps_the_strongest_paths(L, K, D, n_path, seed):
+    rng = np.random.default_rng(seed)
+    amp = np.sort(rng.uniform(1e-6, 1.0, (L, K)), axis=1)[:, ::-1]
+    gain = amp * np.exp(1j * rng.uniform(-np.pi, np.pi, (L, K)))
+    valid = np.sort(rng.random((L, K)) < 0.8, axis=1)[:, ::-1]  # valid paths first
+    n_int = np.where(valid, rng.integers(0, D + 1, (L, K)), -1)
+    paths = _paths(gain, n_int, valid, D=D)
+    out = unit_arrays(paths, _estimates(L, 5), n_path=n_path, n_hop=D)
+    k = min(K, n_path)
+    keep = valid[:, :k]
+    want_db = np.where(keep, 20 * np.log10(amp[:, :k]), np.nan)
+    np.testing.assert_allclose(out["path_gain_db"][:, :k], want_db, rtol=1e-5, atol=1e-4)
+    assert np.isnan(out["path_gain_db"][:, k:]).all()
+    # phase in (-180, 180], equal to the angle of the gain modulo 360
+    ph = out["path_phase_deg"][:, :k][keep]
+    assert np.all((ph > -180) & (ph <= 180))
+    d = np.angle(np.exp(1j * np.radians(ph))) - np.angle(gain[:, :k][keep].astype(np.complex64))
+    assert np.allclose(np.angle(np.exp(1j * d)), 0, atol=1e-3)
+    np.testing.assert_array_equal(out["path_interactions"][:, :k], np.where(keep, n_int[:, :k], -1))
+    hops = (out["path_kinds"] >= 0).sum(axis=2)
+    np.testing.assert_array_equal(hops, np.maximum(out["path_interactions"], 0))

@@ -14,6 +14,15 @@
 
 Results do not depend on the mode or the order of completion, so every mode gives a bitwise
 identical store. Finalising (``mark_complete``) is left to the caller, who knows the timings.
+A failure (an exception in ``compute_fn``, a crashed pool process, Ctrl-C) stops the run; the
+units written so far are kept and the next run resumes after them.
+
+A cluster for ``scheduler`` (the workers need wdtgen installed and, for real stages, access to
+the map files; results travel back to this process, which alone writes the store)::
+
+    dask scheduler --port 8786                       # on the head node
+    dask worker tcp://HEAD:8786 --nworkers 4 --nthreads 1   # on each compute node
+    wdtgen build --map Bowlus --scheduler tcp://HEAD:8786
 """
 
 from __future__ import annotations
@@ -33,6 +42,9 @@ from ..store.store import UnitWriter, remove_partial_files
 from .units import Unit
 
 ComputeFn = Callable[[Unit], dict[str, np.ndarray]]
+
+#: Seconds to wait for a dask scheduler given by address.
+CONNECT_TIMEOUT_S = 10
 
 
 @dataclass(frozen=True)
@@ -120,7 +132,17 @@ def _distributed(units: Sequence[Unit], fn: ComputeFn, scheduler) -> Iterator[tu
             "--scheduler needs dask.distributed: pip install 'wdtgen[distributed]'"
         ) from exc
     own = not isinstance(scheduler, Client)
-    client = Client(scheduler) if own else scheduler
+    if own:
+        try:
+            client = Client(scheduler, timeout=CONNECT_TIMEOUT_S)
+        except (OSError, TimeoutError, ValueError, TypeError) as exc:
+            raise ConfigError(
+                f"cannot connect to the dask scheduler at {scheduler!r}: {exc}. Start one with "
+                "`dask scheduler` and workers with `dask worker ADDRESS`, then pass "
+                "--scheduler tcp://HOST:8786"
+            ) from exc
+    else:
+        client = scheduler
     try:
         fn_future = client.scatter(fn, broadcast=True, hash=False)
         token = uuid.uuid4().hex[:8]

@@ -508,8 +508,12 @@ def mark_complete(
     return counts
 
 
-def open_dataset(path: StorePath, allow_incomplete: bool = False):
-    """The store as an ``xarray.Dataset`` (lazy, dask-backed).
+def open_dataset(path: StorePath, allow_incomplete: bool = False, chunks=None):
+    """The store as a lazily loaded ``xarray.Dataset``.
+
+    ``chunks=None`` (default) reads on access without dask (indexing reads only the chunks it
+    needs; loading everything is ~4x faster than through dask); ``chunks={}`` gives dask arrays
+    chunked like the store, as ``xarray.open_zarr`` does.
 
     Raises StoreError for a path that is not a wdtgen store, or for an incomplete store unless
     ``allow_incomplete`` (then a RuntimeWarning; unwritten values read as the fill values).
@@ -531,7 +535,9 @@ def open_dataset(path: StorePath, allow_incomplete: bool = False):
             raise StoreError(msg + ", or open it with allow_incomplete=True")
         warnings.warn(msg, RuntimeWarning, stacklevel=2)
     with _quiet():
-        return xr.open_zarr(str(path), consolidated=status.complete or None, zarr_format=3)
+        return xr.open_zarr(
+            str(path), consolidated=status.complete or None, zarr_format=3, chunks=chunks
+        )
 
 
 def store_size_bytes(path: StorePath) -> tuple[int, int]:
