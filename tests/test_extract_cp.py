@@ -1,0 +1,170 @@
+"""Path extraction: batched CP vs tensorly, planted-path recovery, noise, outage, validation."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from wdtgen.antenna import load_device
+from wdtgen.channel import ChannelConfig, link_seeds, path_snr_db, synthesize
+from wdtgen.channel.synthetic import paths_from_lists, planted_paths
+from wdtgen.errors import ConfigError
+from wdtgen.extract import ExtractConfig, estimate
+from wdtgen.extract.cp import cp_batched, cp_reference
+
+RX, TX = load_device("rx-3x-ula-1x8"), load_device("tx-3x-upa-2x4")
+
+
+def _ang_err(a, b):
+    return np.abs(np.mod(np.asarray(a, float) - b + 180.0, 360.0) - 180.0)
+
+
+def _match(est, paths, snr_true):
+    """Per true path: the estimate with the closest AoA; errors (L, K) in AoA, AoD, SNR, delay."""
+    d = _ang_err(est.aoa_az_deg[:, None, :], paths.aoa_az_deg[:, :, None])  # (L, K, E)
+    j = np.argmin(np.where(np.isnan(d), np.inf, d), axis=2)
+
+    def pick(a):
+        return np.take_along_axis(a[:, None, :].repeat(d.shape[1], 1), j[..., None], 2)[..., 0]
+
+    return (
+        np.take_along_axis(d, j[..., None], 2)[..., 0],
+        _ang_err(pick(est.aod_az_deg), paths.aod_az_deg),
+        pick(est.snr_db) - snr_true,
+        pick(est.delay_s),
+    )
+
+
+def _congruence(u, v):
+    return np.abs(np.sum(u.conj() * v, axis=0))
+
+
+def _residual(x, cp):
+    w, a, b, c = cp
+    rec = np.einsum("lr,lir,ljr,lkr->lijk", w, a, b, c)
+    flat = x.reshape(x.shape[0], -1)
+    return rec, np.linalg.norm(rec.reshape(flat.shape) - flat, axis=1) / np.linalg.norm(
+        flat, axis=1
+    )
+
+
+def test_batched_cp_equals_tensorly_parafac() -> None:
+    rng = np.random.default_rng(11)
+    n, r = 6, 5
+    f = [rng.standard_normal((n, d, r)) + 1j * rng.standard_normal((n, d, r)) for d in (24, 11, 24)]
+    w = np.array([1.0, 0.6, 0.35, 0.2, 0.1])
+    x = np.einsum("lir,ljr,lkr,r->lijk", *f, w)
+    x = x + 0.003 * (rng.standard_normal(x.shape) + 1j * rng.standard_normal(x.shape))
+    x = x.astype(np.complex64)
+    ours, ref = cp_batched(x, r, n_iter=200, tol=1e-10), cp_reference(x, r)
+    (_, res_b), (_, res_t) = _residual(x, ours), _residual(x, ref)
+    # never a worse fit than tensorly (whose SVD-initialised ALS can stall in a swamp) ...
+    assert np.all(res_b <= res_t * (1 + 1e-4))
+    same = np.abs(res_b - res_t) <= 1e-4 * res_t
+    assert same.sum() >= 4
+    # ... and where both reach the same optimum, the same components
+    wb, ab, bb, cb = ours
+    wt, at, bt, ct = ref
+    for li in np.flatnonzero(same):
+        ib, it = np.argsort(-wb[li]), np.argsort(-wt[li])
+        np.testing.assert_allclose(wb[li, ib], wt[li, it], rtol=1e-3)
+        for fb_, ft_ in ((ab, at), (bb, bt), (cb, ct)):
+            assert np.all(_congruence(fb_[li][:, ib], ft_[li][:, it]) > 0.9999)
+
+
+@pytest.mark.parametrize("tx_power_dbm", [23.0, 3.0])
+def test_batched_cp_matches_tensorly_on_channel_tensors(tx_power_dbm: float) -> None:
+    paths = planted_paths(4, np.random.default_rng(2))
+    cfg = ChannelConfig(tx_power_dbm=tx_power_dbm)
+    x = synthesize(paths, RX, TX, cfg, link_seeds(0, "t", 0, range(4))).tensor
+    ecfg = ExtractConfig()
+    ours = cp_batched(x, 5, ecfg.max_iter, ecfg.tol, ecfg.ridge, ecfg.n_full_iter)
+    (rec_b, res_b), (rec_t, res_t) = _residual(x, ours), _residual(x, cp_reference(x, 5))
+    assert np.all(res_b <= res_t * (1 + 1e-3))
+    if tx_power_dbm > 10:  # signal-dominated: the same rank-5 model
+        diff = np.linalg.norm((rec_b - rec_t).reshape(4, -1), axis=1)
+        assert np.all(diff < 1e-3 * np.linalg.norm(x.reshape(4, -1), axis=1))
+
+
+@pytest.mark.parametrize("method", ["cp", "svd"])
+def test_planted_paths_recovered_at_high_snr(method: str) -> None:
+    paths = planted_paths(40, np.random.default_rng(1))
+    cfg = ChannelConfig()  # 5 m, 23 dBm: beamformed SNR ~ 50-57 dB
+    meas = synthesize(paths, RX, TX, cfg, link_seeds(1, "planted", 0, range(40)))
+    est = estimate(meas, RX, TX, ExtractConfig(method=method))
+    snr_true = path_snr_db(paths, cfg)
+    e_aoa, e_aod, e_snr, dly = _match(est, paths, snr_true)
+    # sorted by SNR, all five valid
+    assert est.valid.all()
+    assert np.all(np.diff(est.snr_db, axis=1) <= 0)
+    if method == "cp":
+        assert e_aoa.max() < 0.5 and e_aod.max() < 0.5
+        assert np.abs(e_snr).max() < 0.5
+        true_rel = paths.delay_s - meas.center_delay_s[:, None]
+        assert np.abs(dly - true_rel).max() * cfg.sample_rate_hz < 0.05
+    else:  # the study's estimator: AoD on the codeword grid, cross-talk between paths
+        assert np.median(e_aoa) < 0.5
+        assert np.median(e_aod) < 7.5 and e_aod.max() <= 15.0  # within one codeword step
+        assert np.median(np.abs(e_snr)) < 1.0
+
+
+def test_cp_degrades_gracefully_with_noise() -> None:
+    paths = planted_paths(60, np.random.default_rng(4))
+    med, frac_valid, wrong = [], [], []
+    for p_dbm in (23.0, -7.0, -17.0, -27.0):
+        cfg = ChannelConfig(tx_power_dbm=p_dbm)
+        meas = synthesize(paths, RX, TX, cfg, link_seeds(2, "noise", 0, range(60)))
+        est = estimate(meas, RX, TX, ExtractConfig())
+        e_aoa, *_ = _match(est, paths, path_snr_db(paths, cfg))
+        med.append(np.nanmedian(e_aoa[:, 0]) if est.valid.any() else np.inf)
+        frac_valid.append(est.valid.mean())
+        # a reported (valid) component far from every true path counts as wrong
+        d = _ang_err(est.aoa_az_deg[:, :, None], paths.aoa_az_deg[:, None, :]).min(axis=2)
+        wrong.append(np.mean(d[est.valid] > 5.0) if est.valid.any() else 0.0)
+    assert med[0] < 0.1 and med[1] < 0.5 and med[2] < 2.0  # ~57, 27, 17 dB beamformed SNR
+    assert med[0] <= med[1] <= med[2]
+    assert frac_valid[0] == 1.0 and frac_valid[0] >= frac_valid[1] >= frac_valid[2] >= frac_valid[3]
+    assert frac_valid[3] < 0.2  # ~7 dB: mostly below the noise floor, marked invalid
+    assert max(wrong) < 0.05
+
+
+@pytest.mark.parametrize("method", ["cp", "svd"])
+def test_outage_and_pure_noise_give_no_paths(method: str) -> None:
+    paths = paths_from_lists([[]] * 150, max_paths=2)
+    meas = synthesize(paths, RX, TX, ChannelConfig(), link_seeds(3, "out", 0, range(150)))
+    est = estimate(meas, RX, TX, ExtractConfig(method=method))
+    assert not est.valid.any()
+    assert np.isnan(est.snr_db).all() and np.isnan(est.aoa_az_deg).all()
+    # the noise floor also holds when the link is not flagged as outage
+    flagged = dataclasses.replace(meas, link_ok=np.ones(150, bool))
+    est = estimate(flagged, RX, TX, ExtractConfig(method=method))
+    assert est.valid.mean() < 0.002
+
+
+def test_estimates_contract_shapes_and_dtypes() -> None:
+    paths = planted_paths(3, np.random.default_rng(0))
+    meas = synthesize(paths, RX, TX, ChannelConfig(), [1, 2, 3])
+    est = estimate(meas, RX, TX, ExtractConfig(n_paths=4))
+    for name in ("snr_db", "aoa_az_deg", "aod_az_deg", "delay_s", "peak_frac"):
+        a = getattr(est, name)
+        assert a.shape == (3, 4) and a.dtype == np.float32
+    assert est.valid.dtype == bool
+    assert np.all((est.aoa_az_deg > -180) & (est.aoa_az_deg <= 180))
+    assert np.all((est.peak_frac > 0) & (est.peak_frac < 1.5))
+
+
+def test_extract_config_validation() -> None:
+    cfg = ExtractConfig(method="svd", rank=6, n_paths=5)
+    assert ExtractConfig(**cfg.to_dict()) == cfg
+    with pytest.raises(ConfigError, match="method"):
+        ExtractConfig(method="music")
+    with pytest.raises(ConfigError, match="n_paths"):
+        ExtractConfig(rank=3, n_paths=5)
+    with pytest.raises(ConfigError, match="aoa_grid_deg"):
+        ExtractConfig(aoa_grid_deg=2.0)
+    meas = synthesize(planted_paths(1, np.random.default_rng(0)), RX, TX, ChannelConfig(), [0])
+    cut = dataclasses.replace(meas, tensor=meas.tensor[:, :8])
+    with pytest.raises(ConfigError, match="does not match"):
+        estimate(cut, RX, TX, ExtractConfig())

@@ -1,0 +1,71 @@
+"""Configuration of the path-extraction stage."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+from wdtgen.errors import ConfigError
+
+METHODS = ("cp", "svd")
+
+
+@dataclass(frozen=True)
+class ExtractConfig:
+    """Top-E path estimation from beam-sweep tensors.
+
+    method           "cp" (CP / PARAFAC, default) or "svd" (the original study's estimator)
+    rank             CP rank / number of singular components examined
+    n_paths          E, paths reported per link (<= rank)
+    aoa_grid_deg     AoA scan grid step [deg] (<= 1), refined by parabolic interpolation
+    aod_grid_deg     AoD scan grid step [deg], refined likewise (between codewords)
+    delay_grid_samples  delay scan step [samples] within the window
+    noise_floor_db   a component is valid when its energy, projected on the fitted array and
+                     pulse models, exceeds the noise power per sample by this much [dB]; the
+                     default sits above what pure-noise tensors of the default size produce
+                     (docs/antenna-channel.md)
+    max_iter, tol, ridge  ALS iteration cap, relative fit-change tolerance, relative Tikhonov term
+    n_full_iter      extra ALS sweeps on the full (uncompressed) tensor after the compressed fit
+    chunk_links      links processed per batch (memory bound)
+    """
+
+    method: str = "cp"
+    rank: int = 5
+    n_paths: int = 5
+    aoa_grid_deg: float = 1.0
+    aod_grid_deg: float = 1.0
+    delay_grid_samples: float = 0.1
+    noise_floor_db: float = 12.0
+    max_iter: int = 30
+    tol: float = 1e-6
+    ridge: float = 1e-9
+    n_full_iter: int = 1
+    chunk_links: int = 512
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ConfigError(
+                f"ExtractConfig.method must be one of {', '.join(METHODS)}, got {self.method!r}"
+            )
+        if not (isinstance(self.rank, int) and 1 <= self.rank <= 24):
+            raise ConfigError(f"ExtractConfig.rank must be an int in [1, 24], got {self.rank!r}")
+        if not (isinstance(self.n_paths, int) and 1 <= self.n_paths <= self.rank):
+            raise ConfigError(
+                f"ExtractConfig.n_paths must be an int in [1, rank={self.rank}], "
+                f"got {self.n_paths!r}"
+            )
+        if not 0 < self.aoa_grid_deg <= 1.0:
+            raise ConfigError("ExtractConfig.aoa_grid_deg must be in (0, 1] degree")
+        if not 0 < self.aod_grid_deg <= 15.0:
+            raise ConfigError("ExtractConfig.aod_grid_deg must be in (0, 15] degrees")
+        if not 0 < self.delay_grid_samples <= 1.0:
+            raise ConfigError("ExtractConfig.delay_grid_samples must be in (0, 1]")
+        if not math.isfinite(self.noise_floor_db):
+            raise ConfigError("ExtractConfig.noise_floor_db must be finite")
+        if self.max_iter < 1 or self.tol <= 0 or self.ridge < 0 or self.n_full_iter < 0:
+            raise ConfigError("ExtractConfig: max_iter >= 1, tol > 0, ridge >= 0, n_full_iter >= 0")
+        if self.chunk_links < 1:
+            raise ConfigError("ExtractConfig.chunk_links must be >= 1")
+
+    def to_dict(self) -> dict:
+        return asdict(self)

@@ -1,0 +1,141 @@
+"""Top-E path estimates from beam-sweep measurements (CP default, SVD reference).
+
+Per link (batched over links):
+
+1. Decompose the (RX channel x delay x codeword) tensor into ``rank`` rank-1 components:
+   ``cp``  - batched CP/PARAFAC (:mod:`wdtgen.extract.cp`), energy w_r^2, factors (a_r, b_r, c_r);
+   ``svd`` - the study's estimator: SVD of the RX-channel unfolding, component r = (sigma_r, u_r,
+   v_r); its strongest codeword c* (largest energy in v_r) gives the AoD and v_r[:, c*] the
+   delay profile.
+2. Scan the factors (:mod:`wdtgen.extract.scan`): AoA from the RX factor, AoD from the codeword
+   factor (``svd``: the codeword direction), delay from the delay factor.
+3. Model energy: the component energy times the scan scores (its part explained by the array and
+   pulse models). Valid when model energy / N >= ``noise_floor_db``.
+4. SNR = model energy x (best RX array share of the RX signature energy) x (best codeword share)
+   / (pulse energy in the window) / N: the beamformed SNR of one path with the best RX array and
+   the best codeword, the same definition as :func:`wdtgen.channel.path_snr_db`.
+5. Sort by SNR, keep E; invalid and outage entries are NaN.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wdtgen.antenna.device import Device
+from wdtgen.channel.synthesize import Measurement
+from wdtgen.errors import ConfigError
+from wdtgen.extract.config import ExtractConfig
+from wdtgen.extract.cp import cp_batched
+from wdtgen.extract.estimates import Estimates
+from wdtgen.extract.scan import ScanTables, scan_aoa, scan_aod, scan_delay, scan_tables
+
+_TABLES: dict[tuple, ScanTables] = {}
+
+
+def _tables(rx: Device, tx: Device, half_window: int, cfg: ExtractConfig) -> ScanTables:
+    key = (id(rx), id(tx), half_window, cfg.aoa_grid_deg, cfg.aod_grid_deg, cfg.delay_grid_samples)
+    if key not in _TABLES:
+        if len(_TABLES) > 16:
+            _TABLES.clear()
+        _TABLES[key] = scan_tables(
+            rx, tx, half_window, cfg.aoa_grid_deg, cfg.aod_grid_deg, cfg.delay_grid_samples
+        )
+    return _TABLES[key]
+
+
+def estimate(
+    measurement: Measurement, rx_device: Device, tx_device: Device, config: ExtractConfig
+) -> Estimates:
+    """Estimates of the ``config.n_paths`` strongest paths of every link of ``measurement``."""
+    x = measurement.tensor
+    n_links, m, d, c = x.shape
+    if (
+        m != rx_device.n_channels
+        or tx_device.codebook is None
+        or c != tx_device.codebook.n_codewords
+    ):
+        raise ConfigError(
+            f"measurement tensor {x.shape[1:]} does not match devices {rx_device.name!r} "
+            f"({rx_device.n_channels} channels) and {tx_device.name!r}"
+        )
+    if config.rank > min(m, c):
+        raise ConfigError(f"ExtractConfig.rank {config.rank} exceeds the tensor size {x.shape[1:]}")
+    tables = _tables(rx_device, tx_device, d // 2, config)
+    e = config.n_paths
+    out = {k: np.full((n_links, e), np.nan, np.float32) for k in ("snr", "aoa", "aod", "dly", "pf")}
+    valid = np.zeros((n_links, e), bool)
+    for lo in range(0, n_links, config.chunk_links):
+        sl = slice(lo, min(lo + config.chunk_links, n_links))
+        res = _estimate_chunk(x[sl], measurement, rx_device, tx_device, config, tables)
+        ok = measurement.link_ok[sl, None] & res["valid"]
+        for k in out:
+            out[k][sl] = np.where(ok, res[k], np.nan)
+        valid[sl] = ok
+    return Estimates(
+        snr_db=out["snr"],
+        aoa_az_deg=out["aoa"],
+        aod_az_deg=out["aod"],
+        delay_s=out["dly"],
+        peak_frac=out["pf"],
+        valid=valid,
+    )
+
+
+def _estimate_chunk(x, meas, rx, tx, cfg, tables) -> dict[str, np.ndarray]:
+    n, m, d, c = x.shape
+    r = cfg.rank
+    total = np.sum(np.abs(x.reshape(n, -1).astype(np.complex128)) ** 2, axis=1)  # (n,)
+    if cfg.method == "cp":
+        w, fa, fb, fc = cp_batched(x, r, cfg.max_iter, cfg.tol, cfg.ridge, cfg.n_full_iter)
+        # |<X, a_r o b_r o c_r>|^2 bounds the energy of degenerate (diverging, mutually
+        # cancelling) components that CP can fit to noise; for distinct paths it is ~ w_r^2
+        proj = np.matmul(fa.conj().transpose(0, 2, 1).astype(x.dtype), x.reshape(n, m, d * c))
+        kr = (fb[:, :, None, :] * fc[:, None, :, :]).reshape(n, d * c, r)
+        proj = np.abs(np.einsum("lrk,lkr->lr", proj, kr.conj().astype(x.dtype))) ** 2
+        energy = np.minimum(w**2, proj)
+        f_rx = fa.transpose(0, 2, 1).reshape(n * r, m)
+        f_d = fb.transpose(0, 2, 1).reshape(n * r, d)
+        f_tx = fc.transpose(0, 2, 1).reshape(n * r, c)
+        aod, s_tx, share_tx = scan_aod(f_tx, tables)
+    else:
+        x1 = x.reshape(n, m, d * c)
+        g = np.matmul(x1, x1.conj().transpose(0, 2, 1)).astype(np.complex128)
+        lam, u = np.linalg.eigh(g)
+        lam, u = np.maximum(lam[:, ::-1][:, :r], 0.0), u[:, :, ::-1][:, :, :r]
+        v = np.matmul(x1.conj().transpose(0, 2, 1), u.astype(np.complex64)).conj()  # (n, DC, r)
+        v = v / np.sqrt(np.maximum(lam, 1e-300))[:, None, :].astype(np.float32)
+        v = v.reshape(n, d, c, r).transpose(0, 3, 1, 2).reshape(n * r, d, c)
+        e_cw = np.sum(np.abs(v) ** 2, axis=1)  # (n r, C)
+        best = np.argmax(e_cw, axis=1)
+        f_d = v[np.arange(n * r), :, best]
+        e_best = e_cw[np.arange(n * r), best]
+        f_d = f_d / np.sqrt(np.maximum(e_best, 1e-300))[:, None]
+        f_rx = u.transpose(0, 2, 1).reshape(n * r, m)
+        energy = lam * 1.0
+        aod = tx.codebook.az_deg[best]
+        s_tx = e_best / np.maximum(e_cw.sum(axis=1), 1e-300)
+        share_tx = np.ones(n * r)
+    aoa, s_rx, share_rx = scan_aoa(f_rx, tables, rx.n_arrays)
+    tau, s_d, pulse2 = scan_delay(f_d, tables)
+    model = energy.reshape(n * r) * s_rx * s_tx * s_d
+    noise = meas.noise_power_w
+    snr = model * share_rx * share_tx / np.maximum(pulse2, 1e-12) / noise
+    valid = (model >= noise * 10 ** (cfg.noise_floor_db / 10)) & (
+        energy.reshape(n * r) <= 2.0 * np.repeat(total, r)
+    )
+    with np.errstate(divide="ignore"):
+        snr_db = np.where(valid, 10 * np.log10(np.maximum(snr, 1e-300)), -np.inf).reshape(n, r)
+    order = np.argsort(-snr_db, axis=1, kind="stable")[:, : cfg.n_paths]
+
+    def pick(a):
+        return np.take_along_axis(np.asarray(a).reshape(n, r), order, axis=1)
+
+    pf = energy.reshape(n, r) / np.maximum(total, 1e-300)[:, None]
+    return {
+        "snr": pick(snr_db),
+        "aoa": pick(aoa),
+        "aod": pick(aod),
+        "dly": pick(tau) / meas.sample_rate_hz,
+        "pf": pick(pf),
+        "valid": pick(valid),
+    }
