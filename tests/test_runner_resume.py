@@ -12,7 +12,7 @@ import time
 import numpy as np
 import pytest
 
-from wdtgen.errors import ConfigError
+from wdtgen.errors import ConfigError, StoreError
 from wdtgen.pipeline.runner import run_units
 from wdtgen.pipeline.synthetic import build_synthetic_store, synthetic_build
 from wdtgen.pipeline.units import Unit, link_seed, link_seeds, make_units, unit_seed
@@ -150,15 +150,37 @@ def test_runner_rejects_bad_units_and_options(tmp_path, reference):
     create_store(path, build.layout, build.config, build.attrs, build.static)
     with pytest.raises(ConfigError, match="workers"):
         run_units(path, build.units(), build.compute, workers=0)
-    wrong = make_units(3, 300, rx_block=50)
+    name, seed = build.attrs["map_name"], build.attrs["seed"]
+    wrong = make_units(3, 300, rx_block=50, map_name=name, run_seed=seed)
     with pytest.raises(ConfigError, match="rx_block"):
         run_units(path, wrong, build.compute, progress=False)
     twice = build.units()[:1] * 2
     with pytest.raises(ConfigError, match="twice"):
         run_units(path, twice, build.compute, progress=False)
-    outside = [Unit(9, 0, 0, 32)]
+    outside = [Unit(9, 0, 0, 32, name, seed)]
     with pytest.raises(ConfigError, match="outside"):
         run_units(path, outside, build.compute, progress=False)
+    other_run = make_units(3, 300, rx_block=32, map_name=name, run_seed=seed + 1)
+    with pytest.raises(ConfigError, match="another run"):
+        run_units(path, other_run, build.compute, progress=False)
+    assert store_status(path).units_done == 0
+
+
+def test_two_writers_are_refused(tmp_path, reference):
+    import fcntl
+
+    build, _ = reference
+    path = tmp_path / "lock.zarr"
+    create_store(path, build.layout, build.config, build.attrs, build.static)
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)  # another build holds the store
+        with pytest.raises(StoreError, match="another build is writing"):
+            run_units(path, build.units(), build.compute, progress=False)
+    finally:
+        os.close(fd)
+    report = run_units(path, build.units()[:2], build.compute, progress=False)  # released
+    assert report.units_run == 2
 
 
 def _boom(unit):

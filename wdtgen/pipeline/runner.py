@@ -27,6 +27,8 @@ the map files; results travel back to this process, which alone writes the store
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import multiprocessing as mp
 import os
 import time
@@ -34,10 +36,11 @@ import uuid
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ConfigError, StoreError
 from ..store.store import UnitWriter, remove_partial_files
 from .units import Unit
 
@@ -71,8 +74,6 @@ def _init_worker(fn: ComputeFn) -> None:
     """Process-pool initializer: receive the compute function once per worker process."""
     global _WORKER_FN
     _WORKER_FN = fn
-    # Stages vectorise with numpy; one BLAS thread per process avoids oversubscription.
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 
 def _run_in_worker(unit: Unit) -> tuple[Unit, dict[str, np.ndarray]]:
@@ -173,8 +174,14 @@ def pending_units(writer: UnitWriter, units: Iterable[Unit]) -> list[Unit]:
 
 def _check_units(writer: UnitWriter, units: Sequence[Unit]) -> None:
     lay = writer.layout
+    name, seed = writer.group.attrs["map_name"], writer.group.attrs["seed"]
     keys = set()
     for u in units:
+        if (u.map_name, u.run_seed) != (name, seed):
+            raise ConfigError(
+                f"unit {u.key} (seed {u.run_seed}) belongs to another run than the store "
+                f"(map {name!r}, seed {seed}); make the units with make_units(..., map_name, seed)"
+            )
         if not (0 <= u.tx < lay.n_tx and 0 <= u.block < lay.n_blocks):
             raise ConfigError(
                 f"unit {u.key} lies outside the store ({lay.n_tx} tx, {lay.n_blocks} blocks)"
@@ -206,6 +213,32 @@ def run_units(
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ConfigError(f"--workers must be an integer >= 1, got {workers!r}")
+    with _exclusive_writer(store_path):
+        return _run_locked(store_path, units, compute_fn, workers, scheduler, progress, desc)
+
+
+@contextlib.contextmanager
+def _exclusive_writer(store_path) -> Iterator[None]:
+    """An advisory lock on the store directory (released by the OS even on kill -9), so two
+    builds never write one store at the same time. No-op for non-local stores."""
+    if not Path(store_path).is_dir():
+        yield
+        return
+    fd = os.open(store_path, os.O_RDONLY)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError as exc:
+            raise StoreError(
+                f"another build is writing {store_path} right now; wait for it to finish (it "
+                "completes the store) or stop it first"
+            ) from exc
+        yield
+    finally:
+        os.close(fd)  # releases the lock
+
+
+def _run_locked(store_path, units, compute_fn, workers, scheduler, progress, desc) -> RunReport:
     remove_partial_files(store_path)
     writer = UnitWriter(store_path)
     units = list(units)
