@@ -11,6 +11,7 @@ configuration runs ``--repeat`` times and the best is reported.
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import os
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -67,7 +68,8 @@ def main() -> None:
                         (int(lo), int(hi), method)
                         for lo, hi in zip(edges[:-1], edges[1:], strict=True)
                     ]
-                    with ProcessPoolExecutor(workers) as pool:
+                    ctx = multiprocessing.get_context("spawn")
+                    with ProcessPoolExecutor(workers, mp_context=ctx) as pool:
                         list(pool.map(_warm, [method] * workers))
                         t = time.perf_counter()
                         res = list(pool.map(_run, jobs))

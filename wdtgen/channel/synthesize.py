@@ -188,7 +188,8 @@ def _synth_chunk(paths, sl, rx, tx, config, gens, out, center, ok) -> None:
     pulse = np.sinc(taps[None, None, :] + n0[:, :, None] - t_samples[:, :, None])  # (n, k, D)
 
     # X[l, m, d, c] = sum_p (alpha A)[l, p, m] pulse[l, p, d] B[l, p, c]
-    left = (s_rx * alpha[:, :, None]).astype(np.complex64).transpose(0, 2, 1)  # (n, M, k)
+    # contiguous operands keep numpy's batched matmul on BLAS (3-4x faster than strided)
+    left = np.ascontiguousarray((s_rx * alpha[:, :, None]).astype(np.complex64).transpose(0, 2, 1))
     right = pulse.astype(np.float32)[:, :, :, None] * b_tx.astype(np.complex64)[:, :, None, :]
     flat = out.reshape(n, m, d * c)
     np.matmul(left, right.reshape(n, k, d * c), out=flat)

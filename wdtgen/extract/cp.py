@@ -8,8 +8,9 @@ For each link's tensor X (I x J x K), rank R:
 2. Initialise by GEVD: two fixed random combinations of G's mode-2 slices, P and Q (R1 x R3);
    the eigenvectors of P Q^+ are the mode-1 factors; every column of A^+ G_(1) is then a rank-1
    (R2 x R3) matrix whose leading singular pair gives the mode-2 and mode-3 factors.
-3. Refine by ALS on the core (numba, one thread per link, ridge-regularised normal equations,
-   stopping when the relative fit changes by less than ``tol``).
+3. Refine by ALS on the core: numba, ridge-regularised normal equations, stopping when the
+   relative fit changes by less than ``tol``. Single-threaded on purpose (no OpenMP pool), so
+   callers may fork worker processes; parallelism comes from the pipeline's processes.
 4. Expand the factors back (U_n A_n), optionally run ``n_full_iter`` ALS sweeps on the full
    tensor, normalise: weights (L, R) >= 0, unit-norm factor columns.
 
@@ -63,7 +64,8 @@ def compress(x: np.ndarray, rank: int):
     n, i, j, k = x.shape
     r1, r2, r3 = min(i, rank), min(j, rank), min(k, rank)
     u1 = _leading_subspace(x.reshape(n, i, j * k), r1)
-    y = np.matmul(u1.conj().transpose(0, 2, 1).astype(x.dtype), x.reshape(n, i, j * k))
+    u1h = np.ascontiguousarray(u1.conj().transpose(0, 2, 1), dtype=x.dtype)
+    y = np.matmul(u1h, x.reshape(n, i, j * k))
     y = y.astype(np.complex128).reshape(n, r1, j, k)
     u2 = _leading_subspace(y.transpose(0, 2, 1, 3).reshape(n, j, r1 * k), r2)
     y = np.matmul(u2.conj().transpose(0, 2, 1)[:, None], y)  # (L, R1, R2, K)
@@ -164,12 +166,12 @@ def _fit_err(g, a, b, c):
     return err
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True)
 def als_core(core, a, b, c, n_iter, tol, ridge):
     """In-place ALS on cores (L, R1, R2, R3) with factors (L, R_n, R); returns iterations (L,)."""
     n = core.shape[0]
     iters = np.zeros(n, dtype=np.int64)
-    for li in numba.prange(n):
+    for li in range(n):
         g = core[li]
         g1 = np.ascontiguousarray(g.transpose(1, 0, 2))
         g2 = np.ascontiguousarray(g.transpose(2, 0, 1))

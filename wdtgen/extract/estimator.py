@@ -89,7 +89,8 @@ def _estimate_chunk(x, meas, rx, tx, cfg, tables) -> dict[str, np.ndarray]:
         w, fa, fb, fc = cp_batched(x, r, cfg.max_iter, cfg.tol, cfg.ridge, cfg.n_full_iter)
         # |<X, a_r o b_r o c_r>|^2 bounds the energy of degenerate (diverging, mutually
         # cancelling) components that CP can fit to noise; for distinct paths it is ~ w_r^2
-        proj = np.matmul(fa.conj().transpose(0, 2, 1).astype(x.dtype), x.reshape(n, m, d * c))
+        fah = np.ascontiguousarray(fa.conj().transpose(0, 2, 1), dtype=x.dtype)
+        proj = np.matmul(fah, x.reshape(n, m, d * c))
         kr = (fb[:, :, None, :] * fc[:, None, :, :]).reshape(n, d * c, r)
         proj = np.abs(np.einsum("lrk,lkr->lr", proj, kr.conj().astype(x.dtype))) ** 2
         energy = np.minimum(w**2, proj)

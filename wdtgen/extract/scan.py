@@ -91,8 +91,8 @@ def _refine(score: np.ndarray, circular: bool) -> tuple[np.ndarray, np.ndarray, 
 def scan_aoa(f_rx: np.ndarray, t: ScanTables, n_arrays: int):
     """f_rx (n, A N) unit-norm RX factors -> AoA [deg] (n,), score (n,), best-array share (n,)."""
     n = f_rx.shape[0]
-    f = f_rx.reshape(n, n_arrays, -1).astype(np.complex64)
-    amp = sum(np.abs(f[:, a] @ t.rx_conj[a]) for a in range(n_arrays))  # (n, G)
+    f = np.ascontiguousarray(f_rx.reshape(n, n_arrays, -1).transpose(1, 0, 2), dtype=np.complex64)
+    amp = sum(np.abs(f[a] @ t.rx_conj[a]) for a in range(n_arrays))  # (n, G)
     score = amp**2 / t.rx_norm2.sum(axis=0)[None]
     k, off, peak = _refine(score, circular=True)
     step = t.aoa_grid_deg[1] - t.aoa_grid_deg[0]
