@@ -38,7 +38,7 @@ class Detail:
 @dataclass(frozen=True, eq=False)
 class PathGroup:
     """Candidate paths of one kind: link (N,) int64 receiver index in the block, gain (N,)
-    complex128 field transfer, length_m (N,) float64 [m]; ``materialize(idx)`` -> :class:`Detail`."""
+    complex128 field transfer, length_m (N,) float64 [m]; ``materialize(idx)`` -> Detail."""
 
     link: np.ndarray
     gain: np.ndarray

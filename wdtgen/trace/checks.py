@@ -29,7 +29,7 @@ class StrictCheckError(AssertionError):
 
 
 def inside_free_region(geom: Geometry, xy: np.ndarray) -> np.ndarray:
-    """(N,) bool: points ``xy (N, 2)`` inside the free region (even-odd rule over the wall rings)."""
+    """(N,) bool: points ``xy (N, 2)`` inside the free region (even-odd rule over all rings)."""
     px, py = xy[:, 0:1], xy[:, 1:2]
     ax, ay, bx, by = geom.a[:, 0], geom.a[:, 1], geom.b[:, 0], geom.b[:, 1]
     straddle = (ay > py) != (by > py)
@@ -38,8 +38,16 @@ def inside_free_region(geom: Geometry, xy: np.ndarray) -> np.ndarray:
     return (np.sum(straddle & (px < x_cross), axis=1) % 2) == 1
 
 
+def distance_to_walls(geom: Geometry, xy: np.ndarray) -> np.ndarray:
+    """(N,) float64 [m]: distance of the points ``xy (N, 2)`` to the nearest wall segment."""
+    rel = xy[:, None, :] - geom.a[None]
+    t = np.clip((rel * geom.u[None]).sum(axis=2), 0.0, geom.length[None])
+    near = geom.a[None] + t[:, :, None] * geom.u[None]
+    return np.linalg.norm(xy[:, None, :] - near, axis=2).min(axis=1)
+
+
 def facet_normals(geom: Geometry, codes: np.ndarray) -> np.ndarray:
-    """(..., 3) unit normals into the room of facet ``codes`` (walls >= 0, FLOOR_CODE, CEILING_CODE)."""
+    """(..., 3) unit normals into the room of facet ``codes`` (walls >= 0, FLOOR/CEILING_CODE)."""
     nrm = np.zeros((*codes.shape, 3))
     wall = codes >= 0
     nrm[wall, :2] = geom.n[codes[wall]]
@@ -54,32 +62,40 @@ def check_reflection_paths(
     """Raise :class:`StrictCheckError` unless every vertex of every path satisfies the invariants.
 
     chain (N, q + 2, 3) [m]: TX, q interaction points, RX; codes (N, q) facet of each interaction;
-    kinds (N, q) REFLECTION / TRANSMISSION / -1 (padding, ignored).
+    kinds (N, q) REFLECTION / TRANSMISSION / -1 (padding, ignored). Coincident consecutive
+    vertices (a bounce exactly on the edge between two facets, e.g. where a wall meets the floor)
+    are checked as one composite reflection: the direction is propagated through every facet of
+    the run and compared with the next leg of non-zero length.
     """
     problems = []
     h = geom.height_m
+    legs = np.diff(chain, axis=1)
+    leg_len = np.linalg.norm(legs, axis=2)
+    real = leg_len > POSITION_TOL_M
+    unit = legs / np.where(real, leg_len, 1.0)[:, :, None]
+    d_cur = unit[:, 0].copy()
     for i in range(codes.shape[1]):
         p = chain[:, i + 1]
         code = codes[:, i]
         refl = kinds[:, i] == REFLECTION
         on_facet = refl | (kinds[:, i] == TRANSMISSION)
-        if not on_facet.any():
-            continue
         nrm = facet_normals(geom, code)
+        # 1. Law of reflection (vector form), composite over coincident vertices.
+        dn = (d_cur * nrm).sum(axis=1, keepdims=True)
+        d_cur = np.where(refl[:, None], d_cur - 2.0 * dn * nrm, d_cur)
+        nxt = real[:, i + 1]
+        err = np.where(nxt, np.linalg.norm(unit[:, i + 1] - d_cur, axis=1), 0.0)
+        if np.any(err > STRICT_ANGLE_TOL):
+            problems.append(f"law of reflection violated at vertex {i} (max error {err.max():.3g})")
+        d_cur = np.where(nxt[:, None], unit[:, i + 1], d_cur)
+        # 2. Neighbours in front of the facet (where they are distinct points).
         if refl.any():
-            a, b = chain[refl, i], chain[refl, i + 2]
-            pp, nn = p[refl], nrm[refl]
-            d_in = (pp - a) / np.linalg.norm(pp - a, axis=1, keepdims=True)
-            d_out = (b - pp) / np.linalg.norm(b - pp, axis=1, keepdims=True)
-            mirrored = d_in - 2.0 * (d_in * nn).sum(axis=1, keepdims=True) * nn
-            err = np.linalg.norm(d_out - mirrored, axis=1)
-            if np.any(err > STRICT_ANGLE_TOL):
-                problems.append(
-                    f"law of reflection violated at vertex {i} (max error {err.max():.3g})"
-                )
-            front = np.minimum(((a - pp) * nn).sum(axis=1), ((b - pp) * nn).sum(axis=1))
-            if np.any(front <= 0.0):
+            before = ((chain[:, i] - p) * nrm).sum(axis=1)
+            after = ((chain[:, i + 2] - p) * nrm).sum(axis=1)
+            bad = refl & ((real[:, i] & (before <= 0.0)) | (nxt & (after <= 0.0)))
+            if bad.any():
                 problems.append(f"vertex {i}: a neighbour is not in front of the facet")
+        # 3. Containment.
         wall = on_facet & (code >= 0)
         if wall.any():
             w = code[wall]
@@ -87,20 +103,19 @@ def check_reflection_paths(
             off = np.abs((rel * geom.n[w]).sum(axis=1))
             t = (rel * geom.u[w]).sum(axis=1)
             z = p[wall, 2]
-            bad = (
-                (off > POSITION_TOL_M)
-                | (t < -POSITION_TOL_M)
-                | (t > geom.length[w] + POSITION_TOL_M)
-                | (z < -POSITION_TOL_M)
-                | (z > h + POSITION_TOL_M)
-            )
+            tol = POSITION_TOL_M
+            bad = (off > tol) | (t < -tol) | (t > geom.length[w] + tol) | (z < -tol) | (z > h + tol)
             if bad.any():
                 problems.append(f"vertex {i}: {int(bad.sum())} wall points outside their wall")
         for fc, z0 in ((FLOOR_CODE, 0.0), (CEILING_CODE, h)):
             sel = refl & (code == fc)
             if sel.any():
                 zbad = np.abs(p[sel, 2] - z0) > POSITION_TOL_M
-                inside = inside_free_region(geom, p[sel, :2])
+                xy = p[sel, :2]
+                # On the boundary (a bounce on the floor-wall edge) counts as inside.
+                inside = inside_free_region(geom, xy) | (
+                    distance_to_walls(geom, xy) < POSITION_TOL_M
+                )
                 if zbad.any() or not inside.all():
                     problems.append(f"vertex {i}: floor/ceiling point off its facet")
     if problems:

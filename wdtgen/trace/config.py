@@ -18,7 +18,7 @@ CONTAINMENT_EPS_M = 1e-9
 #: Points closer than this to a wall's plane count as *on* it (not in front) [m].
 SIDE_EPS_M = 1e-9
 #: Ring vertices whose free-space angle exceeds pi by more than this [rad] are diffracting wedges
-#: (convex corners, wall ends, door frames). Nearly flat vertices of simplified curved walls are not.
+#: (convex corners, wall ends, door frames); near-flat vertices of simplified curved walls are not.
 MIN_WEDGE_TURN_RAD = 0.2618  # 15 degrees
 #: Strict-mode tolerance on the law of reflection (|cos in - cos out|, coplanarity).
 STRICT_ANGLE_TOL = 1e-6

@@ -7,8 +7,8 @@ corners, wall ends and door frames, each a vertical edge from z = 0 to z = H. St
    space; a wedge counts when ``0 < phi_i < n pi`` and the TX sees the edge (occlusion query
    TX -> edge, which by 2.5D holds at every height).
 2. Per receiver: ``phi_d`` likewise, ``0 <= phi_d <= n pi``, and the edge sees the RX.
-3. Diffraction point on the edge from the Keller cone: with horizontal distances ``d_i``, ``d_d`` the
-   unfolded TX-edge-RX line is straight, so ``z_D = z_tx + (z_rx - z_tx) d_i / (d_i + d_d)``;
+3. Diffraction point on the edge from the Keller cone: with horizontal distances ``d_i``, ``d_d``
+   the unfolded TX-edge-RX line is straight, so ``z_D = z_tx + (z_rx - z_tx) d_i / (d_i + d_d)``;
    ``s' = |D - TX|``, ``s = |RX - D|``, ``cos beta0 = (z_D - z_tx) / s'``.
 4. Field: ``a = lambda / (4 pi s') D_s A(s', s) e^{-jk(s' + s)}`` (``diffracted_field_gain``) with
    the soft coefficient ``D_s`` of ``utd_wedge_coefficients`` (Kouyoumjian-Pathak, lossy faces by

@@ -4,13 +4,13 @@ Exhaustive enumeration explodes (W^m sequences), so the Embree engine shoots ray
 
 1. Shoot ``n_rays`` horizontal rays from the TX at uniformly spaced azimuths (mid height, walls-only
    mesh; 2.5D: the horizontal projection of every specular path is such a ray).
-2. Bounce each ray specularly on the walls it hits, up to ``max_order`` walls; a ray that hits a wall
+2. Bounce each ray specularly on the walls it hits, up to ``max_order`` walls; a ray hitting a wall
    from behind (TX outside the free region) stops. Each ray yields a wall sequence; all its prefixes
    are candidates.
 3. Bisection refinement: wherever two neighbouring rays disagree on their sequence, a beam boundary
-   (a wall end) lies between them; shoot the mid azimuth, ``refine_levels`` times. Beams thinner than
-   the base spacing are found this way; between two rays that agree no wall can hide unless it is
-   shorter than the ray spacing times the unfolded distance (< 1 cm for the defaults).
+   (a wall end) lies between them; shoot the mid azimuth, ``refine_levels`` times. Beams thinner
+   than the base spacing are found this way; between two rays that agree no wall can hide unless it
+   is shorter than the ray spacing times the unfolded distance (< 1 cm for the defaults).
 4. Unique sequences per order, sorted lexicographically (deterministic, independent of threads).
 
 Every valid path of order m is itself such a ray, so its sequence is found unless its beam is
@@ -30,37 +30,106 @@ REFINE_LEVELS = 10
 _BOUNCE_OFFSET_M = 1e-5
 
 
+def _mix(x: np.ndarray) -> np.ndarray:
+    """splitmix64 finaliser (uint64 -> uint64), for order-independent ray signatures."""
+    with np.errstate(over="ignore"):
+        x = (x ^ (x >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+        x = (x ^ (x >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+        return x ^ (x >> np.uint64(31))
+
+
 def shoot(
-    rays: WallRays, geom: Geometry, tx_xy: np.ndarray, azimuth: np.ndarray, max_order: int
-) -> np.ndarray:
-    """(N, max_order) int32 wall sequences of rays from ``tx_xy`` at ``azimuth (N,)`` [rad], -1 padded."""
+    rays: WallRays,
+    geom: Geometry,
+    tx_xy: np.ndarray,
+    azimuth: np.ndarray,
+    max_order: int,
+    max_transmissions: int = 0,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Trace rays from ``tx_xy`` at ``azimuth (N,)`` [rad] through up to ``max_order`` bounces.
+
+    With ``max_transmissions`` > 0 every free-face hit also spawns a ray that passes through the
+    wall (until the budget is used), and a ray inside an obstacle leaves it at the next (back)
+    face. Returns the leaves' wall sequences (n_leaf, max_order) int32 (-1 padded), the ray each
+    leaf came from (n_leaf,) int64, and a per-ray signature (N,) uint64 of all its leaves.
+    """
     n = len(azimuth)
-    seq = np.full((n, max_order), -1, dtype=np.int32)
     o = np.broadcast_to(np.asarray(tx_xy, dtype=np.float64), (n, 2)).copy()
     d = np.stack([np.cos(azimuth), np.sin(azimuth)], axis=1)
-    act = np.arange(n)
-    for m in range(max_order):
-        if len(act) == 0:
+    seq = np.full((n, max_order), -1, dtype=np.int32)
+    base = np.arange(n, dtype=np.int64)
+    m = np.zeros(n, dtype=np.int64)
+    tr = np.zeros(n, dtype=np.int64)
+    code = np.zeros(n, dtype=np.uint64)
+    inside = np.zeros(n, dtype=bool)
+    leaves = []
+    for _ in range(max_order + 2 * max_transmissions + 1):
+        if len(base) == 0:
             break
-        wall, t = rays.first_hit(o[act], d[act])
+        wall, t = rays.first_hit(o, d)
         hit = wall >= 0
-        act, wall, t = act[hit], wall[hit], t[hit]
-        nrm = geom.n[wall]
-        dd = d[act]
-        cos = (dd * nrm).sum(axis=1)
-        front = cos < 0.0
-        act, wall, t, nrm, dd, cos = (
-            act[front],
-            wall[front],
-            t[front],
-            nrm[front],
-            dd[front],
-            cos[front],
-        )
-        seq[act, m] = wall
-        o[act] = o[act] + t[:, None] * dd + _BOUNCE_OFFSET_M * nrm
-        d[act] = dd - 2.0 * cos[:, None] * nrm
-    return seq
+        w = np.where(hit, wall, 0)
+        nrm = geom.n[w]
+        cos = (d * nrm).sum(axis=1)
+        front = hit & (cos < 0.0)
+        leave = hit & ~front & inside  # back face from inside an obstacle: continue outside it
+        refl = front & (m < max_order)
+        trans = front & (tr < max_transmissions)
+        done = ~(refl | trans | leave)
+        leaves.append((seq[done], base[done], code[done]))
+        p_hit = o + np.where(hit, t, 0.0)[:, None] * d
+        parts = []
+        if refl.any():
+            s2 = seq[refl].copy()
+            s2[np.arange(refl.sum()), m[refl]] = wall[refl]
+            dd = d[refl] - 2.0 * cos[refl, None] * nrm[refl]
+            parts.append(
+                (
+                    p_hit[refl] + _BOUNCE_OFFSET_M * nrm[refl],
+                    dd,
+                    s2,
+                    base[refl],
+                    m[refl] + 1,
+                    tr[refl],
+                    code[refl],
+                    np.zeros(refl.sum(), bool),
+                )
+            )
+        for sel, ins in ((trans, True), (leave, False)):
+            if sel.any():
+                c2 = code[sel]
+                if ins:  # encode "transmitted after m reflections" as the next base-(M+2) digit
+                    digit = (m[sel] + 1).astype(np.uint64)
+                    c2 = c2 * np.uint64(max_order + 2) + digit
+                parts.append(
+                    (
+                        p_hit[sel] + _BOUNCE_OFFSET_M * d[sel],
+                        d[sel].copy(),
+                        seq[sel],
+                        base[sel],
+                        m[sel],
+                        tr[sel] + (1 if ins else 0),
+                        c2,
+                        np.full(sel.sum(), ins),
+                    )
+                )
+        if not parts:
+            base = base[:0]
+            break
+        o, d, seq, base, m, tr, code, inside = (np.concatenate(x) for x in zip(*parts, strict=True))
+    if len(base):
+        leaves.append((seq, base, code))
+    leaf_seq = np.concatenate([x[0] for x in leaves])
+    leaf_base = np.concatenate([x[1] for x in leaves])
+    leaf_code = np.concatenate([x[2] for x in leaves])
+    key = np.zeros(len(leaf_seq), dtype=np.uint64)
+    with np.errstate(over="ignore"):
+        for j in range(max_order):
+            key = _mix(key * np.uint64(1_000_003) + (leaf_seq[:, j] + 1).astype(np.uint64))
+        key = _mix(key ^ _mix(leaf_code + np.uint64(0x9E3779B97F4A7C15)))
+    sig = np.zeros(n, dtype=np.uint64)
+    np.add.at(sig, leaf_base, key)
+    return leaf_seq, leaf_base, sig
 
 
 def discover_sequences(
@@ -69,29 +138,30 @@ def discover_sequences(
     tx_xy: np.ndarray,
     max_order: int,
     n_rays: int,
+    max_transmissions: int = 0,
     refine_levels: int = REFINE_LEVELS,
 ) -> list[np.ndarray]:
-    """Candidate wall sequences from ``tx_xy`` (2,): element m-1 is (S_m, m) int32, sorted, unique."""
+    """Candidate wall sequences from ``tx_xy`` (2,): item m-1 is (S_m, m) int32, sorted, unique."""
     if max_order == 0:
         return []
     az = (np.arange(n_rays, dtype=np.float64) + 0.5) * (2.0 * np.pi / n_rays)
-    seq = shoot(rays, geom, tx_xy, az, max_order)
-    all_seq = [seq]
+    leaf_seq, _, sig = shoot(rays, geom, tx_xy, az, max_order, max_transmissions)
+    all_seq = [leaf_seq]
     for _ in range(refine_levels):
-        # Neighbours (cyclic) that disagree anywhere in their sequence -> shoot the mid azimuth.
+        # Neighbours (cyclic) whose ray trees disagree -> shoot the mid azimuth.
         order = np.argsort(az, kind="stable")
-        az, seq = az[order], seq[order]
+        az, sig = az[order], sig[order]
         nxt = np.roll(np.arange(len(az)), -1)
-        differ = np.any(seq != seq[nxt], axis=1)
+        differ = sig != sig[nxt]
         if not differ.any():
             break
         a0, a1 = az[differ], az[nxt[differ]]
         a1 = np.where(a1 < a0, a1 + 2.0 * np.pi, a1)
         mid = np.mod(0.5 * (a0 + a1), 2.0 * np.pi)
-        new = shoot(rays, geom, tx_xy, mid, max_order)
+        new_seq, _, new_sig = shoot(rays, geom, tx_xy, mid, max_order, max_transmissions)
         az = np.concatenate([az, mid])
-        seq = np.concatenate([seq, new])
-        all_seq.append(new)
+        sig = np.concatenate([sig, new_sig])
+        all_seq.append(new_seq)
     seq = np.concatenate(all_seq)
     return [
         _unique_rows(seq[seq[:, m - 1] >= 0, :m], geom.n_walls) for m in range(1, max_order + 1)

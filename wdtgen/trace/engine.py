@@ -51,9 +51,9 @@ def _check_points(scene: Scene, tx_position, rx_positions) -> tuple[np.ndarray, 
 class Tracer:
     """A scene prepared for tracing (geometry arrays + Embree scene), reusable across TXs."""
 
-    def __init__(self, scene: Scene, config: TraceConfig = TraceConfig()) -> None:
+    def __init__(self, scene: Scene, config: TraceConfig | None = None) -> None:
         self.scene = scene
-        self.config = config
+        self.config = config = TraceConfig() if config is None else config
         self.geometry = Geometry.from_scene(scene)
         self.rays = WallRays(scene) if config.engine == "embree" else None
         self.stats: dict[str, float] = {}
@@ -71,7 +71,7 @@ class Tracer:
         depth = cfg.max_depth
         n_tr = cfg.max_transmissions if cfg.transmission else 0
         sequences = discover_sequences(
-            rays, geom, tx[:2], cfg.max_reflections, cfg.n_discovery_rays
+            rays, geom, tx[:2], cfg.max_reflections, cfg.n_discovery_rays, n_tr
         )
         n_rays_disc = rays.n_rays - n_rays0
         if cfg.diffraction:
@@ -97,7 +97,7 @@ class Tracer:
         return concatenate(blocks, tx)
 
 
-def trace(scene: Scene, tx_position, rx_positions, config: TraceConfig = TraceConfig()) -> Paths:
+def trace(scene: Scene, tx_position, rx_positions, config: TraceConfig | None = None) -> Paths:
     """Trace one TX ``tx_position (3,)`` [m] to the receivers ``rx_positions (L, 3)`` [m].
 
     Returns :class:`Paths` with at most ``config.max_paths`` paths per link, strongest first. See

@@ -31,7 +31,7 @@ def free_space(geom: Geometry, length_m: np.ndarray) -> np.ndarray:
 
 
 def wall_reflection(geom: Geometry, walls: np.ndarray, cos_i: np.ndarray) -> np.ndarray:
-    """TE slab reflection coefficients (complex128, shape of ``walls``) at incidence cosines ``cos_i``."""
+    """TE slab reflection coefficients (complex128, shape of ``walls``) at incidence cosines."""
     if walls.size == 0:
         return np.ones(walls.shape, dtype=np.complex128)
     return slab_coefficients(

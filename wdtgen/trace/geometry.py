@@ -109,9 +109,9 @@ def wedges(a, b, u, wall_next) -> tuple[np.ndarray, ...]:
     """Diffracting vertical wedges of the wall rings.
 
     At the vertex ``v = b[i] = a[j]`` (``j = wall_next[i]``) the free side turns by the signed angle
-    ``turn`` from ``u[i]`` to ``u[j]``; the free-space (exterior) angle is ``pi - turn``. A right turn
-    by more than ``MIN_WEDGE_TURN_RAD`` makes a wedge with the 0-face along ``u[j]`` (angles are
-    measured counter-clockwise from it through free space) and the n-face along ``-u[i]``.
+    ``turn`` from ``u[i]`` to ``u[j]``; the free-space (exterior) angle is ``pi - turn``. A right
+    turn by more than ``MIN_WEDGE_TURN_RAD`` makes a wedge with the 0-face along ``u[j]`` (angles
+    are measured counter-clockwise from it through free space) and the n-face along ``-u[i]``.
     Returns pos (E, 2), u0 (E, 2), n (E,), wall0 (E,) int32, walln (E,) int32.
     """
     i = np.arange(len(a))
@@ -132,13 +132,13 @@ def wedges(a, b, u, wall_next) -> tuple[np.ndarray, ...]:
 
 
 def ccw_angle(u0: np.ndarray, d: np.ndarray) -> np.ndarray:
-    """Counter-clockwise angle [rad] in [0, 2 pi) from unit vectors ``u0`` to vectors ``d`` (..., 2)."""
+    """Counter-clockwise angle [rad] in [0, 2 pi) from unit vectors ``u0`` to vectors ``d``."""
     ang = np.arctan2(u0[..., 0] * d[..., 1] - u0[..., 1] * d[..., 0], (u0 * d).sum(axis=-1))
     return np.where(ang < 0.0, ang + 2.0 * np.pi, ang)
 
 
 def azimuth_elevation_deg(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Azimuth in (-180, 180] counter-clockwise from +x and elevation [deg] of vectors ``v (N, 3)``."""
+    """Azimuth in (-180, 180] counter-clockwise from +x and elevation [deg] of ``v (N, 3)``."""
     az = np.degrees(np.arctan2(v[:, 1], v[:, 0]))
     az = np.where(az <= -180.0, az + 360.0, az)
     el = np.degrees(np.arctan2(v[:, 2], np.hypot(v[:, 0], v[:, 1])))
@@ -174,6 +174,7 @@ class WallRays:
         self._tri = np.ascontiguousarray(tri, dtype=np.float32)  # Embree may share this buffer
         self._mesh = TriangleMesh(self._scene, self._tri)
         self._prim_wall = np.asarray(scene.face_wall)[walls].astype(np.int32)
+        self._normal = np.asarray(scene.wall_normal, dtype=np.float64)
         self._z = np.float32(0.5 * scene.height_m)
         self.n_rays = 0
         _LIVE_RAYS.add(self)
@@ -227,10 +228,12 @@ class WallRays:
         return out
 
     def crossings(self, p: np.ndarray, q: np.ndarray, max_count: int) -> tuple[np.ndarray, ...]:
-        """Walls crossed by the segments ``p -> q`` (N, 2), in order, at most ``max_count + 1``.
+        """Walls whose free face the segments ``p -> q`` (N, 2) cross, in order along the leg.
 
-        Returns walls (N, max_count + 1) int32 (-1 padding), along-leg distances (N, max_count + 1)
-        float64 [m] from ``p`` (inf padding) and count (N,) int64 (``max_count + 1`` means "more").
+        A physical wall is an obstacle bounded by wall segments; the leg enters it through a free
+        face (counted, one slab transmission) and leaves through a back face (not counted).
+        Returns walls (N, max_count + 1) int32 (-1 padding), distances from ``p`` (N, max_count + 1)
+        float64 [m] (inf padding) and count (N,) int64, where ``max_count + 1`` means "too many".
         """
         n_rows = len(p)
         walls = np.full((n_rows, max_count + 1), -1, dtype=np.int32)
@@ -242,15 +245,20 @@ class WallRays:
         d = np.zeros_like(v)
         d[act] = v[act] / dist[act, None]
         start = np.full(n_rows, OCCLUSION_EPS_M)
-        for c in range(max_count + 1):
+        for _ in range(4 * (max_count + 1) + 4):
             if len(act) == 0:
                 break
             w, t = self.first_hit(p[act] + start[act, None] * d[act], d[act])
             at = start[act] + t
             hit = (w >= 0) & (at < dist[act] - OCCLUSION_EPS_M)
-            act = act[hit]
-            walls[act, c] = w[hit]
-            dist_at[act, c] = at[hit]
-            count[act] += 1
-            start[act] = at[hit] + OCCLUSION_EPS_M
+            act, w, at = act[hit], w[hit], at[hit]
+            front = (d[act] * self._normal[w]).sum(axis=1) < 0.0
+            rows = act[front]
+            slot = np.minimum(count[rows], max_count)
+            walls[rows, slot] = w[front]
+            dist_at[rows, slot] = at[front]
+            count[rows] += 1
+            start[act] = at + OCCLUSION_EPS_M
+            act = act[count[act] <= max_count]
+        count[act] = max_count + 1  # still crossing walls after the iteration cap
         return walls, dist_at, count

@@ -25,7 +25,7 @@ from .config import CONTAINMENT_EPS_M, SIDE_EPS_M
 def images(
     tx_xy: np.ndarray, seq: np.ndarray, a: np.ndarray, n: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Image sources ``(S, m, 2)`` float64 of ``seq (S, m)`` and a (S,) bool "geometrically possible"."""
+    """Image sources ``(S, m, 2)`` float64 of ``seq (S, m)`` and (S,) bool "possible at all"."""
     s_count, m = seq.shape
     img = np.empty((s_count, m, 2))
     ok = np.ones(s_count, dtype=bool)

@@ -23,7 +23,7 @@ For one TX and a block of receivers, per wall order ``m = 0 .. max_reflections``
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -33,6 +33,9 @@ from .checks import CEILING_CODE, FLOOR_CODE, check_reflection_paths
 from .geometry import Geometry, WallRays
 from .image2d import images, solve
 from .paths import REFLECTION, TRANSMISSION
+
+#: Paths shorter than this (an RX on top of the TX) are dropped [m].
+_MIN_LENGTH_M = 1e-9
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,7 +58,7 @@ class Base2D:
 
 
 def image_height(z_rx: np.ndarray, k: int, up: bool, height_m: float) -> np.ndarray:
-    """Unfolded RX height [m] for ``k`` floor/ceiling bounces, the first on the ceiling if ``up``."""
+    """Unfolded RX height [m] for ``k`` floor/ceiling bounces, the first on the ceiling if up."""
     h = height_m
     if k == 0:
         return np.asarray(z_rx, dtype=np.float64)
@@ -176,6 +179,10 @@ def variant_group(
     z_img = image_height(rx[base.rx, 2], k, up, h)
     dz = z_img - zt
     s_tot = np.sqrt(base.l2**2 + dz**2)
+    if np.any(s_tot <= _MIN_LENGTH_M):  # an RX on the TX has no direct path
+        keep = np.flatnonzero(s_tot > _MIN_LENGTH_M)
+        base = Base2D(*(getattr(base, f.name)[keep] for f in fields(Base2D)))
+        dz, s_tot = dz[keep], s_tot[keep]
     hf = base.l2 / s_tot
     vf = np.abs(dz) / s_tot
     coef = field.product(field.wall_reflection(geom, base.walls, base.cos2d * hf[:, None]))
@@ -221,7 +228,8 @@ def variant_group(
             s_t = np.where(tr[:, :n_tr] >= 0, base.tr_s[idx, :n_tr], np.inf)
             s_all.append(s_t)
             code_all.append(np.where(tr[:, :n_tr] >= 0, tr[:, :n_tr], -9))
-            z_all.append(fold_height(zt + d_z[:, None] * s_t / safe_l2[:, None], h))
+            s_fin = np.where(np.isfinite(s_t), s_t, 0.0)
+            z_all.append(fold_height(zt + d_z[:, None] * s_fin / safe_l2[:, None], h))
             kind_all.append(np.where(tr[:, :n_tr] >= 0, TRANSMISSION, -1).astype(np.int8))
             xy_s.append(s_t)
         s_cat = np.concatenate(s_all, axis=1)
@@ -273,7 +281,7 @@ def _unit2(v: np.ndarray) -> np.ndarray:
 
 
 def _point_at(chain: np.ndarray, leg_len: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """2D points (n, q, 2) at arclengths ``s (n, q)`` along the polylines ``chain (n, m + 2, 2)``."""
+    """2D points (n, q, 2) at arclengths ``s (n, q)`` along polylines ``chain (n, m + 2, 2)``."""
     n, q = s.shape
     m1 = leg_len.shape[1]
     s_end = np.cumsum(leg_len, axis=1)
