@@ -248,3 +248,29 @@ def test_unreachable_scheduler_is_a_config_error(tmp_path, reference, monkeypatc
     monkeypatch.setattr(runner, "CONNECT_TIMEOUT_S", 0.5)
     with pytest.raises(ConfigError, match="cannot connect to the dask scheduler"):
         run_units(path, build.units(), build.compute, scheduler="tcp://127.0.0.1:9", progress=False)
+
+
+def test_run_build_summarises_and_skips_an_identical_complete_store(tmp_path, reference):
+    from wdtgen.errors import OutputError
+    from wdtgen.pipeline.orchestrate import run_build
+
+    build, ref_path = reference
+    path = tmp_path / "synth-room.zarr"
+    args = (path, build.layout, build.config, build.attrs, build.static, build.compute)
+    summary = run_build(*args, progress=False, timings_s={"floorplan": 0.5})
+    assert summary.links == 900 and not summary.already_complete
+    assert summary.report.units_run == 30
+    st = summary.stage_timings_s
+    assert {"floorplan", "trace", "extract", "store_write", "store_create", "units_wall"} <= set(st)
+    assert 0 < st["trace"] < 60 and st["floorplan"] == 0.5
+    text = summary.format()
+    assert "900 links" in text and "LOS" in text and "MB in" in text and "links/s" in text
+    assert store_differences(ref_path, path) == []
+    before = (path / "zarr.json").read_bytes()
+    again = run_build(*args, progress=False)  # same command again: nothing to do
+    assert again.already_complete and "already complete" in again.format()
+    assert again.link_state_counts == summary.link_state_counts
+    assert (path / "zarr.json").read_bytes() == before
+    other = dict(build.config, seed=99)
+    with pytest.raises(OutputError, match="--overwrite"):
+        run_build(path, build.layout, other, build.attrs, build.static, build.compute)

@@ -64,7 +64,7 @@ def test_root_attributes_rebuild_the_config(built):
     assert a["seed"] == build.attrs["seed"] and a["map_name"] == "synth-room"
     assert a["map_source"] == "procedural:synth-room" and len(a["map_sha256"]) == 64
     assert a["wdtgen_version"]
-    assert set(a["stage_timings_s"]) == {"total", "units"}
+    assert {"trace", "extract", "store_write", "units_wall"} <= set(a["stage_timings_s"])
     counts = a["link_state_counts"]
     ls = ds.link_state.values
     assert sum(counts.values()) == ls.size

@@ -35,13 +35,13 @@ import time
 import uuid
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import ConfigError, StoreError
-from ..store.store import UnitWriter, remove_partial_files
+from ..store.store import UnitWriter, remove_partial_files, store_status
 from .units import Unit
 
 ComputeFn = Callable[[Unit], dict[str, np.ndarray]]
@@ -50,15 +50,30 @@ ComputeFn = Callable[[Unit], dict[str, np.ndarray]]
 CONNECT_TIMEOUT_S = 10
 
 
+#: Keys of a compute_fn result starting with this prefix are per-unit stage seconds
+#: (``timing_trace: 1.2``), not data: popped and summed over units into
+#: ``RunReport.stage_seconds`` (``{"trace": ...}``).
+TIMING_PREFIX = "timing_"
+
+
+def pop_timings(arrays: dict) -> dict[str, float]:
+    """Remove the ``timing_*`` entries of a compute_fn result; returns ``{stage: seconds}``."""
+    keys = [k for k in arrays if k.startswith(TIMING_PREFIX)]
+    return {k[len(TIMING_PREFIX) :]: float(arrays.pop(k)) for k in keys}
+
+
 @dataclass(frozen=True)
 class RunReport:
-    """units_total, units_run (computed now), units_skipped (already done), links_run, seconds."""
+    """units_total, units_run (computed now), units_skipped (already done), links_run, seconds
+    (wall clock), stage_seconds (per-stage seconds summed over units and workers, from the
+    results' ``timing_*`` entries, plus ``store_write``)."""
 
     units_total: int
     units_run: int
     units_skipped: int
     links_run: int
     seconds: float
+    stage_seconds: dict = field(default_factory=dict)
 
     @property
     def links_per_s(self) -> float:
@@ -239,6 +254,9 @@ def _exclusive_writer(store_path) -> Iterator[None]:
 
 
 def _run_locked(store_path, units, compute_fn, workers, scheduler, progress, desc) -> RunReport:
+    status = store_status(store_path)
+    if not status.is_store:
+        raise StoreError(f"{store_path} is not a wdtgen store; create it with create_store first")
     remove_partial_files(store_path)
     writer = UnitWriter(store_path)
     units = list(units)
@@ -269,9 +287,15 @@ def _run_locked(store_path, units, compute_fn, workers, scheduler, progress, des
         results = _serial(todo, compute_fn)
     else:
         results = _process_pool(todo, compute_fn, min(workers, len(todo)))
+    stage_s: dict[str, float] = {}
+    write_s = 0.0
     try:
         for unit, arrays in results:
+            for stage, sec in pop_timings(arrays).items():
+                stage_s[stage] = stage_s.get(stage, 0.0) + float(sec)
+            tw = time.perf_counter()
             writer.write(unit.tx, unit.rx_slice, arrays)
+            write_s += time.perf_counter() - tw
             links += unit.n_links
             bar.update(unit.n_links)
     finally:
@@ -285,4 +309,5 @@ def _run_locked(store_path, units, compute_fn, workers, scheduler, progress, des
         units_skipped=skipped,
         links_run=links,
         seconds=time.perf_counter() - t0,
+        stage_seconds={**stage_s, "store_write": write_s},
     )

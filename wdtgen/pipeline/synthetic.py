@@ -12,6 +12,7 @@ are in outage. Estimates are the strongest paths with seeded measurement noise.
 from __future__ import annotations
 
 import hashlib
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,6 +22,7 @@ from ..store.convert import unit_arrays
 from ..store.schema import StoreLayout
 from ..store.store import StaticData, map_attrs
 from ..trace.paths import REFLECTION, Paths, link_states
+from .runner import TIMING_PREFIX
 from .units import Unit, make_units, map_key
 
 C0 = 299_792_458.0  # [m/s]
@@ -161,9 +163,15 @@ class FreeSpaceCompute:
 
     def __call__(self, unit: Unit) -> dict[str, np.ndarray]:
         rng = unit.rng()
+        t0 = time.perf_counter()
         paths = self.paths(unit, rng)
+        t1 = time.perf_counter()
         est = self.estimates(paths, rng)
-        return unit_arrays(paths, est, self.n_path, self.n_est, self.n_hop)
+        t2 = time.perf_counter()
+        out = unit_arrays(paths, est, self.n_path, self.n_est, self.n_hop)
+        out[TIMING_PREFIX + "trace"] = np.float64(t1 - t0)
+        out[TIMING_PREFIX + "extract"] = np.float64(t2 - t1)
+        return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -251,17 +259,21 @@ def synthetic_build(
 def build_synthetic_store(
     path, build: SyntheticBuild, workers: int = 1, scheduler=None, overwrite: bool = False
 ):
-    """create_store -> run_units -> mark_complete for a :class:`SyntheticBuild`; returns the
-    :class:`~wdtgen.pipeline.runner.RunReport`."""
-    import time
+    """:func:`~wdtgen.pipeline.orchestrate.run_build` of a :class:`SyntheticBuild` (no progress
+    bar); returns the :class:`~wdtgen.pipeline.runner.RunReport`."""
+    from .orchestrate import run_build
 
-    from ..store.store import create_store, mark_complete
-    from .runner import run_units
-
-    t0 = time.perf_counter()
-    create_store(path, build.layout, build.config, build.attrs, build.static, overwrite=overwrite)
-    report = run_units(
-        path, build.units(), build.compute, workers=workers, scheduler=scheduler, progress=False
+    summary = run_build(
+        path,
+        build.layout,
+        build.config,
+        build.attrs,
+        build.static,
+        build.compute,
+        units=build.units(),
+        workers=workers,
+        scheduler=scheduler,
+        overwrite=overwrite,
+        progress=False,
     )
-    mark_complete(path, {"total": time.perf_counter() - t0, "units": report.seconds})
-    return report
+    return summary.report

@@ -39,6 +39,9 @@ from .schema import SCHEMA_ATTR, VARIABLES_BY_NAME, StoreLayout, Variable
 
 StorePath = str | os.PathLike
 
+#: Prefixes of unit-result keys that are metadata (e.g. ``timing_trace``), never stored as data.
+METADATA_PREFIXES = ("timing_", "__")
+
 #: Root attributes the caller must supply in ``attrs``.
 REQUIRED_ATTRS = ("seed", "map_name", "map_source", "map_sha256")
 
@@ -417,8 +420,9 @@ class UnitWriter:
                 f"rx slice {rx_slice} is not one rx block ({start}:{expect_stop}, "
                 f"rx_block {lay.rx_block})"
             )
-        missing = sorted(set(schema.UNIT_VARIABLES) - set(arrays))
-        extra = sorted(set(arrays) - set(schema.UNIT_VARIABLES))
+        names = {k for k in arrays if not k.startswith(METADATA_PREFIXES)}
+        missing = sorted(set(schema.UNIT_VARIABLES) - names)
+        extra = sorted(names - set(schema.UNIT_VARIABLES))
         if missing or extra:
             raise ValueError(f"unit arrays: missing {missing}, unexpected {extra}")
         out = {}
@@ -460,7 +464,9 @@ def write_unit(
     rx_slice: slice,
     arrays: Mapping[str, np.ndarray],
 ) -> None:
-    """Write one unit's arrays ``{name: (n_links, ...)}`` and then its completion record."""
+    """Write one unit's arrays ``{name: (n_links, ...)}`` and then its completion record.
+
+    Keys starting with ``timing_`` (per-unit stage seconds) or ``__`` are metadata, ignored."""
     writer = store if isinstance(store, UnitWriter) else UnitWriter(store)
     writer.write(tx_index, rx_slice, arrays)
 
