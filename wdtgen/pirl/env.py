@@ -27,7 +27,7 @@ from typing import Protocol
 import numpy as np
 
 from ..errors import ConfigError
-from .features import strongest_aoa_deg
+from .features import strongest_aoa_deg, wireless_array
 from .rewards import best_snr_direction
 
 
@@ -112,16 +112,23 @@ class TaskGeometry:
 
 def observation_aoa_rad(observation) -> float:
     """Strongest estimated AoA [rad] of an observation (NaN when no path)."""
-    w = observation["wireless"] if isinstance(observation, dict) else observation
-    return float(np.radians(strongest_aoa_deg(w)))
+    return float(np.radians(strongest_aoa_deg(wireless_array(observation))))
 
 
 class StandinGlobalEnv:
     """Minimal global-step environment on a scene (module docstring): deterministic, no noise."""
 
-    def __init__(self, scene, local_steps: int = 50, max_actions: int = 2000,
-                 forward_m: float = 0.25, turn_deg: float = 10.0, success_m: float = 0.5,
-                 goal_m: tuple[float, float] = (2.5, 7.5), robot_radius_m: float = 0.18):  # fmt: skip
+    def __init__(
+        self,
+        scene,
+        local_steps: int = 50,
+        max_actions: int = 2000,
+        forward_m: float = 0.25,
+        turn_deg: float = 10.0,
+        success_m: float = 0.5,
+        goal_m: tuple[float, float] = (2.5, 7.5),
+        robot_radius_m: float = 0.18,
+    ):
         if local_steps < 1 or max_actions < 1:
             raise ConfigError("local_steps and max_actions must be >= 1")
         self.scene = scene
@@ -186,3 +193,50 @@ class StandinGlobalEnv:
         self.n_actions += used
         done = success or self.n_actions >= self.max_actions
         return GlobalStep(self._obs(), np.array(path), used, bool(done), bool(success))
+
+
+class NavGlobalEnv:
+    """:class:`GlobalEnv` over the full hierarchical navigation task of :mod:`wdtgen.nav`
+    (:class:`wdtgen.nav.env.HierarchicalNav`: noisy actuation and odometry, range-sensor mapping,
+    fast-marching planner, long-term goal 2.5 / 7.5 m). The true positions of the local steps
+    are recorded from the simulator after every local action (for C_LS)."""
+
+    def __init__(self, scene, local_steps: int = 50, max_actions: int = 2000, nav_config=None,
+                 planner_config=None):  # fmt: skip
+        from dataclasses import replace
+
+        from ..nav.env import HierarchicalNav
+        from ..nav.planning import PlannerConfig
+        from ..nav.sim import NavConfig
+
+        nav_cfg = replace(nav_config or NavConfig(), max_actions=int(max_actions))
+        plan_cfg = replace(planner_config or PlannerConfig(), global_interval=int(local_steps))
+        self.scene = scene
+        self.nav = HierarchicalNav(scene, nav_cfg, plan_cfg)
+        self.max_actions = int(max_actions)
+        self._trace: list[np.ndarray] = []
+        sim = self.nav.sim
+        step = sim.step
+
+        def recording_step(actions, which=None):
+            step(actions, which)
+            self._trace.append(sim.true_pose[0, :2].copy())
+
+        sim.step = recording_step  # instance attribute: records true positions, nothing else
+        self.n_actions = 0
+
+    @property
+    def true_xy(self) -> np.ndarray:
+        return self.nav.sim.true_pose[0, :2].copy()
+
+    def reset(self, tx: int, seed: int = 0):
+        self.n_actions = 0
+        return self.nav.reset(int(tx), int(seed) % (2**31))
+
+    def step(self, heading_rad: float, link_state_estimate: int) -> GlobalStep:
+        self._trace = [self.true_xy]
+        obs, n, success, truncated, info = self.nav.step(float(heading_rad),
+                                                         int(link_state_estimate))  # fmt: skip
+        self.n_actions = int(info["n_actions"])
+        done = bool(success or truncated or self.n_actions >= self.max_actions)
+        return GlobalStep(obs, np.array(self._trace), int(n), done, bool(success))

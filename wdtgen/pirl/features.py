@@ -24,10 +24,18 @@ N_FEATURES = N_PATHS * PATH_FEATURES
 
 
 def wireless_array(observation) -> np.ndarray:
-    """(5, 3) float32 W(p) from an observation: a mapping with key ``"wireless"`` (the nav env)
-    or the array itself."""
-    w = observation["wireless"] if isinstance(observation, dict) else observation
-    w = np.asarray(w, np.float32)
+    """(5, 3) float32 W(p) (NaN invalid) from an observation: a
+    :class:`wdtgen.nav.GlobalObservation` (attribute ``wireless``), a mapping with key
+    ``"wireless"`` (then ``"wireless_valid"`` marks valid paths, as in ``wdtgen/WIN-v0``) or the
+    array itself."""
+    if hasattr(observation, "wireless"):
+        observation = observation.wireless
+    if isinstance(observation, dict):
+        w = np.array(observation["wireless"], np.float32)
+        if "wireless_valid" in observation:
+            w[~np.asarray(observation["wireless_valid"], bool)] = np.nan
+        observation = w
+    w = np.asarray(observation, np.float32)
     if w.shape[-2:] != (N_PATHS, 3):
         raise ValueError(f"wireless observation must have shape (..., 5, 3), got {w.shape}")
     return w

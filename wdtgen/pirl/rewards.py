@@ -67,7 +67,9 @@ class RewardConfig:
 
     def __post_init__(self) -> None:
         if self.kind not in REWARD_KINDS:
-            raise ConfigError(f"unknown reward {self.kind!r}; choose one of {', '.join(REWARD_KINDS)}")
+            raise ConfigError(
+                f"unknown reward {self.kind!r}; choose one of {', '.join(REWARD_KINDS)}"
+            )
         for name in ("lambda_ls", "lambda_aoa", "lambda_snr", "success_bonus"):
             if getattr(self, name) < 0:
                 raise ConfigError(f"reward {name} must be >= 0, got {getattr(self, name)}")

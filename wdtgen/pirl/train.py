@@ -14,8 +14,9 @@ The whole schedule, every episode seed and the minibatch order are functions of 
 checkpoints are written only between updates (no half-collected rollout), so training resumed from
 a checkpoint continues bit-identically (``tests/test_pirl_checkpoint.py``).
 
-Outputs in ``out_dir``: ``checkpoint.pt`` (latest, resumable), ``policy.pt`` (network + config
-for evaluation), ``episodes.csv``, ``updates.csv``, ``tasks.csv``, ``config.json``.
+Outputs in ``out_dir``: ``checkpoint.pt`` (latest, resumable), ``<reward>.pt`` (e.g.
+``pirl.pt``: network + config for ``wdtgen evaluate --policy``), ``episodes.csv``,
+``updates.csv``, ``tasks.csv``, ``config.json``.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ import numpy as np
 import torch
 
 from ..errors import ConfigError, InputError, StoreError
-from .env import StandinGlobalEnv, TaskGeometry, observation_aoa_rad
+from .env import NavGlobalEnv, StandinGlobalEnv, TaskGeometry, observation_aoa_rad
 from .features import encode_wireless, wireless_array
 from .model import NetConfig, PolicyNet
 from .ppo import Episode, PPOConfig, ppo_update
@@ -45,6 +46,8 @@ UPDATE_FIELDS = ("update", "stage", "episodes_total", "transitions", "policy_los
 TASK_FIELDS = ("stage", "phase", "task", "map", "tx", "category", "episodes", "solved",
                "success_last10")  # fmt: skip
 CATEGORY_NAMES = ("LOS", "NLOS1", "NLOS2", "outage")
+#: ``nav``: the full hierarchical task of wdtgen.nav; ``standin``: the fast minimal stand-in.
+TRAIN_ENVS = ("nav", "standin")
 
 
 @dataclass(frozen=True)
@@ -54,7 +57,8 @@ class TrainConfig:
     maps               training map names (resolved, e.g. ``synth-A``)
     stores_dir         directory of ``<map>.zarr`` stores; None with ``test_field``
     test_field         use the geometric TEST field of :mod:`wdtgen.nav.testfield` (no store)
-    env                ``standin`` (:class:`~wdtgen.pirl.env.StandinGlobalEnv`)
+    env                ``nav`` (:class:`~wdtgen.pirl.env.NavGlobalEnv`, the full task) or
+                       ``standin`` (:class:`~wdtgen.pirl.env.StandinGlobalEnv`, fast, no noise)
     targets_per_map    targets per map (10)
     max_episodes       episode cap per task (1000)
     success_window / success_needed  the task-end criterion (6 of the last 10)
@@ -68,7 +72,7 @@ class TrainConfig:
     maps: tuple[str, ...] = ("synth-A",)
     stores_dir: str | None = None
     test_field: bool = False
-    env: str = "standin"
+    env: str = "nav"
     targets_per_map: int = 10
     max_episodes: int = 1000
     success_window: int = 10
@@ -85,13 +89,21 @@ class TrainConfig:
     def __post_init__(self) -> None:
         if not self.maps:
             raise ConfigError("training needs at least one map")
-        if self.env not in ("standin",):
-            raise ConfigError(f"unknown training env {self.env!r}; available: standin")
+        if self.env not in TRAIN_ENVS:
+            raise ConfigError(
+                f"unknown training env {self.env!r}; choose {' or '.join(TRAIN_ENVS)}"
+            )
         if not self.test_field and not self.stores_dir:
             raise ConfigError("give --stores DIR (with DIR/<map>.zarr) or --test-field")
         if not 1 <= self.success_needed <= self.success_window:
             raise ConfigError("need 1 <= success_needed <= success_window")
-        for name in ("targets_per_map", "max_episodes", "n_envs", "max_actions", "checkpoint_every"):
+        for name in (
+            "targets_per_map",
+            "max_episodes",
+            "n_envs",
+            "max_actions",
+            "checkpoint_every",
+        ):
             if getattr(self, name) < 1:
                 raise ConfigError(f"{name} must be >= 1, got {getattr(self, name)}")
 
@@ -116,9 +128,17 @@ class TrainConfig:
 
 def smoke_config(**overrides) -> TrainConfig:
     """A tiny budget for CI: one small procedural map, 2 targets, 6 episodes per task at most."""
-    base = TrainConfig(maps=("synth-A",), test_field=True, targets_per_map=2, max_episodes=6,
-                       n_envs=2, max_actions=400, checkpoint_every=1,
-                       ppo=PPOConfig(rollout_steps=32, epochs=2))  # fmt: skip
+    base = TrainConfig(
+        maps=("synth-A",),
+        test_field=True,
+        env="nav",
+        targets_per_map=2,
+        max_episodes=6,
+        n_envs=2,
+        max_actions=400,
+        checkpoint_every=1,
+        ppo=PPOConfig(rollout_steps=32, epochs=2),
+    )
     return replace(base, **overrides)
 
 
@@ -169,8 +189,14 @@ def episode_seed(seed: int, stage: int, episode: int) -> int:
 class Trainer:
     """Runs :class:`TrainConfig` in ``out_dir``; ``resume=True`` continues from checkpoint.pt."""
 
-    def __init__(self, cfg: TrainConfig, out_dir: str | Path, resume: bool = False,
-                 progress=None):  # fmt: skip
+    def __init__(
+        self,
+        cfg: TrainConfig,
+        out_dir: str | Path,
+        resume: bool = False,
+        progress=None,
+        scenes: dict | None = None,
+    ):
         self.out = Path(out_dir)
         self.progress = progress or (lambda msg: None)
         ckpt_path = self.out / "checkpoint.pt"
@@ -192,6 +218,8 @@ class Trainer:
         self.gen = torch.Generator().manual_seed(cfg.seed)
         self.scenes: dict[str, object] = {}
         self.geoms: dict[str, TaskGeometry] = {}
+        for m, sc in (scenes or {}).items():  # injected scenes (tests, demos)
+            self._add_scene(m, sc)
         self.tasks: list[tuple[str, int, int]] = []
         for m in cfg.maps:
             sc = self._scene(m)
@@ -212,14 +240,17 @@ class Trainer:
                 (self.out / f"{name}.csv").unlink(missing_ok=True)
             (self.out / "config.json").write_text(json.dumps(cfg.to_dict(), indent=2))
         self.buffer: list[Episode] = []
+        self._env_cache: dict[str, list] = {}
 
     # --- io -----------------------------------------------------------------------------------
+    def _add_scene(self, m: str, scene) -> None:
+        r = self.cfg.reward
+        self.scenes[m] = scene
+        self.geoms[m] = TaskGeometry(scene, r.snr_range_m, r.direction_step_deg, r.snr_floor_db)
+
     def _scene(self, m: str):
         if m not in self.scenes:
-            self.scenes[m] = load_scene(m, self.cfg.stores_dir, self.cfg.test_field)
-            r = self.cfg.reward
-            self.geoms[m] = TaskGeometry(self.scenes[m], r.snr_range_m, r.direction_step_deg,
-                                         r.snr_floor_db)  # fmt: skip
+            self._add_scene(m, load_scene(m, self.cfg.stores_dir, self.cfg.test_field))
         return self.scenes[m]
 
     def _truncate_logs(self) -> None:
@@ -243,8 +274,14 @@ class Trainer:
             w.writerow({k: row.get(k, "") for k in fields})
         self.state["rows"][name] += 1
 
+    @property
+    def policy_file(self) -> Path:
+        """``<out>/<reward kind>.pt``: the network for ``wdtgen evaluate --policy`` (the file
+        stem names the policy in the result tables)."""
+        return self.out / f"{self.cfg.reward.kind}.pt"
+
     def save_checkpoint(self) -> None:
-        """Atomically write checkpoint.pt and policy.pt."""
+        """Atomically write checkpoint.pt and the evaluation file :attr:`policy_file`."""
         ckpt = {"format": "wdtgen-pirl-checkpoint/1", "config": self.cfg.to_dict(),
                 "model": self.net.state_dict(), "optimizer": self.opt.state_dict(),
                 "generator": self.gen.get_state(), "state": self.state}  # fmt: skip
@@ -252,13 +289,22 @@ class Trainer:
                   "model": self.net.state_dict(), "reward": self.cfg.reward.to_dict(),
                   "ppo": self.cfg.ppo.to_dict(), "maps": list(self.cfg.maps),
                   "updates": self.state["updates"]}  # fmt: skip
-        for name, obj in (("checkpoint.pt", ckpt), ("policy.pt", policy)):
+        for name, obj in (("checkpoint.pt", ckpt), (self.policy_file.name, policy)):
             tmp = self.out / f".{name}.tmp"
             torch.save(obj, tmp)
             os.replace(tmp, self.out / name)
 
     # --- rollout ------------------------------------------------------------------------------
+    def _envs(self, m: str, n: int) -> list:
+        """``n`` environments of map ``m`` (kept; every episode resets them from its seed)."""
+        envs = self._env_cache.setdefault(m, [])
+        while len(envs) < n:
+            envs.append(self._make_env(self._scene(m)))
+        return envs[:n]
+
     def _make_env(self, scene):
+        if self.cfg.env == "nav":
+            return NavGlobalEnv(scene, self.cfg.ppo.local_steps, self.cfg.max_actions)
         return StandinGlobalEnv(scene, local_steps=self.cfg.ppo.local_steps,
                                 max_actions=self.cfg.max_actions)  # fmt: skip
 
@@ -267,9 +313,10 @@ class Trainer:
         and appends the episodes to the PPO buffer."""
         task, phase = self.schedule[stage]
         m, tx, cat = self.tasks[task]
-        scene, geom = self._scene(m), self.geoms[m]
+        self._scene(m)
+        geom = self.geoms[m]
         rc = self.cfg.reward
-        envs = [self._make_env(scene) for _ in range(n)]
+        envs = self._envs(m, n)
         seeds = [episode_seed(self.cfg.seed, stage, first_episode + i) for i in range(n)]
         obs = [e.reset(tx, s) for e, s in zip(envs, seeds, strict=True)]
         eps = [Episode() for _ in range(n)]

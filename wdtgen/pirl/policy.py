@@ -1,0 +1,83 @@
+"""A trained PIRL network as a navigation global policy (the ``GlobalPolicy`` protocol of
+:mod:`wdtgen.nav`: ``reset()``, ``act(observation) -> (heading_rad, link_state_estimate)``).
+
+``PIRLPolicy.load(path)`` accepts the ``<reward>.pt`` (e.g. ``pirl.pt``) or the ``checkpoint.pt``
+written by :class:`~wdtgen.pirl.train.Trainer`; ``wdtgen evaluate --policy runs/pirl/pirl.pt``
+uses it through :func:`wdtgen.pirl.load_policy`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from ..errors import MalformedFileError
+from .features import encode_wireless, wireless_array
+from .model import NetConfig, PolicyNet
+
+
+def load_network(path: str | Path) -> tuple[PolicyNet, dict]:
+    """(network in eval mode, metadata) from a ``<reward>.pt`` / ``checkpoint.pt`` file."""
+    path = Path(path)
+    try:
+        obj = torch.load(path, map_location="cpu", weights_only=False)
+    except Exception as exc:  # noqa: BLE001 - any unreadable file is the user's input error
+        raise MalformedFileError(f"{path} is not a PIRL policy or checkpoint file: {exc}") from exc
+    fmt = obj.get("format", "") if isinstance(obj, dict) else ""
+    if fmt.startswith("wdtgen-pirl-policy/"):
+        net_cfg, meta = NetConfig(**obj["net"]), obj
+    elif fmt.startswith("wdtgen-pirl-checkpoint/"):
+        net_cfg, meta = NetConfig(**obj["config"]["net"]), obj["config"]
+    else:
+        raise MalformedFileError(f"{path} is not a PIRL policy or checkpoint (format {fmt!r}); "
+                                 "pass the <reward>.pt written by `wdtgen train-pirl`")  # fmt: skip
+    net = PolicyNet(net_cfg)
+    net.load_state_dict(obj["model"])
+    net.eval()
+    return net, meta
+
+
+class PIRLPolicy:
+    """Global policy from a trained network. ``deterministic`` takes the most likely direction
+    bin, otherwise one is sampled with ``seed``; the link-state estimate is always the arg max
+    (0 LOS, 1 first-order NLOS, 2 higher-order NLOS)."""
+
+    name = "pirl"
+
+    def __init__(self, net: PolicyNet, deterministic: bool = True, seed: int = 0, meta=None):
+        self.net = net
+        self.deterministic = deterministic
+        self.meta = meta or {}
+        self._seed = int(seed)
+        self._bins = net.bin_centres_rad().numpy()
+        self.reset()
+
+    @classmethod
+    def load(cls, path: str | Path, deterministic: bool = True, seed: int = 0) -> PIRLPolicy:
+        net, meta = load_network(path)
+        return cls(net, deterministic=deterministic, seed=seed, meta=meta)
+
+    def reset(self) -> None:
+        """Start of an episode: clear the GRU state (and restart the sampling stream)."""
+        self._h = self.net.initial_state(1)
+        self._gen = torch.Generator().manual_seed(self._seed)
+
+    def distribution(self, observation) -> tuple[np.ndarray, np.ndarray]:
+        """(direction probabilities (n_bins,), link-state probabilities (3,)) for one observation,
+        advancing the GRU state."""
+        x = torch.from_numpy(encode_wireless(wireless_array(observation)))[None, None]
+        with torch.no_grad():
+            logits, ls_logits, _, self._h = self.net(x, self._h)
+        return (torch.softmax(logits[0, 0], -1).numpy().astype(np.float64),
+                torch.softmax(ls_logits[0, 0], -1).numpy().astype(np.float64))  # fmt: skip
+
+    def act(self, observation) -> tuple[float, int]:
+        """(heading [rad] in the world frame, link-state estimate) for one observation."""
+        p, q = self.distribution(observation)
+        if self.deterministic:
+            k = int(np.argmax(p))
+        else:
+            k = int(torch.multinomial(torch.from_numpy(p), 1, generator=self._gen)[0])
+        return float(self._bins[k]), int(np.argmax(q))
