@@ -147,7 +147,7 @@ def oracle_planner(sim: NavSim, target: int) -> tuple[GridPlanner, GridPlanner]:
     for extra in (0.05, 0.0):
         passable = allowed & (sc.clearance_m >= cfg.robot_radius_m + 0.5 * sc.resolution_m + extra)
         p = GridPlanner(sc.shape, sc.resolution_m, sc.origin_xy_m)
-        p.plan(passable, near)
+        p.plan(passable, near, hard=allowed)
         out.append(p)
     start = sc.start_pose[:2]
     if not np.isfinite(out[0].distance(start)):

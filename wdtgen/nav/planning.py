@@ -113,8 +113,11 @@ class GridPlanner:
         r, c = np.divmod(np.asarray(flat), self.shape[1])
         return np.stack([self.origin[0] + c * self.res, self.origin[1] - r * self.res], axis=-1)
 
-    def plan(self, passable: np.ndarray, goal_mask: np.ndarray) -> None:
+    def plan(self, passable: np.ndarray, goal_mask: np.ndarray, hard: np.ndarray | None = None):
+        """Distance field to ``goal_mask`` through ``passable``; ``hard`` (default passable) is
+        the un-inflated free space within which short-term goals may cut corners."""
         self.passable = np.asarray(passable, bool)
+        self.hard = self.passable if hard is None else np.asarray(hard, bool) | self.passable
         self.goal_mask = np.asarray(goal_mask, bool) & self.passable
         self.dist = geodesic_distance(self.passable, self.goal_mask, self.res)
         self.next = descent_table(self.dist).ravel()
@@ -168,8 +171,16 @@ class GridPlanner:
         vis = line_of_sight(self.passable, self.res, self.origin, np.asarray(xy)[:2], pts)
         j = len(vis) if vis.all() else int(np.argmin(vis))
         aim = pts[max(j - 1, 0)]
-        if j == 0:  # even the next cell is not in straight view (corner): aim at it anyway
-            aim = pts[0]
+        if np.hypot(*(aim - xy[:2])) < stg_m:
+            # the visible part is shorter than one step (a corner right ahead): aim at the first
+            # path cell a step away, so the robot cannot orbit a goal it keeps overshooting
+            # (cutting the corner only within the inflation margin: straight view on ``hard``)
+            far = np.flatnonzero(np.hypot(pts[:, 0] - xy[0], pts[:, 1] - xy[1]) >= stg_m)[:8]
+            ok = line_of_sight(self.hard, self.res, self.origin, np.asarray(xy)[:2], pts[far])
+            if ok.any():
+                aim = pts[far[int(np.argmax(ok))]]
+            elif j == 0:
+                aim = pts[0]
         v = aim - xy[:2]
         d = float(np.hypot(*v))
         if d <= stg_m or d < 1e-9:
@@ -241,7 +252,7 @@ class Navigator:
         self.n_plans += 1
         for inflate in (True, False):
             passable = self._passable(obstacles, xy, inflate)
-            self.planner.plan(passable, self._goal_mask(passable))
+            self.planner.plan(passable, self._goal_mask(passable), hard=~obstacles)
             if np.isfinite(self.planner.distance(xy)):
                 self._obstacles = obstacles
                 self._need_plan = False

@@ -17,6 +17,8 @@ Nothing here comes from ray tracing; stores built by ``wdtgen build`` replace it
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from ..floorplan import load_floorplan, rx_grid
@@ -160,9 +162,11 @@ def pick_targets(free, res, origin, start_xy, n_tx: int, seed: int = 0, min_clea
     return np.array(chosen)
 
 
+@lru_cache(maxsize=32)
 def geometric_scene(map_name: str = "synth-A", n_tx: int = 10, seed: int = 0) -> WirelessScene:
     """A :class:`WirelessScene` of a built-in (procedural) or file floorplan with the geometric
-    TEST field of this module and ``n_tx`` seeded targets (TX height 1.5 m)."""
+    TEST field of this module and ``n_tx`` seeded targets (TX height 1.5 m). Cached: treat the
+    returned scene as read-only."""
     fp = load_floorplan(map_name)
     rx = rx_grid(fp)
     free, res, origin = fp.free, fp.resolution_m, fp.origin_xy_m
