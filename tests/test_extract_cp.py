@@ -58,7 +58,7 @@ def test_batched_cp_equals_tensorly_parafac() -> None:
     x = np.einsum("lir,ljr,lkr,r->lijk", *f, w)
     x = x + 0.003 * (rng.standard_normal(x.shape) + 1j * rng.standard_normal(x.shape))
     x = x.astype(np.complex64)
-    ours, ref = cp_batched(x, r, n_iter=200, tol=1e-10), cp_reference(x, r)
+    ours, ref = cp_batched(x, r, n_iter=200, tol=1e-10, ridge=0.0), cp_reference(x, r)
     (_, res_b), (_, res_t) = _residual(x, ours), _residual(x, ref)
     # never a worse fit than tensorly (whose SVD-initialised ALS can stall in a swamp) ...
     assert np.all(res_b <= res_t * (1 + 1e-4))
@@ -80,7 +80,8 @@ def test_batched_cp_matches_tensorly_on_channel_tensors(tx_power_dbm: float) -> 
     cfg = ChannelConfig(tx_power_dbm=tx_power_dbm)
     x = synthesize(paths, RX, TX, cfg, link_seeds(0, "t", 0, range(4))).tensor
     ecfg = ExtractConfig()
-    ours = cp_batched(x, 5, ecfg.max_iter, ecfg.tol, ecfg.ridge, ecfg.n_full_iter)
+    # unregularised (ridge 0) like tensorly; the default ridge only adds Tikhonov shrinkage
+    ours = cp_batched(x, 5, ecfg.max_iter, ecfg.tol, 0.0, ecfg.n_full_iter)
     (rec_b, res_b), (rec_t, res_t) = _residual(x, ours), _residual(x, cp_reference(x, 5))
     assert np.all(res_b <= res_t * (1 + 1e-3))
     if tx_power_dbm > 10:  # signal-dominated: the same rank-5 model

@@ -24,7 +24,10 @@ class ExtractConfig:
                      pulse models, exceeds the noise power per sample by this much [dB]; the
                      default sits above what pure-noise tensors of the default size produce
                      (docs/antenna-channel.md)
-    max_iter, tol, ridge  ALS iteration cap, relative fit-change tolerance, relative Tikhonov term
+    max_iter, tol    ALS iteration cap and relative fit-change tolerance
+    ridge            Tikhonov term of the ALS normal equations, relative to their mean diagonal;
+                     keeps nearly collinear components (unresolved multipath) from diverging
+                     (0.03: best AoA/AoD tails on traced links, docs/antenna-channel.md)
     n_full_iter      extra ALS sweeps on the full (uncompressed) tensor after the compressed fit
     chunk_links      links processed per batch (memory bound)
     """
@@ -38,7 +41,7 @@ class ExtractConfig:
     noise_floor_db: float = 12.0
     max_iter: int = 30
     tol: float = 1e-6
-    ridge: float = 1e-9
+    ridge: float = 0.03
     n_full_iter: int = 1
     chunk_links: int = 512
 

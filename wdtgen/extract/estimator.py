@@ -3,7 +3,8 @@
 Per link (batched over links):
 
 1. Decompose the (RX channel x delay x codeword) tensor into ``rank`` rank-1 components:
-   ``cp``  - batched CP/PARAFAC (:mod:`wdtgen.extract.cp`), energy w_r^2, factors (a_r, b_r, c_r);
+   ``cp``  - batched, ridge-regularised CP/PARAFAC (:mod:`wdtgen.extract.cp`), unit factors
+   (a_r, b_r, c_r), energy |<X, a_r o b_r o c_r>|^2;
    ``svd`` - the study's estimator: SVD of the RX-channel unfolding, component r = (sigma_r, u_r,
    v_r); its strongest codeword c* (largest energy in v_r) gives the AoD and v_r[:, c*] the
    delay profile.
@@ -87,13 +88,14 @@ def _estimate_chunk(x, meas, rx, tx, cfg, tables) -> dict[str, np.ndarray]:
     total = np.sum(np.abs(x.reshape(n, -1).astype(np.complex128)) ** 2, axis=1)  # (n,)
     if cfg.method == "cp":
         w, fa, fb, fc = cp_batched(x, r, cfg.max_iter, cfg.tol, cfg.ridge, cfg.n_full_iter)
-        # |<X, a_r o b_r o c_r>|^2 bounds the energy of degenerate (diverging, mutually
-        # cancelling) components that CP can fit to noise; for distinct paths it is ~ w_r^2
+        # energy = |<X, a_r o b_r o c_r>|^2 (unit factors): the matched-filter energy of the
+        # component's direction. Unlike w_r^2 it is not shrunk by the ridge term and stays bounded
+        # for degenerate (diverging, mutually cancelling) components CP can fit to noise.
         fah = np.ascontiguousarray(fa.conj().transpose(0, 2, 1), dtype=x.dtype)
         proj = np.matmul(fah, x.reshape(n, m, d * c))
         kr = (fb[:, :, None, :] * fc[:, None, :, :]).reshape(n, d * c, r)
         proj = np.abs(np.einsum("lrk,lkr->lr", proj, kr.conj().astype(x.dtype))) ** 2
-        energy = np.minimum(w**2, proj)
+        energy = proj
         f_rx = fa.transpose(0, 2, 1).reshape(n * r, m)
         f_d = fb.transpose(0, 2, 1).reshape(n * r, d)
         f_tx = fc.transpose(0, 2, 1).reshape(n * r, c)

@@ -1,0 +1,165 @@
+"""Extraction quality against the ray-traced truth: CP and SVD side by side, per link state.
+
+    python benchmarks/quality_extract.py [--maps synth-A synth-B ...] [--rx-spacing 0.3]
+                                         [--tx-per-map 2] [--synthetic N] [--markdown]
+
+Per map (procedural catalogue by default; any ``wdtgen.floorplan.load_floorplan`` name works,
+e.g. the shared Gibson maps when present): build the scene, an RX lattice, ``--tx-per-map`` TX
+points drawn (seeded) from the lattice at 1.5 m, trace with the default TraceConfig, synthesise
+with the default ChannelConfig, estimate with CP and SVD. ``--synthetic N`` skips the tracer and
+uses N random indoor-like links (wdtgen.channel.synthetic.random_indoor_paths) instead.
+
+Truth per link: the strongest true path = the path with the largest true beamformed SNR
+(wdtgen.channel.path_snr_db, the quantity the estimators report). Metrics per link state:
+AoA / AoD error of the strongest *estimated* path against the strongest true path (median, 90th
+percentile, over links where a path was detected), detection rate, the fraction of true paths
+within 10 dB of the strongest that are recovered (a valid estimate within 5 deg AoA and 10 deg
+AoD), the SNR error of the strongest path (median, 90th percentile of |error|), and for outage
+links the fraction that (wrongly) report a path.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from wdtgen.antenna import load_device
+from wdtgen.channel import ChannelConfig, link_seeds, path_snr_db, synthesize
+from wdtgen.channel.synthetic import random_indoor_paths
+from wdtgen.extract import ExtractConfig, estimate
+from wdtgen.trace.paths import LINK_STATE_NAMES, OUTAGE, Paths
+
+RECOVER_AOA_DEG, RECOVER_AOD_DEG, WITHIN_DB = 5.0, 10.0, 10.0
+
+
+def ang_err(a, b):
+    return np.abs(np.mod(np.asarray(a, np.float64) - b + 180.0, 360.0) - 180.0)
+
+
+def traced_links(maps, rx_spacing, tx_per_map, seed=0):
+    """Yield (label, Paths) per (map, tx) from the ray tracer."""
+    from wdtgen.floorplan import RxGridConfig, load_floorplan, rx_grid
+    from wdtgen.scene import build_scene
+    from wdtgen.trace import TraceConfig, Tracer
+
+    for name in maps:
+        fp = load_floorplan(name)
+        scene = build_scene(fp)
+        rx = rx_grid(fp, RxGridConfig(spacing_m=rx_spacing))
+        tracer = Tracer(scene, TraceConfig())
+        rng = np.random.default_rng([seed, len(name)])
+        for t, i in enumerate(rng.choice(len(rx), size=min(tx_per_map, len(rx)), replace=False)):
+            tx = rx.positions[i]
+            keep = np.linalg.norm(rx.positions - tx, axis=1) > 0.5
+            yield f"{name}/tx{t}", tracer.trace(tx, rx.positions[keep])
+
+
+def link_metrics(paths: Paths, est, snr_true: np.ndarray) -> dict[str, np.ndarray]:
+    """Per-link metrics (L,) of one estimate set against the truth."""
+    best = np.argmax(snr_true, axis=1)
+    rows = np.arange(paths.n_links)
+    strongest_snr = snr_true[rows, best]
+    detected = est.valid[:, 0]
+    e_aoa = np.where(detected, ang_err(est.aoa_az_deg[:, 0], paths.aoa_az_deg[rows, best]), np.nan)
+    e_aod = np.where(detected, ang_err(est.aod_az_deg[:, 0], paths.aod_az_deg[rows, best]), np.nan)
+    e_snr = np.where(detected, est.snr_db[:, 0] - strongest_snr, np.nan)
+    # recovery of the true paths within 10 dB of the strongest
+    near = paths.valid & (snr_true >= strongest_snr[:, None] - WITHIN_DB)
+    da = ang_err(est.aoa_az_deg[:, None, :], paths.aoa_az_deg[:, :, None])  # (L, K, E)
+    dd = ang_err(est.aod_az_deg[:, None, :], paths.aod_az_deg[:, :, None])
+    hit = ((da <= RECOVER_AOA_DEG) & (dd <= RECOVER_AOD_DEG) & est.valid[:, None, :]).any(axis=2)
+    return {
+        "state": paths.link_state,
+        "snr_true": strongest_snr,
+        "detected": detected,
+        "any_valid": est.valid.any(axis=1),
+        "e_aoa": e_aoa,
+        "e_aod": e_aod,
+        "e_snr": e_snr,
+        "n_near": near.sum(axis=1),
+        "n_hit": (near & hit).sum(axis=1),
+    }
+
+
+def concat(parts: list[dict]) -> dict:
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+
+
+def table(metrics: dict[str, dict], markdown: bool) -> str:
+    groups = [(n, None) for n in LINK_STATE_NAMES[:3]] + [("LOS, SNR >= 10 dB", 10.0)]
+    head = ("state", "method", "links", "detected", "AoA med", "AoA p90", "AoD med", "AoD p90",
+            "recovered", "SNR err med", "|SNR err| p90")  # fmt: skip
+    lines = []
+    if markdown:
+        lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    else:
+        lines.append("  ".join(f"{h:>13}" for h in head))
+    for gname, min_snr in groups:
+        for method, m in metrics.items():
+            state = LINK_STATE_NAMES.index(gname) if min_snr is None else 0
+            sel = m["state"] == state
+            if min_snr is not None:
+                sel &= m["snr_true"] >= min_snr
+            n = int(sel.sum())
+            if n == 0:
+                continue
+            d = sel & m["detected"]
+            e_aoa, e_aod, e_snr = m["e_aoa"][d], m["e_aod"][d], m["e_snr"][d]
+
+            def q(a, p):
+                return f"{np.percentile(a, p):.2f}" if a.size else "nan"
+
+            rec = m["n_hit"][sel].sum() / max(m["n_near"][sel].sum(), 1)
+            row = (
+                gname, method, f"{n}", f"{d.sum() / n:.3f}", q(e_aoa, 50), q(e_aoa, 90),
+                q(e_aod, 50), q(e_aod, 90), f"{rec:.3f}",
+                f"{np.median(e_snr):+.2f}" if e_snr.size else "nan", q(np.abs(e_snr), 90),
+            )  # fmt: skip
+            lines.append(
+                "| " + " | ".join(row) + " |" if markdown else "  ".join(f"{c:>13}" for c in row)
+            )
+    for method, m in metrics.items():
+        out = m["state"] == OUTAGE
+        if out.any():
+            lines.append(
+                f"{'outage':>13}  {method:>13}  {int(out.sum()):>13} links, "
+                f"{m['any_valid'][out].mean():.3f} report a path"
+            )
+    return "\n".join(lines)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--maps", nargs="+", default=["synth-A", "synth-B", "synth-C", "synth-D"])
+    ap.add_argument("--rx-spacing", type=float, default=0.3)
+    ap.add_argument("--tx-per-map", type=int, default=2)
+    ap.add_argument("--synthetic", type=int, default=0, help="N synthetic links, no tracer")
+    ap.add_argument("--markdown", action="store_true")
+    a = ap.parse_args()
+    rx, tx = load_device("rx-3x-ula-1x8"), load_device("tx-3x-upa-2x4")
+    ccfg = ChannelConfig()
+    methods = {"cp": ExtractConfig(), "svd": ExtractConfig(method="svd")}
+    if a.synthetic:
+        sources = [("synthetic", random_indoor_paths(a.synthetic, np.random.default_rng(0)))]
+    else:
+        sources = traced_links(a.maps, a.rx_spacing, a.tx_per_map)
+    parts: dict[str, list] = {k: [] for k in methods}
+    t0, n_links = time.perf_counter(), 0
+    for ti, (label, paths) in enumerate(sources):
+        seeds = link_seeds(0, label, ti, np.arange(paths.n_links))
+        meas = synthesize(paths, rx, tx, ccfg, seeds)
+        snr_true = path_snr_db(paths, ccfg, rx, tx)
+        for k, cfg in methods.items():
+            parts[k].append(link_metrics(paths, estimate(meas, rx, tx, cfg), snr_true))
+        n_links += paths.n_links
+        print(
+            f"{label}: {paths.n_links} links, states {np.bincount(paths.link_state, minlength=4)}"
+        )
+    print(f"{n_links} links in {time.perf_counter() - t0:.1f} s\n")
+    print(table({k: concat(v) for k, v in parts.items()}, a.markdown))
+
+
+if __name__ == "__main__":
+    main()
