@@ -151,3 +151,10 @@ def test_no_warnings_on_the_happy_path(tmp_path, build):
         warnings.simplefilter("error")
         build_synthetic_store(path, build)
         open_dataset(path).load()
+
+
+def test_leftovers_of_a_killed_creation_are_removed(tmp_path, build):
+    for name in (".g.zarr.creating-0123456789ab", ".g.zarr.replaced-0123456789ab"):
+        (tmp_path / name / "sub").mkdir(parents=True)
+    _create(tmp_path / "g.zarr", build)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["g.zarr"]

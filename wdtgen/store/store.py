@@ -368,6 +368,11 @@ def create_store(
     if not os.access(parent, os.W_OK | os.X_OK):
         raise OutputError(f"the output directory {parent} is not writable")
 
+    for stale in (
+        *parent.glob(f".{path.name}.creating-*"),
+        *parent.glob(f".{path.name}.replaced-*"),
+    ):
+        shutil.rmtree(stale, ignore_errors=True)  # left by a create killed midway
     tmp = parent / f".{path.name}.creating-{uuid.uuid4().hex[:12]}"
     try:
         _write_skeleton(tmp, layout, config, attrs, static_arrays, static)
