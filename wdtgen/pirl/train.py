@@ -163,9 +163,14 @@ def load_scene(map_name: str, stores_dir: str | None, test_field: bool, n_tx: in
 
 def task_order(scene, limit: int) -> list[tuple[int, int]]:
     """[(tx, category)] of a scene: LOS first, then first-order, then higher-order NLOS targets
-    (outage targets last), stable in target index, at most ``limit``."""
-    cats = [(scene.category(t), t) for t in range(scene.n_tx)]
-    return [(t, c) for c, t in sorted(cats)][:limit]
+    (outage targets last), stable in target index. With ``limit`` below the number of targets,
+    ``limit`` of them evenly spaced over that order (so a reduced budget still spans the
+    categories)."""
+    cats = sorted((scene.category(t), t) for t in range(scene.n_tx))
+    if limit < len(cats):
+        pick = np.unique(np.round(np.linspace(0, len(cats) - 1, limit)).astype(int))
+        cats = [cats[i] for i in pick]
+    return [(t, c) for c, t in cats]
 
 
 def build_schedule(n_tasks: int, rotation: bool, seed: int) -> list[tuple[int, str]]:

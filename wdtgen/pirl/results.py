@@ -1,0 +1,265 @@
+"""The PIRL experiment report (``docs/results.md``), generated from training runs and an
+evaluation folder; nothing in it is typed by hand.
+
+Sections: what was run (configs and budgets, read from each run's ``config.json``); sample
+efficiency (episodes per task, first and midway training map, bar plot); zero-shot NPL / SPL /
+success per category and per map (from ``wdtgen evaluate``'s ``summary.csv``); ablations (NPL of
+``no-snr`` / ``no-ls`` against ``pirl``); interpretability (1,000 sampled directions at a LOS, a
+first-order and a higher-order NLOS position against the AoA / best-SNR direction, and the
+gradient of the policy output with respect to each input feature).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from .features import N_PATHS, PATH_FEATURES, encode_wireless, strongest_aoa_deg
+from .policy import load_network
+from .rewards import best_snr_direction
+
+FEATURE_NAMES = ("SNR", "sin AoA", "cos AoA", "sin AoD", "cos AoD", "valid")
+CATEGORIES = ("LOS", "NLOS1", "NLOS2")
+
+
+def _rows(path: Path) -> list[dict]:
+    return list(csv.DictReader(path.open())) if path.exists() else []
+
+
+def _run_info(run: Path) -> dict:
+    cfg = json.loads((run / "config.json").read_text())
+    tasks = _rows(run / "tasks.csv")
+    updates = _rows(run / "updates.csv")
+    episodes = _rows(run / "episodes.csv")
+    seconds = float(updates[-1]["seconds"]) if updates else 0.0
+    n_sched = None
+    if (run / "checkpoint.pt").exists():
+        st = torch.load(run / "checkpoint.pt", weights_only=False)["state"]
+        n_sched = st["stage"]
+    return {"path": run, "cfg": cfg, "kind": cfg["reward"]["kind"], "tasks": tasks,
+            "updates": updates, "episodes": episodes, "seconds": seconds,
+            "stages_done": n_sched}  # fmt: skip
+
+
+def _fmt(v, spec=".2f") -> str:
+    return "-" if v is None or (isinstance(v, float) and not np.isfinite(v)) else format(v, spec)
+
+
+def sample_efficiency(infos: list[dict], out_dir: Path) -> list[str]:
+    """Markdown + bar plot of the episodes needed per task on the first and a midway map."""
+    md = ["## Sample efficiency: episodes per task\n"]
+    md.append("Episodes a task needed until at least 6 of the last 10 succeeded (capped at the "
+              "run's episode budget; 'cap' marks a task that was not solved).\n")  # fmt: skip
+    series = {}
+    for info in infos:
+        maps = info["cfg"]["maps"]
+        chosen = [maps[0]] + ([maps[len(maps) // 2]] if len(maps) > 1 else [])
+        main = [t for t in info["tasks"] if t["phase"] == "main"]
+        for m in chosen:
+            rows = [t for t in main if t["map"] == m]
+            if rows:
+                series[(info["kind"], m)] = rows
+    if not series:
+        return md + ["(no finished task in the runs given)\n"]
+    md += ["| run | map | task (target, category): episodes | mean episodes | solved |",
+           "|---|---|---|---|---|"]  # fmt: skip
+    for (kind, m), rows in series.items():
+        cells = ", ".join(f"{r['tx']} {r['category']}: {r['episodes']}"
+                          + ("" if r["solved"] == "1" else " cap") for r in rows)  # fmt: skip
+        eps = [int(r["episodes"]) for r in rows]
+        solved = sum(r["solved"] == "1" for r in rows)
+        md.append(f"| {kind} | {m} | {cells} | {np.mean(eps):.1f} | {solved}/{len(rows)} |")
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        maps = sorted({m for _, m in series})
+        fig, axes = plt.subplots(1, len(maps), figsize=(5 * len(maps), 3.2), squeeze=False)
+        kinds = sorted({k for k, _ in series})
+        for ax, m in zip(axes[0], maps, strict=True):
+            for j, k in enumerate(kinds):
+                rows = series.get((k, m), [])
+                x = np.arange(len(rows)) + (j - (len(kinds) - 1) / 2) * 0.8 / len(kinds)
+                ax.bar(x, [int(r["episodes"]) for r in rows], 0.8 / len(kinds), label=k)
+            ax.set_title(f"{m}: episodes per task")
+            ax.set_xlabel("task (targets in category order)")
+            ax.legend()
+        fig.tight_layout()
+        png = out_dir / "pirl_sample_efficiency.png"
+        fig.savefig(png, dpi=90)
+        plt.close(fig)
+        md.append(f"\n![episodes per task]({png.name})\n")
+    except ImportError:  # matplotlib is optional
+        pass
+    return md
+
+
+def zero_shot(eval_dir: Path | None) -> list[str]:
+    """Zero-shot tables from ``wdtgen evaluate``'s summary.csv."""
+    md = ["## Zero-shot navigation on the test maps\n"]
+    rows = _rows(eval_dir / "summary.csv") if eval_dir else []
+    if not rows:
+        return md + ["(no evaluation given: run `wdtgen evaluate` and pass `--eval DIR`)\n"]
+    policies = list(dict.fromkeys(r["policy"] for r in rows))
+    maps = [m for m in dict.fromkeys(r["map"] for r in rows) if m != "all"]
+    get = {(r["policy"], r["map"], r["category"]): r for r in rows}
+    n_ep = {p: get.get((p, "all", "all"), {}).get("episodes", "?") for p in policies}
+    md.append(f"Maps {', '.join(maps)}; episodes per policy: "
+              + ", ".join(f"{p} {n}" for p, n in n_ep.items()) + ".\n")  # fmt: skip
+    for metric, title in (("npl", "NPL (lower is better)"), ("success", "Success rate"),
+                          ("spl", "SPL (higher is better)")):  # fmt: skip
+        md += [f"### {title}, all test maps\n", "| policy | " + " | ".join(CATEGORIES)
+               + " | all |", "|---|" + "---|" * (len(CATEGORIES) + 1)]  # fmt: skip
+        for p in policies:
+            cells = []
+            for c in (*CATEGORIES, "all"):
+                r = get.get((p, "all", c))
+                cells.append(f"{float(r[metric + '_mean']):.2f} ± {float(r[metric + '_std']):.2f}"
+                             if r else "-")  # fmt: skip
+            md.append(f"| {p} | " + " | ".join(cells) + " |")
+        md.append("")
+    md += ["### NPL per map and category\n"]
+    cols = [(m, c) for m in maps for c in CATEGORIES if any((p, m, c) in get for p in policies)]
+    md += ["| policy | " + " | ".join(f"{m} {c}" for m, c in cols) + " |",
+           "|---|" + "---|" * len(cols)]  # fmt: skip
+    for p in policies:
+        cells = [f"{float(get[(p, m, c)]['npl_mean']):.2f}" if (p, m, c) in get else "-"
+                 for m, c in cols]  # fmt: skip
+        md.append(f"| {p} | " + " | ".join(cells) + " |")
+    md.append("")
+    abl = [p for p in policies if p in ("pirl", "no-snr", "no-ls", "pirl-printed", "nprl")]
+    if len(abl) > 1:
+        md += ["## Ablations (NPL per category, all test maps)\n",
+               "| reward | " + " | ".join(CATEGORIES) + " | all |",
+               "|---|" + "---|" * (len(CATEGORIES) + 1)]  # fmt: skip
+        for p in abl:
+            cells = [_fmt(float(get[(p, "all", c)]["npl_mean"])) if (p, "all", c) in get else "-"
+                     for c in (*CATEGORIES, "all")]  # fmt: skip
+            md.append(f"| {p} | " + " | ".join(cells) + " |")
+        md.append("")
+    return md
+
+
+def probe_positions(scene, seed: int = 0) -> list[tuple[str, int, np.ndarray]]:
+    """[(category, target, xy)] one RX point per link state LOS / NLOS1 / NLOS2 (with a detected
+    path), for the target whose field has the most of these states; nearest to the start."""
+    best_t = max(range(scene.n_tx), key=lambda t: len(set(scene.link_state[t].tolist()) - {3}))
+    out = []
+    start = scene.start_pose[:2]
+    for s, name in enumerate(CATEGORIES):
+        ok = (scene.link_state[best_t] == s) & np.isfinite(scene.est_snr_db[best_t]).any(-1)
+        idx = np.flatnonzero(ok)
+        if idx.size:
+            d = np.hypot(*(scene.rx_position[idx, :2] - start).T)
+            out.append((name, best_t, scene.rx_position[idx[np.argmin(d)], :2]))
+    return out
+
+
+def interpretability(policy_path: Path, scene, out_dir: Path, n: int = 1000,
+                     seed: int = 0) -> list[str]:  # fmt: skip
+    """Direction histograms and input gradients of a trained policy at probe positions."""
+    net, _ = load_network(policy_path)
+    md = [f"## Interpretability ({policy_path.parent.name}/{policy_path.name}, map {scene.name})\n",
+          f"{n} directions sampled from the policy (fresh GRU state) at one position per link "
+          "state; the reference direction is the strongest-path AoA in LOS / first-order NLOS "
+          "and the best-SNR direction nu in higher-order NLOS. 'within 30 deg' is the share of "
+          "samples within +-30 deg of the reference.\n",
+          "| position | target | reference [deg] | mode [deg] | circular mean [deg] | "
+          "within 30 deg | gradient share: " + " / ".join(FEATURE_NAMES) + " |",
+          "|---|---|---|---|---|---|---|"]  # fmt: skip
+    gen = torch.Generator().manual_seed(seed)
+    bins = net.bin_centres_rad().numpy()
+    hists = []
+    for name, t, xy in probe_positions(scene):
+        w = scene.wireless(np.int64(t), xy)
+        if name == "NLOS2":
+            ref = float(best_snr_direction(scene, t, xy[None])[0][0])
+        else:
+            ref = float(np.radians(strongest_aoa_deg(w)))
+        x = torch.from_numpy(encode_wireless(w))[None, None].requires_grad_(True)
+        logits, _, _, _ = net(x, net.initial_state(1))
+        p = torch.softmax(logits[0, 0], -1)
+        k = int(p.argmax())
+        torch.log_softmax(logits[0, 0], -1)[k].backward()
+        g = x.grad[0, 0].reshape(N_PATHS, PATH_FEATURES).abs().sum(0).numpy()
+        share = g / max(g.sum(), 1e-12)
+        samples = torch.multinomial(p.detach(), n, replacement=True, generator=gen).numpy()
+        ang = bins[samples]
+        cmean = float(np.arctan2(np.sin(ang).mean(), np.cos(ang).mean()))
+        err = np.abs((ang - ref + np.pi) % (2 * np.pi) - np.pi)
+        hists.append((name, np.bincount(samples, minlength=len(bins)), ref))
+        md.append(f"| {name} ({xy[0]:.2f}, {xy[1]:.2f}) | {t} | {np.degrees(ref) % 360:.0f} | "
+                  f"{np.degrees(bins[k]):.0f} | {np.degrees(cmean) % 360:.0f} | "
+                  f"{(err <= np.radians(30)).mean():.2f} | "
+                  + " / ".join(f"{v:.2f}" for v in share) + " |")  # fmt: skip
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, axes = plt.subplots(1, len(hists), subplot_kw={"projection": "polar"},
+                                 figsize=(4 * len(hists), 4), squeeze=False)  # fmt: skip
+        for ax, (name, h, ref) in zip(axes[0], hists, strict=True):
+            ax.bar(bins, h, width=2 * np.pi / len(bins), alpha=0.7)
+            ax.plot([ref, ref], [0, h.max()], "r-", lw=2, label="AoA" if name != "NLOS2" else "nu")
+            ax.set_title(name)
+            ax.legend(loc="lower right")
+        fig.tight_layout()
+        png = out_dir / "pirl_direction_histograms.png"
+        fig.savefig(png, dpi=80)
+        plt.close(fig)
+        md.append(f"\n![sampled directions]({png.name})\n")
+    except ImportError:
+        pass
+    return md
+
+
+def write_results(runs: list[str | Path], eval_dir: str | Path | None, out: str | Path,
+                  stores_dir: str | None = None, map_name: str = "synth-P") -> Path:  # fmt: skip
+    """Write the report to ``out`` (plots beside it); returns the path."""
+    from .train import load_scene
+
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    infos = [_run_info(Path(r)) for r in runs]
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                                text=True, check=False).stdout.strip()  # fmt: skip
+    except OSError:
+        commit = ""
+    md = ["# PIRL experiment results\n",
+          f"Generated {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} by `wdtgen "
+          f"pirl-results` (commit {commit or '?'}). Every number below is measured by the runs "
+          "listed here; budgets much smaller than the study's are labelled as such.\n",
+          "## Runs\n",
+          "| run | reward | env | data | maps | targets/map | episode cap/task | stages done | "
+          "episodes | updates | train time [s] |",
+          "|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    for i in infos:
+        c = i["cfg"]
+        data = "geometric TEST field" if c["test_field"] else f"stores {c['stores_dir']}"
+        md.append(f"| {i['path'].name} | {i['kind']} | {c['env']} | {data} | "
+                  f"{', '.join(c['maps'])} | {c['targets_per_map']} | {c['max_episodes']} | "
+                  f"{i['stages_done']} | {len(i['episodes'])} | {len(i['updates'])} | "
+                  f"{i['seconds']:.0f} |")  # fmt: skip
+    md.append("")
+    md += sample_efficiency(infos, out.parent)
+    md.append("")
+    md += zero_shot(Path(eval_dir) if eval_dir else None)
+    pirl = [i for i in infos if i["kind"] == "pirl"] or infos
+    if pirl:
+        pol = pirl[0]["path"] / f"{pirl[0]['kind']}.pt"
+        if pol.exists():
+            scene = load_scene(map_name, stores_dir, stores_dir is None)
+            md += interpretability(pol, scene, out.parent)
+    out.write_text("\n".join(md) + "\n")
+    return out
