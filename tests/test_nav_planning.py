@@ -37,7 +37,7 @@ def test_ray_cast_matches_dense_reference():
     ang = rng.uniform(-np.pi, np.pi, 400)
     fast = DenseRayCaster(free, res, origin, 3.0)(xy, ang)
     ref = ray_cast_reference(free, res, origin, xy, ang, 3.0)
-    assert np.abs(fast - ref).max() <= 0.75 * res + 1e-9
+    assert np.abs(fast - ref).max() <= 1.0 * res + 1e-9
     # a ray along +x from (0.5, -0.5) hits the interior wall at x = 1.975 m (cell 40 edge)
     d = DenseRayCaster(free, res, origin, 3.0)(np.array([[0.5, -0.5]]), np.array([0.0]))
     assert abs(d[0] - 1.475) <= 0.5 * res

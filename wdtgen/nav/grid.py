@@ -42,31 +42,36 @@ def line_of_sight(
     n = max(2, int(np.ceil(length.max(initial=0.0) / step)) + 1)
     t = np.linspace(0.0, 1.0, n)
     ok = np.ones(len(a), bool)
-    padded = np.pad(np.asarray(free, bool), 1, constant_values=False)
+    free = np.asarray(free, bool)
     H, W = free.shape
     chunk = max(1, 1_000_000 // n)  # keep N * n moderate
     for s in range(0, len(a), chunk):
         pa, pb = a[s : s + chunk], b[s : s + chunk]
         x = pa[:, None, 0] + (pb - pa)[:, None, 0] * t[None, :]
         y = pa[:, None, 1] + (pb - pa)[:, None, 1] * t[None, :]
-        c = np.clip(np.rint((x - origin[0]) / res).astype(np.int64) + 1, 0, W + 1)
-        r = np.clip(np.rint((origin[1] - y) / res).astype(np.int64) + 1, 0, H + 1)
-        ok[s : s + chunk] = padded[r, c].all(axis=1)
+        c = np.rint((x - origin[0]) / res).astype(np.int64)
+        r = np.rint((origin[1] - y) / res).astype(np.int64)
+        inside = (r >= 0) & (r < H) & (c >= 0) & (c < W)
+        np.clip(r, 0, H - 1, out=r)
+        np.clip(c, 0, W - 1, out=c)
+        ok[s : s + chunk] = (inside & free[r, c]).all(axis=1)
     return ok
 
 
 class DenseRayCaster:
     """Ray casting by dense sampling in one vectorised pass (no Python loop over steps).
 
-    The free mask is padded by ``max_range_m`` so no index is ever clipped; rays sample every
-    ``step_m`` (default res / 2) and end at the first sample on a non-free cell. This is the hot
-    path of the simulator: for a 25-ray scan of 4 m it touches ~4,000 cells, in ~10 numpy calls.
+    The free mask is padded by ``max_range_m`` so no index leaves the array for origins on the
+    grid; rays sample every ``step_m`` (default res: non-free regions of floorplans are at least
+    two cells thick, so a ray cannot step over one) and end at the first sample on a non-free
+    cell. This is the hot path of the simulator: a 25-ray scan of 4 m reads 2,000 cells in ~10
+    numpy calls on float32 / int32 temporaries.
     """
 
     def __init__(self, free: np.ndarray, res: float, origin: tuple[float, float],
                  max_range_m: float, step_m: float | None = None):  # fmt: skip
         self.res, self.max_range_m = float(res), float(max_range_m)
-        self.step_m = float(step_m or 0.5 * res)
+        self.step_m = float(step_m or res)
         self.pad = int(np.ceil(max_range_m / res)) + 2
         padded = np.pad(np.asarray(free, bool), self.pad, constant_values=False)
         self.blocked = ~padded.ravel()
@@ -76,6 +81,7 @@ class DenseRayCaster:
         self.ox = float(origin[0]) - (self.pad + 0.5) * res
         self.oy = float(origin[1]) + (self.pad + 0.5) * res
         self.t = np.arange(self.step_m, self.max_range_m + 0.5 * self.step_m, self.step_m)
+        self._ts = (self.t / self.res).astype(np.float32)
 
     def __call__(self, xy: np.ndarray, angle_rad: np.ndarray) -> np.ndarray:
         """(N,) distance [m] to the first non-free sample (or max_range_m) of rays from
@@ -83,14 +89,16 @@ class DenseRayCaster:
         xy = np.asarray(xy, np.float64).reshape(-1, 2)
         ang = np.asarray(angle_rad, np.float64).ravel()
         inv = 1.0 / self.res
-        cx = ((xy[:, 0] - self.ox) * inv)[:, None]
-        cy = ((self.oy - xy[:, 1]) * inv)[:, None]
-        ts = self.t * inv
-        col = (cx + np.cos(ang)[:, None] * ts).astype(np.int64)
-        row = (cy - np.sin(ang)[:, None] * ts).astype(np.int64)
+        cx = ((xy[:, 0] - self.ox) * inv).astype(np.float32)[:, None]
+        cy = ((self.oy - xy[:, 1]) * inv).astype(np.float32)[:, None]
+        ts = self._ts
+        col = (cx + np.cos(ang).astype(np.float32)[:, None] * ts).astype(np.int32)
+        row = (cy - np.sin(ang).astype(np.float32)[:, None] * ts).astype(np.int32)
         np.clip(row, 0, self.H - 1, out=row)
         np.clip(col, 0, self.W - 1, out=col)
-        blocked = self.blocked[row * self.W + col]
+        row *= self.W
+        row += col
+        blocked = self.blocked[row]
         first = np.argmax(blocked, axis=1)
         any_hit = blocked[np.arange(len(first)), first]
         return np.where(any_hit, self.t[first] - 0.5 * self.step_m, self.max_range_m)

@@ -230,6 +230,16 @@ class Navigator:
             self.collision_map[r, c] = True
         self._need_plan = True
 
+    def _blocks_path(self, changed: np.ndarray) -> bool:
+        """A newly mapped obstacle lies within the inflation radius of the remaining path."""
+        w = self.planner.shape[1]
+        r, c = np.divmod(self.last_path, w)
+        kr, kc = np.nonzero(self._kernel)
+        k = self._kernel.shape[0] // 2
+        rr = np.clip(r[:, None] + (kr - k)[None, :], 0, changed.shape[0] - 1)
+        cc = np.clip(c[:, None] + (kc - k)[None, :], 0, w - 1)
+        return bool(changed[rr, cc].any())
+
     def _passable(self, obstacles: np.ndarray, xy: np.ndarray, inflate: bool) -> np.ndarray:
         blocked = binary_dilation(obstacles, self._kernel) if inflate else obstacles.copy()
         r, c = self.planner.cell(xy)
@@ -273,10 +283,8 @@ class Navigator:
         obstacles = self.obstacles(logodds)
         if not self._need_plan and self.last_path.size:
             changed = obstacles & ~self._obstacles
-            if changed.any():
-                grown = binary_dilation(changed, self._kernel).ravel()
-                if grown[self.last_path].any():
-                    self._need_plan = True
+            if changed.any() and self._blocks_path(changed):
+                self._need_plan = True
         if self._need_plan and not self._replan(obstacles, xy):
             return None
         stg, path = self.planner.short_term_goal(est_pose, cfg.stg_distance_m, cfg.lookahead_m)

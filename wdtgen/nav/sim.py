@@ -150,6 +150,10 @@ class NavSim:
         self.caster = DenseRayCaster(scene.free, res, scene.origin_xy_m, config.range_m)
         step = 0.5 * config.map_resolution_m
         self._free_t = np.arange(0.0, config.range_m + 1e-9, step)
+        self._free_t32 = self._free_t.astype(np.float32)
+        inv = 1.0 / config.map_resolution_m
+        self._ray_u = (np.cos(self.ray_offsets)[:, None] * self._free_t * inv).astype(np.float32)
+        self._ray_v = (np.sin(self.ray_offsets)[:, None] * self._free_t * inv).astype(np.float32)
         self.true_pose = np.zeros((self.B, 3))
         self.est_pose = np.zeros((self.B, 3))
         self.target = np.zeros(self.B, np.int64)
@@ -273,32 +277,37 @@ class NavSim:
             self._update_map(which, scan)
 
     def _update_map(self, which: np.ndarray, scan: np.ndarray) -> None:
+        """Log-odds update at the estimated pose: cells along each ray up to half a cell short of
+        the measured range get ``-logodds_free`` (once per scan), the end cell of a ray that hit
+        something gets ``+logodds_hit``; both are marked explored. Vectorised over robots x rays
+        x samples with float32 temporaries (the samples are fixed in the robot frame)."""
         cfg, g = self.config, self.geom
         h, w = g.shape
+        inv = 1.0 / g.resolution_m
         est = self.est_pose[which]
-        ang = est[:, 2:3] + self.ray_offsets[None, :]  # (k, n)
-        cx, sx = np.cos(ang), np.sin(ang)
-        t = self._free_t  # (S,)
+        ch = np.cos(est[:, 2]).astype(np.float32)[:, None, None]
+        sh = np.sin(est[:, 2]).astype(np.float32)[:, None, None]
+        cx0 = ((est[:, 0] - g.origin_xy_m[0]) * inv + 0.5).astype(np.float32)[:, None, None]
+        cy0 = ((g.origin_xy_m[1] - est[:, 1]) * inv + 0.5).astype(np.float32)[:, None, None]
+        u, v = self._ray_u, self._ray_v  # (n, S) sample offsets / res in the robot frame
+        colf = cx0 + ch * u - sh * v
+        rowf = cy0 - (sh * u + ch * v)
         hit = scan < cfg.range_m - 1e-6
-        limit = np.where(hit, scan - 0.5 * g.resolution_m, scan)  # (k, n)
-        keep = t[None, None, :] <= limit[..., None]  # (k, n, S)
-        px = est[:, 0, None, None] + cx[..., None] * t
-        py = est[:, 1, None, None] + sx[..., None] * t
-        c = np.rint((px - g.origin_xy_m[0]) / g.resolution_m).astype(np.int64)
-        r = np.rint((g.origin_xy_m[1] - py) / g.resolution_m).astype(np.int64)
-        keep &= (r >= 0) & (r < h) & (c >= 0) & (c < w)
-        base = (which * (h * w))[:, None, None]
-        flat_free = (base + r * w + c)[keep]
+        limit = np.where(hit, scan - 0.5 * g.resolution_m, scan).astype(np.float32)
+        keep = self._free_t32[None, None, :] <= limit[..., None]
+        keep &= (colf >= 0) & (colf < w) & (rowf >= 0) & (rowf < h)
+        flat = rowf.astype(np.int32) * w + colf.astype(np.int32)
+        flat += (which.astype(np.int32) * (h * w))[:, None, None]
+        flat_free = flat[keep]
         lo = self.logodds.reshape(-1)
         ex = self.explored.reshape(-1)
         ex[flat_free] = True
         lo[flat_free] = np.maximum(lo[flat_free] - cfg.logodds_free, -cfg.logodds_clamp)
-        hx = est[:, 0, None] + cx * scan
-        hy = est[:, 1, None] + sx * scan
-        hc = np.rint((hx - g.origin_xy_m[0]) / g.resolution_m).astype(np.int64)
-        hr = np.rint((g.origin_xy_m[1] - hy) / g.resolution_m).astype(np.int64)
+        ang = est[:, 2:3] + self.ray_offsets[None, :]
+        hc = (est[:, 0, None] + np.cos(ang) * scan - g.origin_xy_m[0]) * inv + 0.5
+        hr = (g.origin_xy_m[1] - est[:, 1, None] - np.sin(ang) * scan) * inv + 0.5
         hk = hit & (hr >= 0) & (hr < h) & (hc >= 0) & (hc < w)
-        flat_hit = (which[:, None] * (h * w) + hr * w + hc)[hk]
+        flat_hit = (which[:, None] * (h * w) + hr.astype(np.int64) * w + hc.astype(np.int64))[hk]
         ex[flat_hit] = True
         lo[flat_hit] = np.minimum(lo[flat_hit] + cfg.logodds_hit, cfg.logodds_clamp)
 
