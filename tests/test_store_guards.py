@@ -158,3 +158,18 @@ def test_leftovers_of_a_killed_creation_are_removed(tmp_path, build):
         (tmp_path / name / "sub").mkdir(parents=True)
     _create(tmp_path / "g.zarr", build)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["g.zarr"]
+
+
+def test_kill_between_completion_and_consolidation_still_opens(tmp_path, build):
+    import json
+
+    path = tmp_path / "h.zarr"
+    build_synthetic_store(path, build)
+    meta = json.loads((path / "zarr.json").read_text())
+    assert meta["consolidated_metadata"] is not None
+    meta["consolidated_metadata"] = None  # as if killed right after the attributes write
+    (path / "zarr.json").write_text(json.dumps(meta))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        ds = open_dataset(path)
+    assert ds.attrs["complete"] is True and ds.link_state.shape == (1, build.layout.n_rx)

@@ -512,9 +512,8 @@ def mark_complete(
         **dict(extra_attrs or {}),
     }
     canonical_json(new)
-    group.attrs.update(new)
-    group.attrs["complete"] = True
-    with _quiet():
+    group.attrs.update({**new, "complete": True})  # one atomic write of the root zarr.json
+    with _quiet():  # then the consolidated copy (open_dataset copes with a kill in between)
         zarr.consolidate_metadata(group.store)
     return counts
 
@@ -546,9 +545,9 @@ def open_dataset(path: StorePath, allow_incomplete: bool = False, chunks=None):
             raise StoreError(msg + ", or open it with allow_incomplete=True")
         warnings.warn(msg, RuntimeWarning, stacklevel=2)
     with _quiet():
-        return xr.open_zarr(
-            str(path), consolidated=status.complete or None, zarr_format=3, chunks=chunks
-        )
+        root = json.loads((Path(path) / "zarr.json").read_text())
+        consolidated = root.get("consolidated_metadata") is not None
+        return xr.open_zarr(str(path), consolidated=consolidated, zarr_format=3, chunks=chunks)
 
 
 def store_size_bytes(path: StorePath) -> tuple[int, int]:
