@@ -18,6 +18,8 @@ facet sequences (walls, floor, ceiling) with brute-force occlusion, for small sc
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from ..errors import ConfigError
@@ -67,7 +69,7 @@ class Tracer:
 
             return trace_reference(self.scene, self.geometry, tx, rx, cfg)
         geom, rays = self.geometry, self.rays
-        n_rays0 = rays.n_rays
+        n_rays0, sec0, t0 = rays.n_rays, rays.seconds, time.perf_counter()
         depth = cfg.max_depth
         n_tr = cfg.max_transmissions if cfg.transmission else 0
         sequences = discover_sequences(
@@ -93,6 +95,8 @@ class Tracer:
             "n_sequences": float(sum(len(s) for s in sequences)),
             "embree_rays_discovery": float(n_rays_disc),
             "embree_rays": float(rays.n_rays - n_rays0),
+            "embree_seconds": rays.seconds - sec0,
+            "seconds": time.perf_counter() - t0,
         }
         return concatenate(blocks, tx)
 

@@ -14,6 +14,7 @@ the floor to the ceiling. Two consequences used throughout the tracer:
 from __future__ import annotations
 
 import atexit
+import time
 import weakref
 from dataclasses import dataclass
 
@@ -161,7 +162,7 @@ class WallRays:
 
     All inputs are 2D float64 [m]; Embree works in float32 and every leg is shortened by
     ``OCCLUSION_EPS_M`` at both ends, so a leg that starts or ends on a facet is not blocked by it.
-    ``n_rays`` counts the rays sent to Embree (for throughput reports).
+    ``n_rays`` counts the rays sent to Embree and ``seconds`` the time spent in Embree (reports).
     """
 
     def __init__(self, scene: Scene) -> None:
@@ -177,6 +178,7 @@ class WallRays:
         self._normal = np.asarray(scene.wall_normal, dtype=np.float64)
         self._z = np.float32(0.5 * scene.height_m)
         self.n_rays = 0
+        self.seconds = 0.0  # wall time spent inside Embree
         _LIVE_RAYS.add(self)
 
     def close(self) -> None:
@@ -201,7 +203,9 @@ class WallRays:
             return np.zeros(0, np.int32), np.zeros(0)
         o, dd = self._rays(p, d)
         self.n_rays += len(p)
+        t0 = time.perf_counter()
         res = self._scene.run(o, dd, output=1)
+        self.seconds += time.perf_counter() - t0
         prim = res["primID"]
         hit = prim >= 0
         wall = np.where(hit, self._prim_wall[np.where(hit, prim, 0)], -1).astype(np.int32)
@@ -221,9 +225,11 @@ class WallRays:
         d = v[live] / dist[live, None]
         o, dd = self._rays(p[live] + OCCLUSION_EPS_M * d, d)
         self.n_rays += len(o)
+        t0 = time.perf_counter()
         hit = self._scene.run(
             o, dd, dists=(dist[live] - 2.0 * OCCLUSION_EPS_M).astype(np.float32), query="OCCLUDED"
         )
+        self.seconds += time.perf_counter() - t0
         out[live] = hit != -1
         return out
 

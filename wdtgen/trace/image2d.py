@@ -8,8 +8,9 @@ For one wall sequence ``(w_1 .. w_m)`` and the TX at ``p_0``:
    X -> I_j must cross the line of ``w_j`` strictly between its ends (``0 < lambda < 1``) at a point
    P_j inside the wall segment (containment within ``CONTAINMENT_EPS_M``); then X := P_j.
    The first failing test rejects the receiver, so the last wall acts as a beam pre-filter.
-3. Two passes over (sequence, receiver) pairs, parallel over sequences: count, prefix sum, fill.
-   The output order (sequence-major, receivers ascending) does not depend on the thread count.
+3. Two passes over (sequence, receiver) pairs: count, prefix sum, fill; output sequence-major with
+   receivers ascending. Single-threaded on purpose: the pipeline parallelises over processes, and
+   numba's OpenMP/workqueue layers are not fork-safe.
 
 Occlusion of the legs is tested afterwards with Embree (``specular.py``).
 """
@@ -75,12 +76,12 @@ def _backtrack(x0, x1, s, seq, img, a, u, n, length, pts, write):
     return True
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True)
 def _count(seq, img, a, u, n, length, rx):
     s_count = seq.shape[0]
     counts = np.zeros(s_count, dtype=np.int64)
     dummy = np.empty((1, 2))
-    for s in nb.prange(s_count):
+    for s in range(s_count):
         c = 0
         for r in range(rx.shape[0]):
             if _backtrack(rx[r, 0], rx[r, 1], s, seq, img, a, u, n, length, dummy, False):
@@ -89,10 +90,10 @@ def _count(seq, img, a, u, n, length, rx):
     return counts
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True)
 def _fill(seq, img, a, u, n, length, rx, offsets, out_seq, out_rx, out_pts):
     s_count, m = seq.shape
-    for s in nb.prange(s_count):
+    for s in range(s_count):
         k = offsets[s]
         scratch = np.empty((m, 2))  # a failed back-track must not touch another slot
         for r in range(rx.shape[0]):
