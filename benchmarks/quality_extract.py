@@ -1,7 +1,7 @@
 """Extraction quality against the ray-traced truth: CP and SVD side by side, per link state.
 
     python benchmarks/quality_extract.py [--maps synth-A synth-B ...] [--rx-spacing 0.3]
-                                         [--tx-per-map 2] [--synthetic N] [--markdown]
+        [--tx-per-map 2] [--maps-dir /work/shared/data/gibson-topdown] [--synthetic N] [--markdown]
 
 Per map (procedural catalogue by default; any ``wdtgen.floorplan.load_floorplan`` name works,
 e.g. the shared Gibson maps when present): build the scene, an RX lattice, ``--tx-per-map`` TX
@@ -38,14 +38,14 @@ def ang_err(a, b):
     return np.abs(np.mod(np.asarray(a, np.float64) - b + 180.0, 360.0) - 180.0)
 
 
-def traced_links(maps, rx_spacing, tx_per_map, seed=0):
+def traced_links(maps, rx_spacing, tx_per_map, seed=0, maps_dir=None):
     """Yield (label, Paths) per (map, tx) from the ray tracer."""
     from wdtgen.floorplan import RxGridConfig, load_floorplan, rx_grid
     from wdtgen.scene import build_scene
     from wdtgen.trace import TraceConfig, Tracer
 
     for name in maps:
-        fp = load_floorplan(name)
+        fp = load_floorplan(name, maps_dir)
         scene = build_scene(fp)
         rx = rx_grid(fp, RxGridConfig(spacing_m=rx_spacing))
         tracer = Tracer(scene, TraceConfig())
@@ -135,6 +135,7 @@ def main() -> None:
     ap.add_argument("--maps", nargs="+", default=["synth-A", "synth-B", "synth-C", "synth-D"])
     ap.add_argument("--rx-spacing", type=float, default=0.3)
     ap.add_argument("--tx-per-map", type=int, default=2)
+    ap.add_argument("--maps-dir", default=None, help="folder of Gibson maps (or $WDTGEN_MAPS_DIR)")
     ap.add_argument("--synthetic", type=int, default=0, help="N synthetic links, no tracer")
     ap.add_argument("--markdown", action="store_true")
     a = ap.parse_args()
@@ -144,7 +145,7 @@ def main() -> None:
     if a.synthetic:
         sources = [("synthetic", random_indoor_paths(a.synthetic, np.random.default_rng(0)))]
     else:
-        sources = traced_links(a.maps, a.rx_spacing, a.tx_per_map)
+        sources = traced_links(a.maps, a.rx_spacing, a.tx_per_map, maps_dir=a.maps_dir)
     parts: dict[str, list] = {k: [] for k in methods}
     t0, n_links = time.perf_counter(), 0
     for ti, (label, paths) in enumerate(sources):

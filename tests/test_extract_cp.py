@@ -169,3 +169,25 @@ def test_extract_config_validation() -> None:
     cut = dataclasses.replace(meas, tensor=meas.tensor[:, :8])
     with pytest.raises(ConfigError, match="does not match"):
         estimate(cut, RX, TX, ExtractConfig())
+
+
+@pytest.mark.parametrize("method", ["cp", "svd"])
+def test_estimates_do_not_depend_on_batching(method: str) -> None:
+    from wdtgen.channel.synthetic import random_indoor_paths
+
+    paths = random_indoor_paths(40, np.random.default_rng(8))
+    meas = synthesize(paths, RX, TX, ChannelConfig(), link_seeds(4, "b", 0, range(40)))
+    full = estimate(meas, RX, TX, ExtractConfig(method=method))
+    small = estimate(meas, RX, TX, ExtractConfig(method=method, chunk_links=7))
+    sub = np.array([33, 2, 17])
+    part = estimate(
+        dataclasses.replace(
+            meas, tensor=meas.tensor[sub], center_delay_s=meas.center_delay_s[sub],
+            link_ok=meas.link_ok[sub],
+        ),
+        RX, TX, ExtractConfig(method=method),
+    )  # fmt: skip
+    for name in ("snr_db", "aoa_az_deg", "aod_az_deg", "delay_s", "valid"):
+        a = getattr(full, name)
+        np.testing.assert_array_equal(getattr(small, name), a)
+        np.testing.assert_array_equal(getattr(part, name), a[sub])
