@@ -5,7 +5,9 @@
 arrays ``write_unit`` expects.
 """
 
+from .compare import store_differences
 from .convert import unit_arrays, unit_arrays_for_layout
+from .export import export_nyu_csv, inspect_store
 from .schema import DIMENSIONS, VARIABLES, VOLATILE_ATTRS, StoreLayout, Variable
 from .store import (
     StaticData,
@@ -31,9 +33,12 @@ __all__ = [
     "Variable",
     "config_hash",
     "create_store",
+    "export_nyu_csv",
+    "inspect_store",
     "map_attrs",
     "mark_complete",
     "open_dataset",
+    "store_differences",
     "store_status",
     "unit_arrays",
     "unit_arrays_for_layout",

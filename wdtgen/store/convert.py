@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-from ..extract.estimates import Estimates
-from ..trace.paths import Paths
 from .schema import StoreLayout
+
+if TYPE_CHECKING:  # type-only: reading a store must not import the tracer / estimator stacks
+    from ..extract.estimates import Estimates
+    from ..trace.paths import Paths
 
 
 def _fit(arr: np.ndarray, axis: int, size: int, fill) -> np.ndarray:
