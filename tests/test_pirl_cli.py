@@ -1,0 +1,53 @@
+"""``wdtgen train-pirl`` / ``wdtgen pirl-results`` end to end on a tiny budget."""
+
+from __future__ import annotations
+
+import pytest
+from click.testing import CliRunner
+
+torch = pytest.importorskip("torch")
+pytest.importorskip("skfmm")
+pytest.importorskip("gymnasium")
+
+from wdtgen.cli.errors import ErrorMappingGroup  # noqa: E402
+from wdtgen.cli.pirl import pirl_results_cmd, train_pirl_cmd  # noqa: E402
+
+
+@pytest.fixture()
+def cli():
+    group = ErrorMappingGroup("wdtgen")
+    group.add_command(train_pirl_cmd)
+    group.add_command(pirl_results_cmd)
+    n = torch.get_num_threads()
+    yield group
+    torch.set_num_threads(n)
+
+
+def test_train_smoke_resume_and_report(cli, tmp_path):
+    run = tmp_path / "run"
+    args = ["train-pirl", "--test-field", "--maps", "synth-A", "--smoke", "-o", str(run)]
+    r = CliRunner().invoke(cli, [*args, "--max-updates", "1"])
+    assert r.exit_code == 0, r.output
+    assert "stopped" in r.output and (run / "checkpoint.pt").exists()
+    r = CliRunner().invoke(cli, args)  # an existing run is not overwritten
+    assert r.exit_code == 2 and "--resume" in r.output
+    r = CliRunner().invoke(cli, [*args, "--resume"])
+    assert r.exit_code == 0, r.output
+    assert "finished" in r.output and (run / "pirl.pt").exists()
+    for name in ("episodes.csv", "updates.csv", "tasks.csv", "config.json"):
+        assert (run / name).stat().st_size > 0
+    out = tmp_path / "docs" / "results.md"
+    r = CliRunner().invoke(cli, ["pirl-results", "--runs", str(run), "--map", "synth-A",
+                                 "-o", str(out)])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    text = out.read_text()
+    assert "geometric TEST field" in text and "Interpretability" in text
+    assert "Sample efficiency" in text
+
+
+def test_train_needs_a_data_source(cli, tmp_path):
+    r = CliRunner().invoke(cli, ["train-pirl", "--maps", "synth-A", "-o", str(tmp_path / "x")])
+    assert r.exit_code == 2 and "--stores" in r.output
+    r = CliRunner().invoke(cli, ["train-pirl", "--stores", str(tmp_path), "--maps", "synth-A",
+                                 "-o", str(tmp_path / "y")])  # fmt: skip
+    assert r.exit_code == 2 and "wdtgen build" in r.output
