@@ -93,10 +93,12 @@ def main() -> None:
     dt_upd, _ = best_of(lambda: ppo_update(net, opt, eps, PPOConfig(), gen), args.repeat)
     print(f"PPO update (100 transitions, 10 epochs, minibatch 64): {dt_upd:.3f} s")
 
-    def untrained(obs, _net=PolicyNet()):
+    fresh = PolicyNet()
+
+    def untrained(obs):
         x = torch.from_numpy(encode_wireless(wireless_array(obs)))[None, None]
         with torch.no_grad():
-            logits, ls, _, _ = _net(x, _net.initial_state(1))
+            logits, ls, _, _ = fresh(x, fresh.initial_state(1))
         k = int(torch.multinomial(torch.softmax(logits[0, 0], -1), 1)[0])
         return float(bins[k]), int(ls[0, 0].argmax())
 
@@ -110,10 +112,11 @@ def main() -> None:
         env = make(scene)
         for pol_name, pol in (("untrained", untrained), ("aoa-follow", aoa_follow)):
             per_task = []
-            for tx, cat in tasks[:: max(1, len(tasks) // 3)][:3]:
+            for tx, _cat in tasks[:: max(1, len(tasks) // 3)][:3]:
                 n = args.episodes if pol_name == "aoa-follow" else max(2, args.episodes // 3)
-                dt, (steps, actions) = best_of(lambda tx=tx, n=n: run_episodes(env, tx, pol, n),
-                                               1)  # fmt: skip
+                t0 = time.perf_counter()
+                steps, actions = run_episodes(env, tx, pol, n)
+                dt = time.perf_counter() - t0
                 per_task.append((dt / n, steps / n, actions / n, actions / dt))
             a = np.array(per_task)
             results[(env_name, pol_name)] = a[:, 0].mean()
