@@ -6,7 +6,11 @@ import click
 
 from .. import __version__
 from .errors import ErrorMappingGroup
+from .antennas import antennas_group
 from .build import build_cmd, config_group
+from .evaluate import evaluate_cmd
+from .export import export_command
+from .inspect import inspect_command
 from .maps import maps_group
 from .scene import scene_group
 
@@ -29,5 +33,8 @@ def cli():
     """
 
 
-for command in (maps_group, scene_group, build_cmd, config_group):
+for command in (
+    maps_group, scene_group, antennas_group, build_cmd, inspect_command, export_command,
+    evaluate_cmd, config_group,
+):
     cli.add_command(command)

@@ -131,16 +131,9 @@ def build_cmd(maps, map_range, maps_dir, out_dir, tx, tx_file, targets, start, c
         if map_name == "mesh_z_up":
             map_name = Path(name).parent.name
         path = out / f"{map_name}.zarr"
-        r = build_store(name, path, config, maps_dir=maps_dir, workers=workers,
-                        scheduler=scheduler, overwrite=overwrite, progress=progress)
-        counts = ", ".join(f"{k} {v}" for k, v in r.counts.items())
-        stages = ", ".join(f"{k} {v:.1f}" for k, v in r.stage_seconds.items())
-        click.echo(
-            f"{r.map_name}: {r.n_tx} TX x {r.n_rx} RX = {r.n_tx * r.n_rx} links ({counts})\n"
-            f"  seconds: {stages}\n"
-            f"  store: {r.path} ({r.size_bytes / 1e6:.1f} MB in {r.n_files} files)"
-            + (f", resumed ({r.resumed_units} units were already done)" if r.resumed_units else "")
-        )
+        summary = build_store(name, path, config, maps_dir=maps_dir, workers=workers,
+                              scheduler=scheduler, overwrite=overwrite, progress=progress)
+        click.echo(summary.format())
 
 
 @click.group("config")

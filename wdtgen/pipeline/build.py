@@ -8,7 +8,8 @@ Steps per map:
 4. work units (tx, rx block) run through :func:`wdtgen.pipeline.runner.run_units`: each traces
    its links, synthesises the beam-sweep measurement with per-link seeds from (run seed, map, tx,
    rx), extracts the top-5 paths and returns the store arrays;
-5. the store is marked complete with counts, per-stage timings and the target report.
+5. the store is marked complete with counts, per-stage timings and the target report
+   (:func:`wdtgen.pipeline.orchestrate.run_build` does steps 3-5).
 """
 
 from __future__ import annotations
@@ -25,14 +26,14 @@ from ..channel import link_seeds, synthesize
 from ..extract import estimate
 from ..floorplan import Floorplan, load_floorplan, nav_grid, rx_grid
 from ..scene import Scene, build_scene
-from ..store import StaticData, StoreLayout, create_store, mark_complete
+from ..store import StaticData, StoreLayout
 from ..store.convert import unit_arrays_for_layout
-from ..store.store import map_attrs, store_size_bytes
+from ..store.store import map_attrs
 from ..trace import Tracer
 from .config import BuildConfig
-from .runner import run_units
+from .orchestrate import BuildSummary, run_build
 from .targets import Targets, auto_targets, explicit_targets
-from .units import Unit, make_units
+from .units import Unit
 
 #: Keys a compute function returns next to the store arrays: seconds spent per stage.
 TIMING_PREFIX = "timing_"
@@ -77,19 +78,6 @@ class BuildCompute:
         return out
 
 
-@dataclass(frozen=True)
-class BuildResult:
-    path: Path
-    map_name: str
-    n_tx: int
-    n_rx: int
-    counts: dict
-    stage_seconds: dict
-    size_bytes: int
-    n_files: int
-    resumed_units: int
-
-
 def prepare(floorplan: Floorplan, config: BuildConfig) -> tuple[Scene, object, object, Targets]:
     """Scene, RX grid, nav grid and targets of a map (steps 1-2)."""
     scene = build_scene(floorplan, config.scene)
@@ -111,12 +99,16 @@ def build_store(
     scheduler=None,
     overwrite: bool = False,
     progress: bool = True,
-) -> BuildResult:
-    """Build (or resume) the store of one map at ``out`` (see the module docstring)."""
-    t_start = time.perf_counter()
+) -> BuildSummary:
+    """Build (or resume) the store of one map at ``out`` (see the module docstring).
+
+    A complete store of the same configuration is left as it is (``summary.already_complete``).
+    """
+    t0 = time.perf_counter()
     floorplan = map_spec if isinstance(map_spec, Floorplan) else load_floorplan(map_spec, maps_dir)
+    t1 = time.perf_counter()
     scene, rx, nav, targets = prepare(floorplan, config)
-    t_prep = time.perf_counter() - t_start
+    t2 = time.perf_counter()
     layout = StoreLayout(
         n_tx=len(targets.positions), n_rx=len(rx), floor_shape=floorplan.shape,
         nav_shape=nav.free.shape, n_path=config.store.stored_paths, n_est=config.extract.n_paths,
@@ -130,15 +122,9 @@ def build_store(
         "scene": {"n_walls": scene.n_walls, "n_faces": scene.n_faces},
     }
     store_config = {"build": config.to_dict(), "map": floorplan.source or floorplan.name}
-    create_store(out, layout, store_config, attrs, static, overwrite=overwrite)
-    units = make_units(layout.n_tx, layout.n_rx, layout.rx_block, floorplan.name, config.seed)
     compute = BuildCompute(scene, rx.positions, targets.positions, config, layout, floorplan.name)
-    report = run_units(out, units, compute, workers=workers, scheduler=scheduler, progress=progress,
-                       desc=f"{floorplan.name}")
-    stage = {"prepare": t_prep, **report.stage_seconds, "total": time.perf_counter() - t_start}
-    counts = mark_complete(out, stage, {"links": layout.n_tx * layout.n_rx})
-    size, n_files = store_size_bytes(out)
-    return BuildResult(
-        path=Path(out), map_name=floorplan.name, n_tx=layout.n_tx, n_rx=layout.n_rx, counts=counts,
-        stage_seconds=stage, size_bytes=size, n_files=n_files, resumed_units=report.units_skipped,
+    return run_build(
+        out, layout, store_config, attrs, static, compute, workers=workers, scheduler=scheduler,
+        overwrite=overwrite, progress=progress,
+        timings_s={"floorplan": t1 - t0, "scene_grids_targets": t2 - t1},
     )
