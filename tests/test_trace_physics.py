@@ -183,3 +183,47 @@ def test_reciprocity_swapped_tx_rx():
                 fb = getattr(back, f"{y}_{comp}_deg")[0][vb][ob]
                 diff = (fa - fb + 180.0) % 360.0 - 180.0
                 assert np.abs(diff).max() < 1e-3
+
+
+def test_jones_matches_scalar_model_for_horizontal_wall_bounces():
+    # TX and RX at the same height, no floor/ceiling bounce: E stays vertical = TE on every wall.
+    scene = shoebox_scene((6.0, 4.0))
+    tx, rx = np.array([2.2, 1.55, 1.4]), np.array([[4.3, 2.9, 1.4], [0.7, 3.1, 1.4]])
+    kw = dict(max_reflections=3, diffraction=False)
+    a = trace(scene, tx, rx, TraceConfig(**kw, polarization="jones"))
+    b = trace(scene, tx, rx, TraceConfig(**kw, polarization="te-tm"))
+    for i in range(len(rx)):
+        ga, gb = [], []
+        for p, out in ((a, ga), (b, gb)):
+            z = p.points[i, :, :, 2]
+            flat = p.valid[i] & np.all(np.isnan(z) | (np.abs(z - 1.4) < 1e-5), axis=1)
+            assert flat.sum() == 25  # all wall-only paths of orders 0-3 (1 + 4 + 8 + 12)
+            order = np.argsort(p.delay_s[i][flat])
+            out.append(p.gain[i][flat][order])
+        np.testing.assert_allclose(ga[0], gb[0], rtol=1e-6)
+
+
+def test_jones_inclined_normal_wall_bounce_is_tm():
+    # 2D-normal incidence on the wall x = 0 with an inclined path: the plane of incidence is
+    # vertical, so the vertical polarisation is TM there; received field = -r_tm (basis signs).
+    from wdtgen.trace.coefficients import slab_coefficients
+
+    scene = shoebox_scene((6.0, 4.0))
+    tx, rx = np.array([1.0, 2.0, 0.6]), np.array([[2.5, 2.0, 2.6]])
+    p = trace(scene, tx, rx, TraceConfig(max_reflections=1, diffraction=False))
+    sel = p.valid[0] & (p.n_interactions[0] == 1) & (np.abs(p.points[0, :, 0, 0]) < 1e-5)
+    assert sel.sum() == 1
+    l2, dz = 1.0 + 2.5, 2.0
+    s = np.hypot(l2, dz)
+    wall = material("layered-drywall", F)
+    r_te, r_tm, _, _ = slab_coefficients(wall.complex_permittivity(), wall.thickness_m, F, l2 / s)
+    expect = LAM / (4 * np.pi * s) * np.exp(-1j * K * s) * (-r_tm)
+    got = p.gain[0][sel][0].astype(np.complex128)
+    assert abs(got - expect) <= 1e-5 * abs(expect)
+    assert abs(abs(r_te) - abs(r_tm)) > 0.05  # the scalar TE model would be visibly wrong here
+    q = trace(
+        scene, tx, rx, TraceConfig(max_reflections=1, diffraction=False, polarization="te-tm")
+    )
+    sel_q = q.valid[0] & (q.n_interactions[0] == 1) & (np.abs(q.points[0, :, 0, 0]) < 1e-5)
+    got_q = q.gain[0][sel_q][0].astype(np.complex128)
+    assert abs(got_q - LAM / (4 * np.pi * s) * np.exp(-1j * K * s) * r_te) <= 1e-5 * abs(expect)

@@ -9,6 +9,9 @@ from ..errors import ConfigError
 #: Engines: ``embree`` (production: ray-shooting discovery + exact 2D image method + Embree
 #: occlusion) and ``reference`` (exhaustive 3D image method, brute-force occlusion; small scenes).
 ENGINES = ("embree", "reference")
+#: Polarisation models: ``jones`` (full tracking of the field vector through every interaction)
+#: and ``te-tm`` (first order: TE coefficients on walls, TM on floor and ceiling, scalar product).
+POLARIZATIONS = ("jones", "te-tm")
 
 #: Geometric tolerances [m] (one place, as trimesh.constants does). Occlusion legs are shortened
 #: by ``OCCLUSION_EPS_M`` at both ends so the facets a path touches do not block it.
@@ -39,6 +42,8 @@ class TraceConfig:
     n_discovery_rays     azimuths shot from the TX to discover wall sequences (2^10..2^22); the
                          discovery is refined by bisection wherever neighbouring rays disagree
     engine               "embree" (default) or "reference" (slow exhaustive engine for tests)
+    polarization         "jones" (default: the field vector is tracked through every bounce) or
+                         "te-tm" (first order: TE on walls, TM on floor/ceiling, scalar)
     strict               check the law of reflection and facet containment at every vertex of every
                          path and raise :class:`StrictCheckError` on violation (tests switch it on)
     """
@@ -53,6 +58,7 @@ class TraceConfig:
     n_discovery_rays: int = 1 << 16
     engine: str = "embree"
     strict: bool = False
+    polarization: str = "jones"
 
     def __post_init__(self) -> None:
         def _int(name: str, lo: int, hi: int) -> None:
@@ -75,6 +81,10 @@ class TraceConfig:
             raise ConfigError(f"TraceConfig.outage_threshold_db must be in -400..0 dB, got {thr!r}")
         if self.engine not in ENGINES:
             raise ConfigError(f"TraceConfig.engine must be one of {ENGINES}, got {self.engine!r}")
+        if self.polarization not in POLARIZATIONS:
+            raise ConfigError(
+                f"TraceConfig.polarization must be one of {POLARIZATIONS}, got {self.polarization!r}"
+            )
 
     @property
     def max_depth(self) -> int:

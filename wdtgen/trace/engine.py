@@ -82,7 +82,16 @@ class Tracer:
         for start in range(0, max(len(rx), 1), cfg.rx_block_size):
             block = rx[start : start + cfg.rx_block_size]
             groups = specular_groups(
-                geom, rays, tx, block, sequences, cfg.max_reflections, n_tr, depth, cfg.strict
+                geom,
+                rays,
+                tx,
+                block,
+                sequences,
+                cfg.max_reflections,
+                n_tr,
+                depth,
+                cfg.strict,
+                cfg.polarization,
             )
             if cfg.diffraction and len(wedge_idx):
                 groups.append(

@@ -12,8 +12,8 @@ vertical unfolding; the tests check that both engines agree. Steps, per TX:
 4. Occlusion by brute force: a leg is blocked when its horizontal projection properly crosses a
    wall segment (walls span floor to ceiling). With ``transmission``, crossings of a wall's free
    face count as transmissions (at most ``max_transmissions`` per path) instead.
-5. Field from the 3D points (``field.py``: TE on walls, TM on floor/ceiling, slab coefficients at
-   the 3D incidence angles); first-order diffraction as in ``diffraction.py`` with brute-force
+5. Field from the 3D points (``field.jones_gain``, or the scalar TE-on-walls / TM-on-floor model
+   with ``polarization="te-tm"``; slab coefficients at the 3D incidence angles); first-order diffraction as in ``diffraction.py`` with brute-force
    visibility.
 """
 
@@ -89,7 +89,16 @@ def trace_reference(
             if any(seq[j] == seq[j + 1] for j in range(m - 1)):
                 continue
             g = _sequence_group(
-                geom, tx, rx, np.array(seq, dtype=np.int64), codes, p0, nrm, n_tr, depth
+                geom,
+                tx,
+                rx,
+                np.array(seq, dtype=np.int64),
+                codes,
+                p0,
+                nrm,
+                n_tr,
+                depth,
+                cfg.polarization,
             )
             if g is not None:
                 if cfg.strict:
@@ -103,7 +112,7 @@ def trace_reference(
     return assemble(groups, tx, rx, cfg.max_paths, depth, cfg.outage_threshold_db)
 
 
-def _sequence_group(geom, tx, rx, seq, codes, p0, nrm, n_tr, depth):
+def _sequence_group(geom, tx, rx, seq, codes, p0, nrm, n_tr, depth, polarization):
     m = len(seq)
     h = geom.height_m
     # Step 2: images.
@@ -203,8 +212,11 @@ def _sequence_group(geom, tx, rx, seq, codes, p0, nrm, n_tr, depth):
         for c, it in enumerate(items):
             kinds[row, c], points[row, c], facet[row, c] = it[2], it[3], it[4]
         n_int[row] = len(items)
-    gain = field.free_space(geom, length) * coef
     aod = unit[:, 0]
+    if polarization == "jones":
+        gain = field.jones_gain(geom, aod, facet_normals(geom, facet), facet, kinds, length)
+    else:
+        gain = field.free_space(geom, length) * coef
     aoa = -unit[:, -1]
 
     def materialize(sel: np.ndarray) -> Detail:

@@ -29,7 +29,7 @@ import numpy as np
 
 from . import field
 from .assemble import Detail, PathGroup
-from .checks import CEILING_CODE, FLOOR_CODE, check_reflection_paths
+from .checks import CEILING_CODE, FLOOR_CODE, check_reflection_paths, facet_normals
 from .geometry import Geometry, WallRays
 from .image2d import images, solve
 from .paths import REFLECTION, TRANSMISSION
@@ -171,6 +171,7 @@ def variant_group(
     up: bool,
     depth: int,
     strict: bool,
+    polarization: str = "jones",
 ) -> PathGroup:
     """Steps 3-5: the (k, up) vertical variant of the 2D paths ``base`` as a :class:`PathGroup`."""
     h = geom.height_m
@@ -185,22 +186,10 @@ def variant_group(
         dz, s_tot = dz[keep], s_tot[keep]
     hf = base.l2 / s_tot
     vf = np.abs(dz) / s_tot
-    coef = field.product(field.wall_reflection(geom, base.walls, base.cos2d * hf[:, None]))
     if k:
         heights, codes = crossing_heights(k, up, h)
-        r_f = field.floor_reflection(geom, vf)
-        r_c = field.ceiling_reflection(geom, vf)
-        for code in codes:
-            coef = coef * (r_f if code == FLOOR_CODE else r_c)
     else:
         heights, codes = np.zeros(0), np.zeros(0, dtype=np.int64)
-    has_tr = base.tr_walls >= 0
-    if has_tr.any():
-        t = field.wall_transmission(
-            geom, np.where(has_tr, base.tr_walls, 0), base.tr_cos2d * hf[:, None]
-        )
-        coef = coef * field.product(np.where(has_tr, t, 1.0))
-    gain = field.free_space(geom, s_tot) * coef
 
     def build(idx: np.ndarray):
         c2 = base.chain[idx]
@@ -252,8 +241,22 @@ def variant_group(
         aoa = np.concatenate([hl * hfi[:, None], (-vz * (-1.0) ** k)[:, None]], axis=1)
         return pts, code, kinds, aod, aoa
 
+    if polarization == "jones":
+        # Full polarisation tracking needs the interactions in path order for every candidate.
+        every = build(np.arange(len(base.rx)))
+        pts_all, code_all, kinds_all, aod_all, _ = every
+        gain = field.jones_gain(
+            geom, aod_all, facet_normals(geom, code_all), code_all, kinds_all, s_tot
+        )
+    else:
+        gain = field.free_space(geom, s_tot) * _scalar_coefficients(geom, base, k, codes, hf, vf)
+        every = None
+
     def materialize(idx: np.ndarray) -> Detail:
-        pts, _, kinds, aod, aoa = build(idx)
+        if every is not None:
+            pts, _, kinds, aod, aoa = (x[idx] for x in every)
+        else:
+            pts, _, kinds, aod, aoa = build(idx)
         n, q = kinds.shape
         kk = np.full((n, depth), -1, dtype=np.int8)
         pp = np.full((n, depth, 3), np.nan)
@@ -273,6 +276,23 @@ def variant_group(
         )
         check_reflection_paths(geom, chain, np.where(refl, code, -9), kinds)
     return PathGroup(link=base.rx, gain=gain, length_m=s_tot, materialize=materialize)
+
+
+def _scalar_coefficients(geom, base, k, codes, hf, vf) -> np.ndarray:
+    """First-order polarisation: TE slab coefficients on walls, TM on floor and ceiling."""
+    coef = field.product(field.wall_reflection(geom, base.walls, base.cos2d * hf[:, None]))
+    if k:
+        r_f = field.floor_reflection(geom, vf)
+        r_c = field.ceiling_reflection(geom, vf)
+        for code in codes:
+            coef = coef * (r_f if code == FLOOR_CODE else r_c)
+    has_tr = base.tr_walls >= 0
+    if has_tr.any():
+        t = field.wall_transmission(
+            geom, np.where(has_tr, base.tr_walls, 0), base.tr_cos2d * hf[:, None]
+        )
+        coef = coef * field.product(np.where(has_tr, t, 1.0))
+    return coef
 
 
 def _unit2(v: np.ndarray) -> np.ndarray:
@@ -305,6 +325,7 @@ def specular_groups(
     max_transmissions: int,
     depth: int,
     strict: bool,
+    polarization: str = "jones",
 ) -> list[PathGroup]:
     """All specular (and transmitted) path groups of one TX to the receivers ``rx (L, 3)``."""
     groups = []
@@ -315,5 +336,5 @@ def specular_groups(
         base = paths_2d(geom, rays, tx, rx, seq, max_transmissions)
         for k in range(max_reflections - m + 1):
             for up in (False, True) if k else (False,):
-                groups.append(variant_group(geom, tx, rx, base, k, up, depth, strict))
+                groups.append(variant_group(geom, tx, rx, base, k, up, depth, strict, polarization))
     return groups
