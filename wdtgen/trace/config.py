@@ -83,7 +83,8 @@ class TraceConfig:
             raise ConfigError(f"TraceConfig.engine must be one of {ENGINES}, got {self.engine!r}")
         if self.polarization not in POLARIZATIONS:
             raise ConfigError(
-                f"TraceConfig.polarization must be one of {POLARIZATIONS}, got {self.polarization!r}"
+                f"TraceConfig.polarization must be one of {POLARIZATIONS}, "
+                f"got {self.polarization!r}"
             )
 
     @property

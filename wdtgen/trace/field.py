@@ -1,23 +1,23 @@
 """Field of a traced path between isotropic, vertically polarised antennas (shared by both engines).
 
-``a = lambda / (4 pi s) e^{-j k s} * prod(coefficients)`` with ``s`` the total path length (for
-specular and transmitted paths), the coefficient of each interaction taken from
-:mod:`wdtgen.trace.coefficients` (ITU-R P.2040 single-layer slab of the material's thickness):
+``a = lambda / (4 pi s) e^{-j k s} * (polarisation transfer)`` with ``s`` the total path length,
+the interaction coefficients from :mod:`wdtgen.trace.coefficients` (ITU-R P.2040 single-layer
+slab of the material's thickness, evaluated at each interaction's true 3D incidence angle).
 
-* wall reflection / transmission: TE (``r_te``, ``t_te``). A vertically polarised wave travelling
-  horizontally has E perpendicular to the (horizontal) plane of incidence of a vertical wall.
-* floor / ceiling reflection: TM (``r_tm``): E lies in the (vertical) plane of incidence; with the
-  module's basis a floor bounce between vertical dipoles is exactly ``r_tm`` (PEC: +1, the image
-  dipole), which is the classical two-ray model.
-* Approximation (first order in the elevation of the path): the TE/TM split above is exact for
-  horizontal legs at walls and for every floor/ceiling bounce of a path without wall bounces; for
-  a path that is both inclined and bounces on walls the cross-polar coupling (of order the sine of
-  the elevation times the sine of the horizontal incidence angle) is neglected. Each coefficient is
-  evaluated at the bounce's true 3D incidence angle.
+* ``jones_gain`` (default, ``polarization="jones"``): the field vector is tracked through every
+  interaction in the TE/TM basis of ``coefficients`` and projected on the RX polarisation.
+* ``te-tm`` (first order): the product of TE coefficients on walls (a vertically polarised wave
+  travelling horizontally has E perpendicular to the horizontal plane of incidence of a vertical
+  wall) and TM coefficients on the floor and ceiling (E in the vertical plane of incidence; with
+  the module's basis a floor bounce between vertical dipoles is exactly ``r_tm``, PEC +1: the
+  classical two-ray model). Exact for horizontal wall bounces and for floor/ceiling bounces of
+  paths without wall bounces; it neglects the cross-polar coupling of inclined paths that also
+  bounce on walls (of order sin(elevation) x sin(horizontal incidence angle)).
 """
 
 from __future__ import annotations
 
+import numba as nb
 import numpy as np
 
 from .coefficients import slab_coefficients
@@ -67,8 +67,9 @@ def product(coef: np.ndarray) -> np.ndarray:
 
 
 def vertical_polarisation(d: np.ndarray) -> np.ndarray:
-    """(N, 3) unit polarisation vectors of a vertically polarised isotropic antenna for propagation
-    directions ``d (N, 3)``: the component of z perpendicular to ``d``, normalised (x for d = +-z)."""
+    """(N, 3) polarisation unit vectors of a vertically polarised isotropic antenna for the
+    propagation directions ``d (N, 3)``: z minus its component along ``d``, normalised (x if
+    ``d`` is vertical)."""
     v = np.zeros_like(d)
     v[:, 2] = 1.0
     v = v - d[:, 2:3] * d
@@ -79,17 +80,53 @@ def vertical_polarisation(d: np.ndarray) -> np.ndarray:
     return v
 
 
-def _unit_perpendicular(d: np.ndarray, n: np.ndarray) -> np.ndarray:
-    """e_perp = d x n / |d x n| (the TE unit vector of ``coefficients``); any unit vector
-    perpendicular to ``d`` at normal incidence (TE and TM coincide there up to the basis)."""
-    e = np.cross(d, n)
-    nrm = np.linalg.norm(e, axis=1, keepdims=True)
-    bad = nrm[:, 0] < 1e-12
-    if bad.any():
-        alt = np.cross(d[bad], vertical_polarisation(d[bad]))
-        e[bad] = alt
-        nrm[bad] = np.linalg.norm(alt, axis=1, keepdims=True)
-    return e / nrm
+@nb.njit(cache=True)
+def _jones_kernel(dirs, normals, active, r_s, r_p):
+    """Received complex amplitude (N,) of the field tracked along ``dirs (N, q + 1, 3)``."""
+    n_rows, q = active.shape
+    out = np.empty(n_rows, dtype=np.complex128)
+    e = np.empty(3, dtype=np.complex128)
+    for i in range(n_rows):
+        # (1) TX: vertical polarisation of the departure direction.
+        dx, dy, dz = dirs[i, 0, 0], dirs[i, 0, 1], dirs[i, 0, 2]
+        h = np.sqrt(max(1.0 - dz * dz, 0.0))
+        if h > 1e-12:
+            e[0], e[1], e[2] = -dz * dx / h, -dz * dy / h, h
+        else:
+            e[0], e[1], e[2] = 1.0, 0.0, 0.0
+        for j in range(q):
+            if not active[i, j]:
+                continue
+            nx, ny, nz = normals[i, j, 0], normals[i, j, 1], normals[i, j, 2]
+            ox, oy, oz = dirs[i, j + 1, 0], dirs[i, j + 1, 1], dirs[i, j + 1, 2]
+            # (2) e_perp = d x n (any unit vector perpendicular to d at normal incidence).
+            sx, sy, sz = dy * nz - dz * ny, dz * nx - dx * nz, dx * ny - dy * nx
+            sn = np.sqrt(sx * sx + sy * sy + sz * sz)
+            if sn < 1e-12:
+                h = np.sqrt(max(1.0 - dz * dz, 0.0))
+                if h > 1e-12:  # d x (vertical polarisation of d)
+                    vx, vy, vz = -dz * dx / h, -dz * dy / h, h
+                else:
+                    vx, vy, vz = 1.0, 0.0, 0.0
+                sx, sy, sz = dy * vz - dz * vy, dz * vx - dx * vz, dx * vy - dy * vx
+                sn = np.sqrt(sx * sx + sy * sy + sz * sz)
+            sx, sy, sz = sx / sn, sy / sn, sz / sn
+            # e_par = e_perp x d for the incident and for the outgoing wave.
+            pix, piy, piz = sy * dz - sz * dy, sz * dx - sx * dz, sx * dy - sy * dx
+            pox, poy, poz = sy * oz - sz * oy, sz * ox - sx * oz, sx * oy - sy * ox
+            a_s = (e[0] * sx + e[1] * sy + e[2] * sz) * r_s[i, j]
+            a_p = (e[0] * pix + e[1] * piy + e[2] * piz) * r_p[i, j]
+            e[0] = a_s * sx + a_p * pox
+            e[1] = a_s * sy + a_p * poy
+            e[2] = a_s * sz + a_p * poz
+            dx, dy, dz = ox, oy, oz
+        # (3) RX: project on the vertical polarisation of the arrival direction.
+        h = np.sqrt(max(1.0 - dz * dz, 0.0))
+        if h > 1e-12:
+            out[i] = e[0] * (-dz * dx / h) + e[1] * (-dz * dy / h) + e[2] * h
+        else:
+            out[i] = e[0]
+    return out
 
 
 def jones_gain(
@@ -115,47 +152,37 @@ def jones_gain(
     scalar TE-on-walls / TM-on-floor model for horizontal wall bounces and vertical-plane floor
     bounces; otherwise it keeps the polarisation coupling that model neglects.
     """
-    from .coefficients import slab_coefficients
-
     n_rows, q = codes.shape
-    d = d0.copy()
-    e_field = vertical_polarisation(d).astype(np.complex128)
+    active = kinds >= 0
+    dirs = np.empty((n_rows, q + 1, 3))
+    dirs[:, 0] = d0
+    cos = np.zeros((n_rows, q))
     for j in range(q):
-        kind = kinds[:, j]
-        active = kind >= 0
-        if not active.any():
-            continue
-        nrm = normals[:, j]
-        cos = np.abs((d * nrm).sum(axis=1))
-        code = codes[:, j]
-        r_s = np.ones(n_rows, dtype=np.complex128)
-        r_p = np.ones(n_rows, dtype=np.complex128)
-        wall = active & (code >= 0)
-        if wall.any():
-            w = code[wall]
-            te, tm, t_te, t_tm = slab_coefficients(
-                geom.wall_eta[w], geom.wall_thickness[w], geom.frequency_hz, cos[wall]
-            )
-            refl = kind[wall] == 0
-            r_s[wall] = np.where(refl, te, t_te)
-            r_p[wall] = np.where(refl, tm, t_tm)
-        for fc, eta, thick in (
-            (-1, geom.floor_eta, geom.floor_thickness),
-            (-2, geom.ceiling_eta, geom.ceiling_thickness),
-        ):
-            sel = active & (code == fc)
-            if sel.any():
-                te, tm, _, _ = slab_coefficients(eta, thick, geom.frequency_hz, cos[sel])
-                r_s[sel], r_p[sel] = te, tm
-        refl = active & (kind == 0)
-        d_out = np.where(refl[:, None], d - 2.0 * (d * nrm).sum(axis=1, keepdims=True) * nrm, d)
-        e_s = _unit_perpendicular(d, np.where(active[:, None], nrm, 0.0) + ~active[:, None] * d)
-        e_pi = np.cross(e_s, d)
-        e_po = np.cross(e_s, d_out)
-        a_s = (e_field * e_s).sum(axis=1)
-        a_p = (e_field * e_pi).sum(axis=1)
-        new = (r_s * a_s)[:, None] * e_s + (r_p * a_p)[:, None] * e_po
-        e_field = np.where(active[:, None], new, e_field)
-        d = d_out
-    received = (e_field * vertical_polarisation(d)).sum(axis=1)
+        d, nrm = dirs[:, j], normals[:, j]
+        dn = d[:, 0] * nrm[:, 0] + d[:, 1] * nrm[:, 1] + d[:, 2] * nrm[:, 2]
+        cos[:, j] = np.abs(dn)
+        refl = active[:, j] & (kinds[:, j] == 0)
+        dirs[:, j + 1] = np.where(refl[:, None], d - 2.0 * dn[:, None] * nrm, d)
+    r_s = np.ones((n_rows, q), dtype=np.complex128)
+    r_p = np.ones((n_rows, q), dtype=np.complex128)
+    wall = active & (codes >= 0)
+    if wall.any():
+        w = codes[wall]
+        te, tm, t_te, t_tm = slab_coefficients(
+            geom.wall_eta[w], geom.wall_thickness[w], geom.frequency_hz, cos[wall]
+        )
+        refl = kinds[wall] == 0
+        r_s[wall] = np.where(refl, te, t_te)
+        r_p[wall] = np.where(refl, tm, t_tm)
+    for fc, eta, thick in (
+        (-1, geom.floor_eta, geom.floor_thickness),
+        (-2, geom.ceiling_eta, geom.ceiling_thickness),
+    ):
+        sel = active & (codes == fc)
+        if sel.any():
+            te, tm, _, _ = slab_coefficients(eta, thick, geom.frequency_hz, cos[sel])
+            r_s[sel], r_p[sel] = te, tm
+    received = _jones_kernel(
+        dirs, np.ascontiguousarray(normals, dtype=np.float64), active, r_s, r_p
+    )
     return free_space(geom, length_m) * received

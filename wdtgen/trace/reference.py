@@ -13,8 +13,8 @@ vertical unfolding; the tests check that both engines agree. Steps, per TX:
    wall segment (walls span floor to ceiling). With ``transmission``, crossings of a wall's free
    face count as transmissions (at most ``max_transmissions`` per path) instead.
 5. Field from the 3D points (``field.jones_gain``, or the scalar TE-on-walls / TM-on-floor model
-   with ``polarization="te-tm"``; slab coefficients at the 3D incidence angles); first-order diffraction as in ``diffraction.py`` with brute-force
-   visibility.
+   with ``polarization="te-tm"``; slab coefficients at the 3D incidence angles); first-order
+   diffraction as in ``diffraction.py`` with brute-force visibility.
 """
 
 from __future__ import annotations
