@@ -11,6 +11,7 @@ from .build import build_cmd, config_group
 from .evaluate import evaluate_cmd
 from .export import export_command
 from .inspect import inspect_command
+from .plot import plot_cmd
 from .maps import maps_group
 from .scene import scene_group
 
@@ -35,6 +36,6 @@ def cli():
 
 for command in (
     maps_group, scene_group, antennas_group, build_cmd, inspect_command, export_command,
-    evaluate_cmd, config_group,
+    plot_cmd, evaluate_cmd, config_group,
 ):
     cli.add_command(command)

@@ -128,3 +128,26 @@ def build_store(
         overwrite=overwrite, progress=progress,
         timings_s={"floorplan": t1 - t0, "scene_grids_targets": t2 - t1},
     )
+
+
+def retrace_link(store_path, tx: int, rx: int, maps_dir=None):
+    """Re-trace one stored link from the store's own configuration (for path plots).
+
+    The map is found from the store's ``map_source`` (a built-in name or a file path), else by
+    ``map_name`` in ``maps_dir``. Returns the one-link :class:`~wdtgen.trace.Paths`.
+    """
+    import zarr
+
+    attrs = dict(zarr.open_group(str(store_path), mode="r").attrs)
+    config = BuildConfig.from_dict(attrs["config"]["build"])
+    source = attrs.get("map_source", "")
+    spec = source.removeprefix("procedural:") if source else attrs["map_name"]
+    try:
+        floorplan = load_floorplan(spec, maps_dir)
+    except Exception:  # the file moved: look the name up instead
+        floorplan = load_floorplan(attrs["map_name"], maps_dir)
+    group = zarr.open_group(str(store_path), mode="r")
+    tx_pos = np.asarray(group["tx_position"][tx])
+    rx_pos = np.asarray(group["rx_position"][rx : rx + 1])
+    scene = build_scene(floorplan, config.scene)
+    return Tracer(scene, config.trace).trace(tx_pos, rx_pos)
