@@ -100,8 +100,10 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
     scene = geometric_scene(args.map, n_tx=2)
-    print(f"map {args.map}: floorplan {scene.shape} cells at {scene.resolution_m} m, "
-          f"range sensor 25 rays / 90 deg / 4 m, map 25 cm")  # fmt: skip
+    print(
+        f"map {args.map}: floorplan {scene.shape} cells at {scene.resolution_m} m, "
+        f"range sensor 25 rays / 90 deg / 4 m, map 25 cm"
+    )
     for b in (1, 8, 16, 32, 64):
         rate = bench_sim(scene, b, args.steps, args.repeat)
         print(f"NavSim.step  batch {b:3d}: {rate:10,.0f} local actions/s (mapping on)")

@@ -60,8 +60,9 @@ def test_seeded_rollouts_reproducible(scene):
 def test_episode_runner_reproducible_and_batch_independent(scene):
     cfg = NavConfig(max_actions=150)
     one = run_episodes(scene, [HierarchicalAgent(VslamPolicy(2))], [1], [2], cfg)[0]
-    batch = run_episodes(scene, [HierarchicalAgent(VslamPolicy(s)) for s in (1, 2)], [1, 1],
-                         [1, 2], cfg)  # fmt: skip
+    batch = run_episodes(
+        scene, [HierarchicalAgent(VslamPolicy(s)) for s in (1, 2)], [1, 1], [1, 2], cfg
+    )
     assert one.n_actions == batch[1].n_actions
     np.testing.assert_array_equal(one.trajectory, batch[1].trajectory)
 
@@ -163,7 +164,9 @@ def test_from_dataset_uses_the_store_names(scene):
         },
         attrs={"map_name": "copy"},
     )
-    ds["floor_map"].attrs.update(resolution_m=scene.resolution_m, origin_xy_m=list(scene.origin_xy_m))
+    ds["floor_map"].attrs.update(
+        resolution_m=scene.resolution_m, origin_xy_m=list(scene.origin_xy_m)
+    )
     s2 = WirelessScene.from_dataset(ds)
     assert s2.name == "copy"
     np.testing.assert_array_equal(s2.start_pose, scene.start_pose)

@@ -62,12 +62,31 @@ def test_evaluate_command_writes_tables_and_plots(tmp_path):
     from wdtgen.cli.evaluate import evaluate_cmd
 
     out = tmp_path / "res"
-    args = ["--policy", "oracle", "--policy", "vslam", "--maps", "synth-A", "--seeds", "2",
-            "--targets", "4", "--max-actions", "300", "-o", str(out)]  # fmt: skip
+    args = [
+        "--policy",
+        "oracle",
+        "--policy",
+        "vslam",
+        "--maps",
+        "synth-A",
+        "--seeds",
+        "2",
+        "--targets",
+        "4",
+        "--max-actions",
+        "300",
+        "-o",
+        str(out),
+    ]
     r = CliRunner().invoke(evaluate_cmd, args, catch_exceptions=False)
     assert r.exit_code == 0, r.output
-    for name in ("episodes.csv", "summary.csv", "results.md", "npl_spl.png",
-                 "trajectories_synth-A.png"):  # fmt: skip
+    for name in (
+        "episodes.csv",
+        "summary.csv",
+        "results.md",
+        "npl_spl.png",
+        "trajectories_synth-A.png",
+    ):
         assert (out / name).stat().st_size > 0
     md = (out / "results.md").read_text()
     assert "TEST field" in md and "| oracle | 1.00 ± 0.00" in md

@@ -29,8 +29,13 @@ def test_oracle_reaches_every_target_with_npl_one(name):
     assert all(r["success"] == 1 for r in rows)
     assert all(r["npl"] == 1.0 for r in rows)
     recs = oracle_actions(scene)
-    again = run_episodes(scene, [OracleAgent() for _ in recs], [r.target for r in recs],
-                         np.zeros(len(recs), int), NavConfig().noise_free())  # fmt: skip
+    again = run_episodes(
+        scene,
+        [OracleAgent() for _ in recs],
+        [r.target for r in recs],
+        np.zeros(len(recs), int),
+        NavConfig().noise_free(),
+    )
     for a, b in zip(recs, again, strict=True):
         assert a.n_actions == b.n_actions
         # the geodesic is a lower bound of the driven length, which stays close to it

@@ -36,8 +36,27 @@ def _register() -> None:
 _register()
 
 __all__ = [
-    "ACTION_NAMES", "CATEGORY_NAMES", "ENV_ID", "FORWARD", "LOS", "NLOS1", "NLOS2", "OUTAGE",
-    "TURN_LEFT", "TURN_RIGHT", "EpisodeRecord", "GlobalObservation", "GlobalPolicy",
-    "HierarchicalAgent", "NavConfig", "NavSim", "Navigator", "OracleAgent", "PlannerConfig",
-    "WirelessScene", "default_start_pose", "oracle_actions", "run_episodes",
-]  # fmt: skip
+    "ACTION_NAMES",
+    "CATEGORY_NAMES",
+    "ENV_ID",
+    "FORWARD",
+    "LOS",
+    "NLOS1",
+    "NLOS2",
+    "OUTAGE",
+    "TURN_LEFT",
+    "TURN_RIGHT",
+    "EpisodeRecord",
+    "GlobalObservation",
+    "GlobalPolicy",
+    "HierarchicalAgent",
+    "NavConfig",
+    "NavSim",
+    "Navigator",
+    "OracleAgent",
+    "PlannerConfig",
+    "WirelessScene",
+    "default_start_pose",
+    "oracle_actions",
+    "run_episodes",
+]

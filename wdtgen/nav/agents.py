@@ -19,9 +19,16 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from .grid import geodesic_distance
-from .planning import GridPlanner, Navigator, PlannerConfig, local_action, long_term_goal
+from .planning import (
+    DEFAULT_PLANNER,
+    GridPlanner,
+    Navigator,
+    PlannerConfig,
+    local_action,
+    long_term_goal,
+)
 from .scene import NLOS2, WirelessScene
-from .sim import TURN_LEFT, NavConfig, NavSim
+from .sim import DEFAULT_NAV, TURN_LEFT, NavConfig, NavSim
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,7 +91,7 @@ def global_observation(sim: NavSim, b: int) -> GlobalObservation:
 class HierarchicalAgent:
     """A :class:`GlobalPolicy` on top of a :class:`Navigator` for one robot of a sim."""
 
-    def __init__(self, policy: GlobalPolicy, config: PlannerConfig = PlannerConfig()):
+    def __init__(self, policy: GlobalPolicy, config: PlannerConfig = DEFAULT_PLANNER):
         self.policy, self.config = policy, config
         self.navigator: Navigator | None = None
         self.since_global = 0
@@ -106,8 +113,14 @@ class HierarchicalAgent:
         dist = cfg.ltg_far_m if int(link) >= NLOS2 else cfg.ltg_near_m
         nav = self.navigator
         passable = ~nav.obstacles(sim.logodds[b])
-        goal = long_term_goal(passable, sim.geom.resolution_m, sim.geom.origin_xy_m,
-                              obs.pose[:2], float(heading), dist)  # fmt: skip
+        goal = long_term_goal(
+            passable,
+            sim.geom.resolution_m,
+            sim.geom.origin_xy_m,
+            obs.pose[:2],
+            float(heading),
+            dist,
+        )
         nav.set_goal(goal)
         self.since_global = 0
         self.n_global_calls += 1
@@ -160,7 +173,7 @@ class OracleAgent:
     """Knows the true map and target: follows the fast-marching path on the true floorplan with
     the same short-term goal and local controller as every other agent (no global policy)."""
 
-    def __init__(self, config: PlannerConfig = PlannerConfig()):
+    def __init__(self, config: PlannerConfig = DEFAULT_PLANNER):
         self.config = config
         self.planner: GridPlanner | None = None
 
@@ -197,7 +210,7 @@ def run_episodes(
     agents: list,
     targets: np.ndarray,
     seeds: np.ndarray,
-    config: NavConfig = NavConfig(),
+    config: NavConfig = DEFAULT_NAV,
     record_trajectory: bool = True,
 ) -> list[EpisodeRecord]:
     """Run one episode per agent in a batched :class:`NavSim` (agent ``i`` drives robot ``i`` with
@@ -226,21 +239,32 @@ def run_episodes(
         shortest = oracle_planner(sim, t)[1].distance(scene.start_pose[:2])
         out.append(
             EpisodeRecord(
-                map_name=scene.name, target=t, seed=int(seeds[b]), category=scene.category(t),
-                success=bool(sim.success(np.array([b]))[0]), n_actions=int(sim.n_actions[b]),
-                path_length_m=float(sim.path_length_m[b]), shortest_m=float(shortest),
+                map_name=scene.name,
+                target=t,
+                seed=int(seeds[b]),
+                category=scene.category(t),
+                success=bool(sim.success(np.array([b]))[0]),
+                n_actions=int(sim.n_actions[b]),
+                path_length_m=float(sim.path_length_m[b]),
+                shortest_m=float(shortest),
                 trajectory=np.asarray(traj[b]),
             )
-        )  # fmt: skip
+        )
     return out
 
 
-def oracle_actions(scene: WirelessScene, config: NavConfig = NavConfig(),
-                   planner: PlannerConfig = PlannerConfig()) -> list[EpisodeRecord]:  # fmt: skip
+def oracle_actions(
+    scene: WirelessScene, config: NavConfig = DEFAULT_NAV, planner: PlannerConfig = DEFAULT_PLANNER
+) -> list[EpisodeRecord]:
     """The noise-free oracle episode of every target of ``scene`` (defines NPL's denominator)."""
     n = scene.n_tx
-    return run_episodes(scene, [OracleAgent(planner) for _ in range(n)], np.arange(n),
-                        np.zeros(n, np.int64), config.noise_free())  # fmt: skip
+    return run_episodes(
+        scene,
+        [OracleAgent(planner) for _ in range(n)],
+        np.arange(n),
+        np.zeros(n, np.int64),
+        config.noise_free(),
+    )
 
 
 def geodesic_to_target(scene: WirelessScene, target: int) -> np.ndarray:

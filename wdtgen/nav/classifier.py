@@ -28,8 +28,15 @@ def encode(w: np.ndarray) -> np.ndarray:
     snr, aoa, aod = w[..., 0], np.radians(w[..., 1]), np.radians(w[..., 2])
     valid = np.isfinite(snr) & np.isfinite(aoa) & np.isfinite(aod)
     z = lambda x: np.where(valid, x, 0.0)  # noqa: E731
-    feats = [valid.astype(np.float64), z(snr / SNR_SCALE_DB), z(np.cos(aoa)), z(np.sin(aoa)),
-             z(np.cos(aod)), z(np.sin(aod)), z(np.cos(aoa - aod - np.pi))]  # fmt: skip
+    feats = [
+        valid.astype(np.float64),
+        z(snr / SNR_SCALE_DB),
+        z(np.cos(aoa)),
+        z(np.sin(aoa)),
+        z(np.cos(aod)),
+        z(np.sin(aod)),
+        z(np.cos(aoa - aod - np.pi)),
+    ]
     return np.stack(feats, axis=-1).reshape(*w.shape[:-2], -1).astype(np.float32)
 
 
@@ -66,8 +73,16 @@ class LinkStateMLP:
         f = encode(w)
         return np.argmax(self.logits(f.reshape(-1, f.shape[-1])), axis=1).reshape(f.shape[:-1])
 
-    def fit(self, x: np.ndarray, y: np.ndarray, epochs: int = 30, batch: int = 256,
-            lr: float = 3e-3, weight_decay: float = 1e-4, seed: int = 0) -> list[float]:  # fmt: skip
+    def fit(
+        self,
+        x: np.ndarray,
+        y: np.ndarray,
+        epochs: int = 30,
+        batch: int = 256,
+        lr: float = 3e-3,
+        weight_decay: float = 1e-4,
+        seed: int = 0,
+    ) -> list[float]:
         """Adam on class-balanced cross-entropy; returns the mean loss per epoch."""
         x = np.asarray(x, np.float64)
         y = np.asarray(y, np.int64)
@@ -129,8 +144,9 @@ class LinkStateMLP:
             raise MalformedFileError(f"{path}: not a link-state classifier file ({exc})") from exc
 
 
-def training_set(scenes: list[WirelessScene], max_per_scene: int = 20_000,
-                 seed: int = 0) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+def training_set(
+    scenes: list[WirelessScene], max_per_scene: int = 20_000, seed: int = 0
+) -> tuple[np.ndarray, np.ndarray]:
     """(features (N, 35), link_state (N,)) from every (tx, rx) link of ``scenes``, subsampled to
     at most ``max_per_scene`` links per scene (seeded)."""
     xs, ys = [], []
@@ -155,8 +171,13 @@ def confusion_matrix(y_true: np.ndarray, y_pred: np.ndarray, n: int = N_CLASSES)
     return cm
 
 
-def train_classifier(scenes: list[WirelessScene], seed: int = 0, epochs: int = 30,
-                     hidden: int = 64, holdout: float = 0.2):  # fmt: skip
+def train_classifier(
+    scenes: list[WirelessScene],
+    seed: int = 0,
+    epochs: int = 30,
+    hidden: int = 64,
+    holdout: float = 0.2,
+):
     """Train on ``scenes`` with a seeded hold-out split; returns (model, confusion matrix of the
     hold-out set, accuracy of the hold-out set)."""
     x, y = training_set(scenes, seed=seed)

@@ -106,14 +106,17 @@ class WirelessNavEnv(gym.Env):
             tgt[:] = (1.0, min(sim.target_polar[0, 0], self.config.range_m), sim.target_polar[0, 1])
         return {
             "wireless": np.clip(
-                np.where(valid[:, None], w, 0.0), self.observation_space["wireless"].low,
+                np.where(valid[:, None], w, 0.0),
+                self.observation_space["wireless"].low,
                 self.observation_space["wireless"].high,
             ).astype(np.float32),
             "wireless_valid": valid.astype(np.int8),
             "pose": sim.est_pose[0].astype(np.float32),
             "map": m,
             "ranges": sim.ranges[0].astype(np.float32),
-            "target": np.clip(tgt, [0, 0, -np.pi], [1, self.config.range_m, np.pi]).astype(np.float32),
+            "target": np.clip(tgt, [0, 0, -np.pi], [1, self.config.range_m, np.pi]).astype(
+                np.float32
+            ),
         }
 
     def _geodesic(self) -> float:
@@ -165,8 +168,9 @@ class HierarchicalNav:
     episode ends -> (observation, n_actions, terminated, truncated, info).
     """
 
-    def __init__(self, scenes, config: NavConfig | None = None,
-                 planner: PlannerConfig | None = None):  # fmt: skip
+    def __init__(
+        self, scenes, config: NavConfig | None = None, planner: PlannerConfig | None = None
+    ):
         self.scenes = load_scenes(scenes)
         self.config = config or NavConfig()
         self.planner = planner or PlannerConfig()

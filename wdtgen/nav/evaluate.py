@@ -18,10 +18,10 @@ from ..errors import ConfigError, StoreError
 from .agents import HierarchicalAgent, OracleAgent, oracle_actions, run_episodes
 from .classifier import LinkStateMLP, train_classifier
 from .metrics import episode_row, markdown_table, summarise, write_csv, write_summary_csv
-from .planning import PlannerConfig
+from .planning import DEFAULT_PLANNER, PlannerConfig
 from .policies import RandomPolicy, VslamPolicy, WanPolicy
 from .scene import CATEGORY_NAMES, WirelessScene
-from .sim import NavConfig
+from .sim import DEFAULT_NAV, NavConfig
 
 BUILTIN_POLICIES = ("oracle", "wan", "vslam", "random")
 
@@ -53,8 +53,12 @@ class PolicySpec:
     info: dict = field(default_factory=dict)
 
 
-def policy_spec(name: str, train_scenes: Callable[[], list[WirelessScene]] | None = None,
-                seed: int = 0, out_dir: Path | None = None) -> PolicySpec:  # fmt: skip
+def policy_spec(
+    name: str,
+    train_scenes: Callable[[], list[WirelessScene]] | None = None,
+    seed: int = 0,
+    out_dir: Path | None = None,
+) -> PolicySpec:
     """Resolve ``oracle | wan | vslam | random | <checkpoint path>``.
 
     ``wan`` trains the link-state classifier on ``train_scenes()`` (confusion matrix in the
@@ -95,9 +99,13 @@ def policy_spec(name: str, train_scenes: Callable[[], list[WirelessScene]] | Non
     return PolicySpec(path.stem, lambda s: load_policy(path, seed=s))
 
 
-def evaluate_scene(scene: WirelessScene, specs: Sequence[PolicySpec], seeds: Sequence[int],
-                   config: NavConfig = NavConfig(),
-                   planner: PlannerConfig = PlannerConfig()) -> tuple[list[dict], dict]:  # fmt: skip
+def evaluate_scene(
+    scene: WirelessScene,
+    specs: Sequence[PolicySpec],
+    seeds: Sequence[int],
+    config: NavConfig = DEFAULT_NAV,
+    planner: PlannerConfig = DEFAULT_PLANNER,
+) -> tuple[list[dict], dict]:
     """Episode rows of every policy x target x seed on one scene, and the trajectories
     ``{(policy, target, seed): (n, 2)}``."""
     oracle = {r.target: r for r in oracle_actions(scene, config, planner)}
@@ -129,12 +137,19 @@ def plot_bars(summary: dict, path: Path) -> Path:
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     width = 0.8 / max(len(policies), 1)
     x = np.arange(len(cats))
-    for ax, metric, label in zip(axes, ("npl", "spl"), ("NPL (lower is better)", "SPL"),
-                                 strict=True):  # fmt: skip
+    for ax, metric, label in zip(
+        axes, ("npl", "spl"), ("NPL (lower is better)", "SPL"), strict=True
+    ):
         for i, p in enumerate(policies):
             vals = [summary.get((p, "all", c), {}).get(metric, (np.nan, np.nan, 0)) for c in cats]
-            ax.bar(x + i * width, [v[0] for v in vals], width, yerr=[v[1] for v in vals],
-                   label=p, capsize=2)  # fmt: skip
+            ax.bar(
+                x + i * width,
+                [v[0] for v in vals],
+                width,
+                yerr=[v[1] for v in vals],
+                label=p,
+                capsize=2,
+            )
         ax.set_xticks(x + width * (len(policies) - 1) / 2, cats)
         ax.set_ylabel(label)
         ax.grid(axis="y", alpha=0.3)
@@ -174,10 +189,18 @@ def plot_trajectories(scene: WirelessScene, trajectories: dict, seed: int, path:
     return path
 
 
-def evaluate(policies: Sequence[str], maps: Sequence[str], seeds: int, out_dir: str | Path,
-             stores_dir: str | Path | None = None, train_maps: Sequence[str] = (),
-             config: NavConfig = NavConfig(), planner: PlannerConfig = PlannerConfig(),
-             n_targets: int = 10, log: Callable[[str], None] = print) -> dict:  # fmt: skip
+def evaluate(
+    policies: Sequence[str],
+    maps: Sequence[str],
+    seeds: int,
+    out_dir: str | Path,
+    stores_dir: str | Path | None = None,
+    train_maps: Sequence[str] = (),
+    config: NavConfig = DEFAULT_NAV,
+    planner: PlannerConfig = DEFAULT_PLANNER,
+    n_targets: int = 10,
+    log: Callable[[str], None] = print,
+) -> dict:
     """Run the protocol and write ``episodes.csv``, ``summary.csv``, ``results.md``,
     ``npl_spl.png`` and ``trajectories_<map>.png`` into ``out_dir``. Returns the summary."""
     if seeds < 1:
@@ -218,8 +241,11 @@ def evaluate(policies: Sequence[str], maps: Sequence[str], seeds: int, out_dir: 
     plot_bars(summary, out / "npl_spl.png")
     src = f"stores in {stores_dir}" if stores_dir else "the geometric TEST field (not ray-traced)"
     md = [f"# Navigation results\n\nMaps {', '.join(maps)}; {seeds} seeds; scenes from {src}.\n"]
-    for metric, title in (("npl", "NPL (actions / oracle actions, lower is better)"),
-                          ("spl", "SPL (higher is better)"), ("success", "Success rate")):  # fmt: skip
+    for metric, title in (
+        ("npl", "NPL (actions / oracle actions, lower is better)"),
+        ("spl", "SPL (higher is better)"),
+        ("success", "Success rate"),
+    ):
         md += [f"## {title}\n", markdown_table(summary, metric), ""]
     md += notes
     (out / "results.md").write_text("\n".join(md) + "\n")
@@ -228,13 +254,21 @@ def evaluate(policies: Sequence[str], maps: Sequence[str], seeds: int, out_dir: 
 
 def _confusion_markdown(name: str, cm: np.ndarray, acc: float) -> str:
     labels = list(CATEGORY_NAMES.values())
-    lines = [f"## {name}: link-state classifier confusion matrix (hold-out, accuracy {acc:.3f})\n",
-             "| true \\ predicted | " + " | ".join(labels) + " |",
-             "|---|" + "---|" * len(labels)]  # fmt: skip
+    lines = [
+        f"## {name}: link-state classifier confusion matrix (hold-out, accuracy {acc:.3f})\n",
+        "| true \\ predicted | " + " | ".join(labels) + " |",
+        "|---|" + "---|" * len(labels),
+    ]
     for i, lab in enumerate(labels):
         lines.append(f"| {lab} | " + " | ".join(str(int(v)) for v in cm[i]) + " |")
     return "\n".join(lines) + "\n"
 
 
-__all__ = ["BUILTIN_POLICIES", "OracleAgent", "evaluate", "evaluate_scene", "load_scene",
-           "policy_spec"]  # fmt: skip
+__all__ = [
+    "BUILTIN_POLICIES",
+    "OracleAgent",
+    "evaluate",
+    "evaluate_scene",
+    "load_scene",
+    "policy_spec",
+]

@@ -68,8 +68,14 @@ class DenseRayCaster:
     numpy calls on float32 / int32 temporaries.
     """
 
-    def __init__(self, free: np.ndarray, res: float, origin: tuple[float, float],
-                 max_range_m: float, step_m: float | None = None):  # fmt: skip
+    def __init__(
+        self,
+        free: np.ndarray,
+        res: float,
+        origin: tuple[float, float],
+        max_range_m: float,
+        step_m: float | None = None,
+    ):
         self.res, self.max_range_m = float(res), float(max_range_m)
         self.step_m = float(step_m or res)
         self.pad = int(np.ceil(max_range_m / res)) + 2

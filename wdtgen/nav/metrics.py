@@ -127,8 +127,10 @@ def write_summary_csv(summary: dict, path: str | Path) -> Path:
     path = Path(path)
     with path.open("w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["policy", "map", "category", "episodes"]
-                   + [f"{m}_{s}" for m in METRICS for s in ("mean", "std")])  # fmt: skip
+        w.writerow(
+            ["policy", "map", "category", "episodes"]
+            + [f"{m}_{s}" for m in METRICS for s in ("mean", "std")]
+        )
         for (p, m, c), st in sorted(summary.items()):
             vals = []
             for metric in METRICS:

@@ -57,8 +57,14 @@ class PlannerConfig:
             raise ConfigError(
                 f"global_interval must be an integer >= 1, got {self.global_interval!r}"
             )
-        for name in ("ltg_near_m", "ltg_far_m", "stg_distance_m", "turn_tolerance_deg",
-                     "goal_tolerance_m", "lookahead_m"):  # fmt: skip
+        for name in (
+            "ltg_near_m",
+            "ltg_far_m",
+            "stg_distance_m",
+            "turn_tolerance_deg",
+            "goal_tolerance_m",
+            "lookahead_m",
+        ):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and v > 0):
                 raise ConfigError(f"planner config: {name} must be > 0, got {v!r}")
@@ -71,6 +77,10 @@ class PlannerConfig:
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+#: The documented defaults.
+DEFAULT_PLANNER = PlannerConfig()
 
 
 def local_action(pose: np.ndarray, stg_xy: np.ndarray, tolerance_deg: float = 15.0) -> int:
@@ -196,7 +206,7 @@ class Navigator:
     global policy again).
     """
 
-    def __init__(self, shape, resolution_m, origin_xy_m, config: PlannerConfig = PlannerConfig()):
+    def __init__(self, shape, resolution_m, origin_xy_m, config: PlannerConfig = DEFAULT_PLANNER):
         self.config = config
         self.planner = GridPlanner(shape, resolution_m, origin_xy_m)
         self.collision_map = np.zeros(shape, bool)
@@ -310,9 +320,13 @@ def frontier_cells(explored: np.ndarray, free_known: np.ndarray) -> np.ndarray:
 
 
 def long_term_goal(
-    passable: np.ndarray, res: float, origin: tuple[float, float], xy: np.ndarray,
-    heading_rad: float, distance_m: float,
-) -> np.ndarray:  # fmt: skip
+    passable: np.ndarray,
+    res: float,
+    origin: tuple[float, float],
+    xy: np.ndarray,
+    heading_rad: float,
+    distance_m: float,
+) -> np.ndarray:
     """The point ``distance_m`` along ``heading_rad`` from ``xy``, cut short before the first
     non-passable cell (and the map edge) on the way. (2,) [m]."""
     step = 0.5 * res

@@ -24,8 +24,12 @@ from .planning import frontier_cells
 from .scene import LOS, NLOS1, NLOS2
 
 
-def frontier_heading(obs: GlobalObservation, prefer_rad: float | None = None,
-                     prefer_weight_m: float = 2.0, min_dist_m: float = 1.0) -> float | None:  # fmt: skip
+def frontier_heading(
+    obs: GlobalObservation,
+    prefer_rad: float | None = None,
+    prefer_weight_m: float = 2.0,
+    min_dist_m: float = 1.0,
+) -> float | None:
     """Heading [rad] toward the best frontier of the estimated map, or None if there is none.
 
     Frontiers are known-free cells next to unexplored ones; the cost of a frontier is its geodesic

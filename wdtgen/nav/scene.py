@@ -151,7 +151,7 @@ class WirelessScene:
 
     @cached_property
     def _rx_table(self) -> tuple[np.ndarray, int, int]:
-        """(table, row0, col0): nearest receiver index for every lattice point of the bounding box."""
+        """(table, row0, col0): nearest receiver of every lattice point of the bounding box."""
         idx = self.rx_grid_index.astype(np.int64)
         r0, c0 = idx.min(axis=0)
         r1, c1 = idx.max(axis=0)
@@ -193,8 +193,16 @@ class WirelessScene:
         ``(tx, rx, est)`` and ``floor_map`` with its ``resolution_m`` / ``origin_xy_m`` attributes.
         ``start_pose`` defaults to :func:`default_start_pose` of the floorplan.
         """
-        need = ("tx_position", "rx_position", "rx_grid_index", "link_state", "est_snr_db",
-                "est_aoa_az_deg", "est_aod_az_deg", "floor_map")  # fmt: skip
+        need = (
+            "tx_position",
+            "rx_position",
+            "rx_grid_index",
+            "link_state",
+            "est_snr_db",
+            "est_aoa_az_deg",
+            "est_aod_az_deg",
+            "floor_map",
+        )
         missing = [v for v in need if v not in ds.variables]
         if missing:
             raise StoreError(f"the dataset lacks the variables {missing} a navigation scene needs")
@@ -213,9 +221,15 @@ class WirelessScene:
         if start_pose is None:
             start_pose = default_start_pose(free, res, origin)
         map_name = name or str(ds.attrs.get("map_name", "map"))
-        return cls(name=map_name, free=free, resolution_m=res, origin_xy_m=origin,
-                   start_pose=start_pose, source=str(ds.attrs.get("map_source", "")),
-                   **values)  # fmt: skip
+        return cls(
+            name=map_name,
+            free=free,
+            resolution_m=res,
+            origin_xy_m=origin,
+            start_pose=start_pose,
+            source=str(ds.attrs.get("map_source", "")),
+            **values,
+        )
 
 
 def default_start_pose(

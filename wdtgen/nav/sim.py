@@ -63,15 +63,31 @@ class NavConfig:
     max_actions: int = 2000
 
     def __post_init__(self) -> None:
-        positive = ("forward_m", "turn_deg", "robot_radius_m", "fov_deg", "range_m",
-                    "map_resolution_m", "logodds_hit", "logodds_free", "logodds_clamp",
-                    "success_radius_m")  # fmt: skip
+        positive = (
+            "forward_m",
+            "turn_deg",
+            "robot_radius_m",
+            "fov_deg",
+            "range_m",
+            "map_resolution_m",
+            "logodds_hit",
+            "logodds_free",
+            "logodds_clamp",
+            "success_radius_m",
+        )
         for name in positive:
             v = getattr(self, name)
             if not (isinstance(v, int | float) and np.isfinite(v) and v > 0):
                 raise ConfigError(f"nav config: {name} must be a number > 0, got {v!r}")
-        for name in ("forward_sigma_m", "forward_heading_sigma_deg", "turn_sigma_deg",
-                     "odom_sigma_m", "odom_heading_sigma_deg", "range_sigma_m", "map_margin_m"):  # fmt: skip
+        for name in (
+            "forward_sigma_m",
+            "forward_heading_sigma_deg",
+            "turn_sigma_deg",
+            "odom_sigma_m",
+            "odom_heading_sigma_deg",
+            "range_sigma_m",
+            "map_margin_m",
+        ):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and np.isfinite(v) and v >= 0):
                 raise ConfigError(f"nav config: {name} must be a number >= 0, got {v!r}")
@@ -90,6 +106,10 @@ class NavConfig:
         from dataclasses import replace
 
         return replace(self, actuation_noise=False, odometry_noise=False, range_sigma_m=0.0)
+
+
+#: The documented defaults.
+DEFAULT_NAV = NavConfig()
 
 
 def wrap_angle(a: np.ndarray) -> np.ndarray:
@@ -129,8 +149,13 @@ class NavSim:
     ranges (B, n_rays) last range scan [m]; collided (B,) last action hit an obstacle
     """
 
-    def __init__(self, scene: WirelessScene, config: NavConfig = NavConfig(), batch: int = 1,
-                 mapping: bool = True):  # fmt: skip
+    def __init__(
+        self,
+        scene: WirelessScene,
+        config: NavConfig = DEFAULT_NAV,
+        batch: int = 1,
+        mapping: bool = True,
+    ):
         self.scene, self.config, self.B, self.mapping = scene, config, int(batch), mapping
         res = scene.resolution_m
         margin = config.robot_radius_m + 0.5 * res

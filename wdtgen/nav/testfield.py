@@ -77,8 +77,13 @@ def geometric_field(
     snr = np.full((T, R, n_est), np.nan, np.float32)
     aoa = np.full_like(snr, np.nan)
     aod = np.full_like(snr, np.nan)
-    ring = 0.15 * np.stack([np.cos(np.linspace(0, 2 * np.pi, 24, endpoint=False)),
-                            np.sin(np.linspace(0, 2 * np.pi, 24, endpoint=False))], axis=1)  # fmt: skip
+    ring = 0.15 * np.stack(
+        [
+            np.cos(np.linspace(0, 2 * np.pi, 24, endpoint=False)),
+            np.sin(np.linspace(0, 2 * np.pi, 24, endpoint=False)),
+        ],
+        axis=1,
+    )
     for t, txy in enumerate(tx_xy):
         r0, c0 = np.rint((origin[1] - txy[1]) / res), np.rint((txy[0] - origin[0]) / res)
         goal = np.zeros(free.shape, bool)
@@ -138,8 +143,16 @@ def geometric_field(
     return {"link_state": ls, "est_snr_db": snr, "est_aoa_az_deg": aoa, "est_aod_az_deg": aod}
 
 
-def pick_targets(free, res, origin, start_xy, n_tx: int, seed: int = 0, min_clear_m: float = 0.35,
-                 min_dist_m: float = 2.0) -> np.ndarray:  # fmt: skip
+def pick_targets(
+    free,
+    res,
+    origin,
+    start_xy,
+    n_tx: int,
+    seed: int = 0,
+    min_clear_m: float = 0.35,
+    min_dist_m: float = 2.0,
+) -> np.ndarray:
     """(n_tx, 2) seeded target positions [m] on free floor with clearance >= ``min_clear_m``,
     at least ``min_dist_m`` from the start and from each other (relaxed if the map is small)."""
     from scipy.ndimage import distance_transform_edt
@@ -174,7 +187,16 @@ def geometric_scene(map_name: str = "synth-A", n_tx: int = 10, seed: int = 0) ->
     tx_xy = pick_targets(free, res, origin, start[:2], n_tx, seed)
     field = geometric_field(free, res, origin, rx.positions[:, :2], tx_xy, seed)
     tx = np.hstack([tx_xy, np.full((len(tx_xy), 1), 1.5)])
-    return WirelessScene(name=fp.name, free=free, resolution_m=res, origin_xy_m=origin,
-                         rx_position=rx.positions, rx_grid_index=rx.index, tx_position=tx,
-                         start_pose=start, source=f"test-field:{fp.source}",
-                         metadata={"test_data": True, "seed": seed}, **field)  # fmt: skip
+    return WirelessScene(
+        name=fp.name,
+        free=free,
+        resolution_m=res,
+        origin_xy_m=origin,
+        rx_position=rx.positions,
+        rx_grid_index=rx.index,
+        tx_position=tx,
+        start_pose=start,
+        source=f"test-field:{fp.source}",
+        metadata={"test_data": True, "seed": seed},
+        **field,
+    )
