@@ -51,3 +51,28 @@ def test_train_needs_a_data_source(cli, tmp_path):
     r = CliRunner().invoke(cli, ["train-pirl", "--stores", str(tmp_path), "--maps", "synth-A",
                                  "-o", str(tmp_path / "y")])  # fmt: skip
     assert r.exit_code == 2 and "wdtgen build" in r.output
+
+
+def test_nav_adapter_records_the_true_local_path():
+    import numpy as np
+
+    from wdtgen.nav.testfield import geometric_scene
+    from wdtgen.pirl.env import NavGlobalEnv
+
+    scene = geometric_scene("synth-A", n_tx=2)
+    env = NavGlobalEnv(scene, local_steps=20, max_actions=100)
+    obs = env.reset(0, seed=3)
+    assert obs.wireless.shape == (5, 3)
+    total = 0
+    for heading in (0.0, np.pi / 2, np.pi):
+        res = env.step(heading, 0)
+        assert 1 <= res.n_actions <= 20
+        assert len(res.path_xy) == res.n_actions + 1
+        assert np.allclose(res.path_xy[-1], env.true_xy)
+        hops = np.hypot(*np.diff(res.path_xy, axis=0).T)
+        assert hops.max() <= 0.25 + 0.1  # one forward action (plus actuation noise) per hop
+        assert scene.is_free(res.path_xy).all()
+        total += res.n_actions
+        if res.done:
+            break
+    assert env.n_actions == total

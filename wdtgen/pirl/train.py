@@ -309,7 +309,11 @@ class Trainer:
 
     def _make_env(self, scene):
         if self.cfg.env == "nav":
-            return NavGlobalEnv(scene, self.cfg.ppo.local_steps, self.cfg.max_actions)
+            try:
+                return NavGlobalEnv(scene, self.cfg.ppo.local_steps, self.cfg.max_actions)
+            except ImportError as exc:
+                raise ConfigError(f"--env nav needs the nav extra ({exc}); install "
+                                  "'wdtgen[nav]' or train with --env standin") from exc  # fmt: skip
         return StandinGlobalEnv(scene, local_steps=self.cfg.ppo.local_steps,
                                 max_actions=self.cfg.max_actions)  # fmt: skip
 
