@@ -33,18 +33,26 @@ def _rows(path: Path) -> list[dict]:
 
 
 def _run_info(run: Path) -> dict:
+    """A run's config and logs, cut at its checkpoint (rows written after it do not count)."""
     cfg = json.loads((run / "config.json").read_text())
-    tasks = _rows(run / "tasks.csv")
-    updates = _rows(run / "updates.csv")
-    episodes = _rows(run / "episodes.csv")
-    seconds = float(updates[-1]["seconds"]) if updates else 0.0
-    n_sched = None
+    logs = {n: _rows(run / f"{n}.csv") for n in ("tasks", "updates", "episodes")}
+    stages = None
+    seconds = 0.0
     if (run / "checkpoint.pt").exists():
         st = torch.load(run / "checkpoint.pt", weights_only=False)["state"]
-        n_sched = st["stage"]
-    return {"path": run, "cfg": cfg, "kind": cfg["reward"]["kind"], "tasks": tasks,
-            "updates": updates, "episodes": episodes, "seconds": seconds,
-            "stages_done": n_sched}  # fmt: skip
+        stages = f"{st['stage']}"
+        logs = {n: rows[: st["rows"][n]] for n, rows in logs.items()}
+        seconds = float(st["seconds"])
+    else:
+        seconds = float(logs["updates"][-1]["seconds"]) if logs["updates"] else 0.0
+    from .train import TrainConfig, build_schedule
+
+    tc = TrainConfig.from_dict(cfg)
+    n_tasks = len(tc.maps) * tc.targets_per_map  # maps carry 10 targets each
+    total = len(build_schedule(n_tasks, tc.use_rotation, tc.seed))
+    done = stages if stages is not None else "?"
+    return {"path": run, "cfg": cfg, "kind": cfg["reward"]["kind"], "seconds": seconds,
+            "stages_done": f"{done} / {total}", **logs}  # fmt: skip
 
 
 def _fmt(v, spec=".2f") -> str:
@@ -241,8 +249,8 @@ def write_results(runs: list[str | Path], eval_dir: str | Path | None, out: str 
           f"pirl-results` (commit {commit or '?'}). Every number below is measured by the runs "
           "listed here; budgets much smaller than the study's are labelled as such.\n",
           "## Runs\n",
-          "| run | reward | env | data | maps | targets/map | episode cap/task | stages done | "
-          "episodes | updates | train time [s] |",
+          "| run | reward | env | data | maps | targets/map | episode cap/task | "
+          "stages done / scheduled | episodes | updates | train time [s] |",
           "|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for i in infos:
         c = i["cfg"]
