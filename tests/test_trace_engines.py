@@ -128,7 +128,15 @@ def test_strict_invariants_on_procedural_maps(seed):
     grid = rx_grid(fp).positions
     rng = np.random.default_rng(seed)
     pick = rng.choice(len(grid), size=min(len(grid), 301), replace=False)
-    tx, rx = grid[pick[0]], grid[pick[1:]]
+    rx = grid[pick[1:]]
+    # The TX must be in the free region (~1 % of lattice points sit just behind a wall face).
+    from wdtgen.trace.geometry import Geometry
+
+    geom = Geometry.from_scene(scene)
+    ok = checks.inside_free_region(geom, grid[:, :2]) & (
+        checks.distance_to_walls(geom, grid[:, :2]) > 0.05
+    )
+    tx = grid[rng.choice(np.flatnonzero(ok))]
     # strict=True raises StrictCheckError on any violation of reflection law / containment.
     p = trace(scene, tx, rx, TraceConfig(max_reflections=3, strict=True))
     assert p.valid.any()

@@ -144,6 +144,19 @@ def test_diffraction_fills_shadow_continuously():
     i_b = np.argmin(np.abs(y - 2.75))
     assert db[i_b] == pytest.approx(20 * np.log10(LAM / (4 * np.pi * d_b) / 2), abs=1.0)
     assert db[-1] < db[i_b] - 10
+    # With floor/ceiling bounces on, every vertical image shares the 2D shadow boundary and has
+    # its diffracted companion: still no jump across it (0.5 mm steps, RX below the TX height).
+    y2 = np.arange(2.72025, 2.78, 0.0005)
+    rx2 = np.stack([np.full_like(y2, 1.0), y2, np.full_like(y2, 1.2)], axis=1)
+    p2 = trace(scene, tx, rx2, TraceConfig(max_reflections=2, diffraction=True, strict=True))
+    geo = p2.valid & ~(p2.kinds == DIFFRACTION).any(axis=2)
+    lit2 = y2 < 2.75
+    go_floor = geo & (p2.n_interactions == 1) & (np.abs(p2.points[:, :, 0, 2]) < 1e-5)
+    assert go_floor[lit2].any(axis=1).all() and not go_floor[~lit2].any()
+    db2 = 20 * np.log10(np.abs(np.where(p2.valid, p2.gain.astype(np.complex128), 0).sum(axis=1)))
+    i_b = np.flatnonzero(lit2)[-1]
+    assert abs(db2[i_b + 1] - db2[i_b]) < 0.3  # 0.8 dB without the vertical companions
+    assert np.max(np.abs(np.diff(db2))) < 1.0
     # The diffracted path bends at the corner's edge, at the Keller-cone height.
     pt = p.points[~lit][diff[~lit]][:, 0]
     np.testing.assert_allclose(pt, np.broadcast_to([2.0, 2.0, 1.5], pt.shape), atol=1e-5)

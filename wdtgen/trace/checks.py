@@ -7,7 +7,8 @@ At every reflection vertex P of every path (previous point A, next point B, face
 2. Both neighbours strictly in front of the facet (the path bounces off its free side).
 3. Containment: on a wall, P lies on the wall's plane within its segment and 0 <= z <= H; on the
    floor (z = 0) or ceiling (z = H), P lies inside the free region (even-odd rule over all rings).
-Transmission points must lie on their wall (steps 3 only).
+Transmission points must lie on their wall (step 3 only); at a diffraction vertex (a vertical
+edge) the Keller cone law holds: the leg after it has the same elevation as the leg before.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import numpy as np
 
 from .config import STRICT_ANGLE_TOL
 from .geometry import Geometry
-from .paths import REFLECTION, TRANSMISSION
+from .paths import DIFFRACTION, REFLECTION, TRANSMISSION
 
 #: Facet codes of the horizontal facets in per-interaction facet arrays (walls are >= 0).
 FLOOR_CODE, CEILING_CODE = -1, -2
@@ -74,19 +75,28 @@ def check_reflection_paths(
     real = leg_len > POSITION_TOL_M
     unit = legs / np.where(real, leg_len, 1.0)[:, :, None]
     d_cur = unit[:, 0].copy()
+    free = np.zeros(len(chain), dtype=bool)
     for i in range(codes.shape[1]):
         p = chain[:, i + 1]
         code = codes[:, i]
         refl = kinds[:, i] == REFLECTION
         on_facet = refl | (kinds[:, i] == TRANSMISSION)
         nrm = facet_normals(geom, code)
-        # 1. Law of reflection (vector form), composite over coincident vertices.
+        # 1. Law of reflection (vector form), composite over coincident vertices; at a vertical
+        # edge the law of diffraction (Keller cone: equal angles with the edge, i.e. equal z).
         dn = (d_cur * nrm).sum(axis=1, keepdims=True)
         d_cur = np.where(refl[:, None], d_cur - 2.0 * dn * nrm, d_cur)
         nxt = real[:, i + 1]
-        err = np.where(nxt, np.linalg.norm(unit[:, i + 1] - d_cur, axis=1), 0.0)
+        edge = kinds[:, i] == DIFFRACTION
+        err = np.where(nxt & ~edge & ~free, np.linalg.norm(unit[:, i + 1] - d_cur, axis=1), 0.0)
+        keller = np.where(nxt & edge, np.abs(unit[:, i + 1, 2] - d_cur[:, 2]), 0.0)
+        # An edge point that coincides with the next bounce (the edge's foot on the floor) leaves
+        # the direction in between undefined: check again from the next leg of non-zero length.
+        free = (edge & ~nxt) | (free & ~nxt)
         if np.any(err > STRICT_ANGLE_TOL):
             problems.append(f"law of reflection violated at vertex {i} (max error {err.max():.3g})")
+        if np.any(keller > STRICT_ANGLE_TOL):
+            problems.append(f"Keller cone violated at vertex {i} (max error {keller.max():.3g})")
         d_cur = np.where(nxt[:, None], unit[:, i + 1], d_cur)
         # 2. Neighbours in front of the facet (where they are distinct points).
         if refl.any():
@@ -113,9 +123,10 @@ def check_reflection_paths(
                 zbad = np.abs(p[sel, 2] - z0) > POSITION_TOL_M
                 xy = p[sel, :2]
                 # On the boundary (a bounce on the floor-wall edge) counts as inside.
-                inside = inside_free_region(geom, xy) | (
-                    distance_to_walls(geom, xy) < POSITION_TOL_M
-                )
+                inside = inside_free_region(geom, xy)
+                if not inside.all():
+                    out = ~inside
+                    inside[out] = distance_to_walls(geom, xy[out]) < POSITION_TOL_M
                 if zbad.any() or not inside.all():
                     problems.append(f"vertex {i}: floor/ceiling point off its facet")
     if problems:

@@ -90,7 +90,8 @@ class TraceConfig:
     @property
     def max_depth(self) -> int:
         """D: interactions a path can hold (reflections, one diffraction, transmissions)."""
-        d = max(self.max_reflections, 1 if self.diffraction else 0, 1)
+        # A diffracted path carries the edge plus up to max_reflections floor/ceiling bounces.
+        d = max(self.max_reflections + (1 if self.diffraction else 0), 1)
         return d + (self.max_transmissions if self.transmission else 0)
 
     def to_dict(self) -> dict:

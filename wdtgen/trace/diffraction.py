@@ -1,4 +1,4 @@
-"""First-order UTD diffraction on the vertical wedges of the walls (TX -> edge -> RX).
+"""UTD edge diffraction on the vertical wedges of the walls (TX -> edge -> RX, plus floor/ceiling).
 
 Wedges are the ring vertices where the free-space angle exceeds pi (``geometry.wedges``): convex
 corners, wall ends and door frames, each a vertical edge from z = 0 to z = H. Steps:
@@ -17,6 +17,13 @@ corners, wall ends and door frames, each a vertical edge from z = 0 to z = H. St
    the ray, so it *is* the vertical-polarisation vector of an isotropic vertically polarised
    antenna at every elevation: the soft coefficient applies exactly and the diffracted field
    couples fully into the vertically polarised RX.
+5. Vertical companions: the floor/ceiling images of the RX (``geometry.image_height``, k = 1 ..
+   ``max_vertical`` bounces, floor-first and ceiling-first) are diffracted by the same edge: in
+   the unfolded (s, z) plane the path is again a straight line, so steps 3-4 apply with the image
+   height, times the TM slab coefficient of each bounce at the common elevation (for a vertical
+   edge and vertical-plane bounces this scalar product is the exact polarisation transfer).
+   Without them every floor/ceiling-bounced GO ray would switch off at its own shadow boundary
+   with nothing to fill the shadow. Bounces are ordered along the path by arclength.
 """
 
 from __future__ import annotations
@@ -26,9 +33,15 @@ from collections.abc import Callable
 import numpy as np
 
 from .assemble import Detail, PathGroup
-from .coefficients import diffracted_field_gain, utd_distance_parameter, utd_wedge_coefficients
-from .geometry import Geometry, ccw_angle
-from .paths import DIFFRACTION
+from .checks import check_reflection_paths
+from .coefficients import (
+    diffracted_field_gain,
+    slab_coefficients,
+    utd_distance_parameter,
+    utd_wedge_coefficients,
+)
+from .geometry import Geometry, ccw_angle, crossing_heights, fold_height, image_height
+from .paths import DIFFRACTION, REFLECTION
 
 #: Receivers closer than this to an edge (horizontally) get no diffracted path from it [m].
 _MIN_EDGE_DISTANCE_M = 1e-6
@@ -50,7 +63,7 @@ def visible_wedges(
     return idx, phi_i[idx]
 
 
-def diffraction_group(
+def diffraction_groups(
     geom: Geometry,
     tx: np.ndarray,
     rx: np.ndarray,
@@ -58,8 +71,11 @@ def diffraction_group(
     phi_i: np.ndarray,
     occluded: Callable[[np.ndarray, np.ndarray], np.ndarray],
     depth: int,
-) -> PathGroup:
-    """Steps 2-4 for the receivers ``rx (L, 3)``: one :class:`PathGroup` (wedge-major order)."""
+    max_vertical: int = 0,
+    strict: bool = False,
+) -> list[PathGroup]:
+    """Steps 2-5 for the receivers ``rx (L, 3)``: one :class:`PathGroup` per vertical variant
+    (k = 0 .. ``max_vertical`` floor/ceiling bounces, floor-first and ceiling-first)."""
     n_e, n_r = len(wedge_idx), len(rx)
     e_rep = np.repeat(np.arange(n_e), n_r)
     r_rep = np.tile(np.arange(n_r, dtype=np.int64), n_e)
@@ -71,22 +87,31 @@ def diffraction_group(
     ok = (d_d > _MIN_EDGE_DISTANCE_M) & (phi_d <= geom.wedge_n[w] * np.pi)
     idx = np.flatnonzero(ok)
     idx = idx[~occluded(pos[idx], rx[r_rep[idx], :2])]
-    e_rep, r_rep, w, pos, d_d, phi_d = (
-        e_rep[idx],
-        r_rep[idx],
-        w[idx],
-        pos[idx],
-        d_d[idx],
-        phi_d[idx],
-    )
-
-    zt = float(tx[2])
-    zr = rx[r_rep, 2]
+    e_rep, r_rep, w, pos = e_rep[idx], r_rep[idx], w[idx], pos[idx]
+    d_d, phi_d = d_d[idx], phi_d[idx]
     d_i = np.hypot(tx[0] - pos[:, 0], tx[1] - pos[:, 1])
-    z_d = zt + (zr - zt) * d_i / (d_i + d_d)
-    s_i = np.hypot(d_i, z_d - zt)
-    s_d = np.hypot(d_d, zr - z_d)
-    beta0 = np.arccos(np.clip((z_d - zt) / s_i, -1.0, 1.0))
+    groups = []
+    for k in range(max_vertical + 1):
+        for up in (False, True) if k else (False,):
+            groups.append(
+                _variant(
+                    geom, tx, rx, e_rep, r_rep, w, pos, d_i, d_d, phi_i, phi_d, k, up, depth, strict
+                )
+            )
+    return groups
+
+
+def _variant(geom, tx, rx, e_rep, r_rep, w, pos, d_i, d_d, phi_i, phi_d, k, up, depth, strict):
+    h = geom.height_m
+    zt = float(tx[2])
+    z_img = image_height(rx[r_rep, 2], k, up, h)
+    l2 = d_i + d_d
+    dz = z_img - zt
+    z_unf = zt + dz * d_i / l2  # step 3 in the unfolded (s, z) plane
+    s_i = np.hypot(d_i, z_unf - zt)
+    s_d = np.hypot(d_d, z_img - z_unf)
+    length = s_i + s_d
+    beta0 = np.arccos(np.clip((z_unf - zt) / s_i, -1.0, 1.0))
     big_l = utd_distance_parameter(s_i, s_d, beta0)
     d_soft, _ = utd_wedge_coefficients(
         geom.wedge_n[w],
@@ -100,16 +125,62 @@ def diffraction_group(
         face_angle="reciprocal",
     )
     gain = diffracted_field_gain(d_soft, s_i, s_d, geom.wavenumber)
-    point = np.concatenate([pos, z_d[:, None]], axis=1)
+    heights, codes = crossing_heights(k, up, h)
+    if k:
+        cos_v = np.abs(dz) / length
+        r_f = slab_coefficients(geom.floor_eta, geom.floor_thickness, geom.frequency_hz, cos_v)[1]
+        r_c = slab_coefficients(geom.ceiling_eta, geom.ceiling_thickness, geom.frequency_hz, cos_v)[
+            1
+        ]
+        for code in codes:
+            gain = gain * (r_f if code == -1 else r_c)
+
+    def build(sel: np.ndarray):
+        n = len(sel)
+        p_tx = np.broadcast_to(tx[:2], (n, 2))
+        p_e, p_r = pos[sel], rx[r_rep[sel], :2]
+        li, l2s, dzs = d_i[sel], l2[sel], dz[sel]
+        s_all = [li[:, None]]
+        xyz = [np.concatenate([p_e, fold_height(z_unf[sel], h)[:, None]], axis=1)[:, None]]
+        kind = [np.full((n, 1), DIFFRACTION, dtype=np.int8)]
+        code = [np.full((n, 1), -9, dtype=np.int64)]
+        if k:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                s_c = l2s[:, None] * (heights[None, :] - zt) / dzs[:, None]
+            first = s_c < li[:, None]
+            f1 = np.where(first, s_c / li[:, None], (s_c - li[:, None]) / d_d[sel, None])
+            a = np.where(first[:, :, None], p_tx[:, None], p_e[:, None])
+            b = np.where(first[:, :, None], p_e[:, None], p_r[:, None])
+            xy = a + f1[:, :, None] * (b - a)
+            z = np.broadcast_to(np.where(codes == -1, 0.0, h), (n, k))
+            s_all.append(s_c)
+            xyz.append(np.concatenate([xy, z[:, :, None]], axis=2))
+            kind.append(np.full((n, k), REFLECTION, dtype=np.int8))
+            code.append(np.broadcast_to(codes, (n, k)))
+        order = np.argsort(np.concatenate(s_all, axis=1), axis=1, kind="stable")
+        pts = np.take_along_axis(np.concatenate(xyz, axis=1), order[:, :, None], axis=1)
+        kinds = np.take_along_axis(np.concatenate(kind, axis=1), order, axis=1)
+        codes_s = np.take_along_axis(np.concatenate(code, axis=1), order, axis=1)
+        hf = (l2s / length[sel])[:, None]
+        vz = dzs / length[sel]
+        u_i = (p_e - p_tx) / li[:, None]
+        u_d = (p_e - p_r) / d_d[sel, None]
+        aod = np.concatenate([u_i * hf, vz[:, None]], axis=1)
+        aoa = np.concatenate([u_d * hf, (-vz * (-1.0) ** k)[:, None]], axis=1)
+        return pts, kinds, codes_s, aod, aoa
 
     def materialize(sel: np.ndarray) -> Detail:
-        n = len(sel)
-        kinds = np.full((n, depth), -1, dtype=np.int8)
-        kinds[:, 0] = DIFFRACTION
-        pts = np.full((n, depth, 3), np.nan)
-        pts[:, 0] = point[sel]
-        aod = (point[sel] - tx) / s_i[sel, None]
-        aoa = (point[sel] - rx[r_rep[sel]]) / s_d[sel, None]
-        return Detail(np.ones(n, dtype=np.int8), kinds, pts, aod, aoa)
+        pts, kinds, _, aod, aoa = build(sel)
+        n, q = kinds.shape
+        kk = np.full((n, depth), -1, dtype=np.int8)
+        pp = np.full((n, depth, 3), np.nan)
+        kk[:, :q], pp[:, :q] = kinds, pts
+        return Detail(np.full(n, q, dtype=np.int8), kk, pp, aod, aoa)
 
-    return PathGroup(link=r_rep, gain=gain, length_m=s_i + s_d, materialize=materialize)
+    if strict and len(r_rep):
+        pts, kinds, codes_s, _, _ = build(np.arange(len(r_rep)))
+        chain = np.concatenate(
+            [np.broadcast_to(tx, (len(r_rep), 1, 3)), pts, rx[r_rep][:, None]], axis=1
+        )
+        check_reflection_paths(geom, chain, codes_s, kinds)
+    return PathGroup(link=r_rep, gain=gain, length_m=length, materialize=materialize)

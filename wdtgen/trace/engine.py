@@ -26,7 +26,7 @@ from ..errors import ConfigError
 from ..scene.model import Scene
 from .assemble import assemble, concatenate
 from .config import TraceConfig
-from .diffraction import diffraction_group, visible_wedges
+from .diffraction import diffraction_groups, visible_wedges
 from .discovery import discover_sequences
 from .geometry import Geometry, WallRays
 from .paths import Paths
@@ -94,8 +94,16 @@ class Tracer:
                 cfg.polarization,
             )
             if cfg.diffraction and len(wedge_idx):
-                groups.append(
-                    diffraction_group(geom, tx, block, wedge_idx, phi_i, rays.occluded, depth)
+                groups += diffraction_groups(
+                    geom,
+                    tx,
+                    block,
+                    wedge_idx,
+                    phi_i,
+                    rays.occluded,
+                    depth,
+                    cfg.max_reflections,
+                    cfg.strict,
                 )
             blocks.append(
                 assemble(groups, tx, block, cfg.max_paths, depth, cfg.outage_threshold_db)

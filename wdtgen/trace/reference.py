@@ -33,7 +33,7 @@ from .checks import (
     inside_free_region,
 )
 from .config import CONTAINMENT_EPS_M, OCCLUSION_EPS_M, SIDE_EPS_M, TraceConfig
-from .diffraction import diffraction_group, visible_wedges
+from .diffraction import diffraction_groups, visible_wedges
 from .geometry import Geometry
 from .paths import REFLECTION, TRANSMISSION, Paths
 
@@ -108,7 +108,9 @@ def trace_reference(
         occ = lambda p, q: occluded_brute(geom, p, q)  # noqa: E731
         wedge_idx, phi_i = visible_wedges(geom, tx, occ)
         if len(wedge_idx):
-            groups.append(diffraction_group(geom, tx, rx, wedge_idx, phi_i, occ, depth))
+            groups += diffraction_groups(
+                geom, tx, rx, wedge_idx, phi_i, occ, depth, cfg.max_reflections, cfg.strict
+            )
     return assemble(groups, tx, rx, cfg.max_paths, depth, cfg.outage_threshold_db)
 
 

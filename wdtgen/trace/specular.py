@@ -29,8 +29,8 @@ import numpy as np
 
 from . import field
 from .assemble import Detail, PathGroup
-from .checks import CEILING_CODE, FLOOR_CODE, check_reflection_paths, facet_normals
-from .geometry import Geometry, WallRays
+from .checks import FLOOR_CODE, check_reflection_paths, facet_normals
+from .geometry import Geometry, WallRays, crossing_heights, fold_height, image_height
 from .image2d import images, solve
 from .paths import REFLECTION, TRANSMISSION
 
@@ -55,32 +55,6 @@ class Base2D:
     tr_walls: np.ndarray
     tr_s: np.ndarray
     tr_cos2d: np.ndarray
-
-
-def image_height(z_rx: np.ndarray, k: int, up: bool, height_m: float) -> np.ndarray:
-    """Unfolded RX height [m] for ``k`` floor/ceiling bounces, the first on the ceiling if up."""
-    h = height_m
-    if k == 0:
-        return np.asarray(z_rx, dtype=np.float64)
-    if up:
-        return k * h + z_rx if k % 2 == 0 else (k + 1) * h - z_rx
-    return -k * h + z_rx if k % 2 == 0 else -(k - 1) * h - z_rx
-
-
-def crossing_heights(k: int, up: bool, height_m: float) -> tuple[np.ndarray, np.ndarray]:
-    """Unfolded heights (k,) [m] of the k bounces and their facet codes (floor / ceiling)."""
-    if up:
-        c = np.arange(1, k + 1)
-    else:
-        c = -np.arange(k)
-    codes = np.where(c % 2 == 0, FLOOR_CODE, CEILING_CODE)
-    return c * height_m, codes
-
-
-def fold_height(z: np.ndarray, height_m: float) -> np.ndarray:
-    """Fold unfolded heights back into [0, H] (mirror images across z = 0 and z = H)."""
-    zz = np.mod(z, 2.0 * height_m)
-    return np.where(zz > height_m, 2.0 * height_m - zz, zz)
 
 
 def paths_2d(
