@@ -6,17 +6,25 @@ One "Bowlus-sized" transmitter: ~5,000 RX points with random indoor-like multipa
 paths per link, wdtgen.channel.synthetic). ``--workers 2`` splits the links over two processes
 (one thread each), which is how the pipeline runs a transmitter on a 2-core machine; each
 configuration runs ``--repeat`` times and the best is reported.
+
+BLAS runs single-threaded per process (``OPENBLAS_NUM_THREADS=1`` unless set): the batched small
+matmuls gain nothing from BLAS threads, and on a loaded machine spinning BLAS threads make a
+single process several times slower.
 """
 
 from __future__ import annotations
 
-import argparse
-import multiprocessing
 import os
-import time
-from concurrent.futures import ProcessPoolExecutor
 
-import numpy as np
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import multiprocessing  # noqa: E402
+import time  # noqa: E402
+from concurrent.futures import ProcessPoolExecutor  # noqa: E402
+
+import numpy as np  # noqa: E402
 
 
 def _run(args: tuple[int, int, str]) -> tuple[float, float, int]:
@@ -49,7 +57,8 @@ def main() -> None:
     ap.add_argument("--method", nargs="+", default=["cp", "svd"])
     ap.add_argument("--repeat", type=int, default=2)
     a = ap.parse_args()
-    print(f"links={a.links} cpu_count={os.cpu_count()}")
+    blas = os.environ["OPENBLAS_NUM_THREADS"]
+    print(f"links={a.links} cpu_count={os.cpu_count()} blas_threads={blas} load={os.getloadavg()}")
     for method in a.method:
         for workers in a.workers:
             best = np.inf
@@ -60,9 +69,6 @@ def main() -> None:
                     ts, te, nv = _run((0, a.links, method))
                     wall = time.perf_counter() - t
                 else:
-                    env = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1",
-                           "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}  # fmt: skip
-                    os.environ.update(env)
                     edges = np.linspace(0, a.links, workers + 1).astype(int)
                     jobs = [
                         (int(lo), int(hi), method)

@@ -119,56 +119,56 @@ def _chol_solve(v, rhs):
 
 @numba.njit(cache=True)
 def _update(g, f1, f2, ridge):
-    """LS update of the factor of mode 0 of g (n0, n1, n2) given f1 (n1, R), f2 (n2, R)."""
+    """LS update of the mode-0 factor of g (n0, n1, n2) given f1 (n1, R), f2 (n2, R).
+
+    Returns the new factor (n0, R) and the MTTKRP (R, n0) it was solved from.
+    """
     n0, n1, n2 = g.shape
     r = f1.shape[1]
+    kr = np.empty((n1, n2, r), dtype=np.complex128)
+    for j in range(n1):
+        for k in range(n2):
+            for q in range(r):
+                kr[j, k, q] = np.conj(f1[j, q] * f2[k, q])
     m = np.zeros((r, n0), dtype=np.complex128)  # MTTKRP, transposed
     for i in range(n0):
         for j in range(n1):
             for k in range(n2):
                 gv = g[i, j, k]
-                if gv == 0:
-                    continue
                 for q in range(r):
-                    m[q, i] += gv * np.conj(f1[j, q] * f2[k, q])
-    v = np.empty((r, r), dtype=np.complex128)
+                    m[q, i] += gv * kr[j, k, q]
+    v = _gram(f1) * _gram(f2)
     tr = 0.0
     for a in range(r):
-        for b in range(r):
-            s1 = 0j
-            for j in range(n1):
-                s1 += f1[j, a] * np.conj(f1[j, b])
-            s2 = 0j
-            for k in range(n2):
-                s2 += f2[k, a] * np.conj(f2[k, b])
-            v[a, b] = s1 * s2
         tr += v[a, a].real
     # normal equations: out V = M^T  <=>  V^T out^T = M;  V^T = conj(V) (Hermitian)
     vt = np.conj(v)
     for a in range(r):
         vt[a, a] += ridge * tr / r + 1e-300
-    return _chol_solve(vt, m).T.copy()
+    return _chol_solve(vt, m).T.copy(), m
 
 
-@numba.njit(cache=True)
-def _fit_err(g, a, b, c):
-    n0, n1, n2 = g.shape
-    r = a.shape[1]
-    err = 0.0
-    for i in range(n0):
-        for j in range(n1):
-            for k in range(n2):
-                s = 0j
-                for q in range(r):
-                    s += a[i, q] * b[j, q] * c[k, q]
-                d = g[i, j, k] - s
-                err += d.real * d.real + d.imag * d.imag
-    return err
+@numba.njit(cache=True, inline="always")
+def _gram(f):
+    """(R, R) f^T conj(f)."""
+    n, r = f.shape
+    out = np.zeros((r, r), dtype=np.complex128)
+    for a in range(r):
+        for b in range(r):
+            s = 0j
+            for j in range(n):
+                s += f[j, a] * np.conj(f[j, b])
+            out[a, b] = s
+    return out
 
 
 @numba.njit(cache=True)
 def als_core(core, a, b, c, n_iter, tol, ridge):
-    """In-place ALS on cores (L, R1, R2, R3) with factors (L, R_n, R); returns iterations (L,)."""
+    """In-place ALS on cores (L, R1, R2, R3) with factors (L, R_n, R); returns iterations (L,).
+
+    The fit ``|G - [[A, B, C]]|^2 = |G|^2 - 2 Re <G, model> + |model|^2`` is evaluated from the
+    last MTTKRP and the factor Gram matrices, without rebuilding the model.
+    """
     n = core.shape[0]
     iters = np.zeros(n, dtype=np.int64)
     for li in range(n):
@@ -180,10 +180,16 @@ def als_core(core, a, b, c, n_iter, tol, ridge):
             norm += v.real * v.real + v.imag * v.imag
         prev = np.inf
         for it in range(n_iter):
-            a[li] = _update(g, b[li], c[li], ridge)
-            b[li] = _update(g1, a[li], c[li], ridge)
-            c[li] = _update(g2, a[li], b[li], ridge)
-            err = _fit_err(g, a[li], b[li], c[li]) / max(norm, 1e-300)
+            a[li], _ = _update(g, b[li], c[li], ridge)
+            b[li], _ = _update(g1, a[li], c[li], ridge)
+            c[li], m3 = _update(g2, a[li], b[li], ridge)
+            inner = 0.0
+            ck = c[li]
+            for q in range(ck.shape[1]):
+                for k in range(ck.shape[0]):
+                    inner += (np.conj(ck[k, q]) * m3[q, k]).real
+            model = (_gram(a[li]) * _gram(b[li]) * _gram(ck)).sum().real
+            err = max(norm - 2 * inner + model, 0.0) / max(norm, 1e-300)
             iters[li] = it + 1
             if abs(prev - err) <= tol * max(err, 1e-12):
                 break
