@@ -7,10 +7,11 @@ Embree engine (default), per TX:
    bisection refinement (``discovery.py``); the wedges the TX sees (``diffraction.py``).
 3. Receivers in blocks of ``rx_block_size``: specular paths by the exact 2D image method with
    Embree occlusion and analytic floor/ceiling unfolding (``specular.py``, optional wall
-   transmission); first-order UTD edge diffraction (``diffraction.py``).
-4. Per block: strongest ``max_paths`` per link, interaction points, angles, link states
-   (``assemble.py``); blocks concatenated. Every per-link result depends only on that link, so
-   the output is bitwise identical for any block size or thread count.
+   transmission); UTD edge diffraction with its floor/ceiling companions (``diffraction.py``).
+4. Per block: strongest ``max_paths`` per link, interaction points and angles written into the
+   preallocated output (``assemble.Output``); link states at the end. Every per-link result
+   depends only on that link, so the output is bitwise identical for any block size or thread
+   count.
 
 Reference engine (``engine="reference"``, ``reference.py``): exhaustive 3D image method over all
 facet sequences (walls, floor, ceiling) with brute-force occlusion, for small scenes in tests.
@@ -24,7 +25,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..scene.model import Scene
-from .assemble import assemble, concatenate
+from .assemble import Output
 from .config import TraceConfig
 from .diffraction import diffraction_groups, visible_wedges
 from .discovery import discover_sequences
@@ -78,7 +79,7 @@ class Tracer:
         n_rays_disc = rays.n_rays - n_rays0
         if cfg.diffraction:
             wedge_idx, phi_i = visible_wedges(geom, tx, rays.occluded)
-        blocks = []
+        out = Output(len(rx), cfg.max_paths, depth)
         for start in range(0, max(len(rx), 1), cfg.rx_block_size):
             block = rx[start : start + cfg.rx_block_size]
             groups = specular_groups(
@@ -105,9 +106,8 @@ class Tracer:
                     cfg.max_reflections,
                     cfg.strict,
                 )
-            blocks.append(
-                assemble(groups, tx, block, cfg.max_paths, depth, cfg.outage_threshold_db)
-            )
+            out.fill(groups, start, len(block))
+        paths = out.paths(tx, rx, cfg.outage_threshold_db)
         self.stats = {
             "n_sequences": float(sum(len(s) for s in sequences)),
             "embree_rays_discovery": float(n_rays_disc),
@@ -115,7 +115,7 @@ class Tracer:
             "embree_seconds": rays.seconds - sec0,
             "seconds": time.perf_counter() - t0,
         }
-        return concatenate(blocks, tx)
+        return paths
 
 
 def trace(scene: Scene, tx_position, rx_positions, config: TraceConfig | None = None) -> Paths:
