@@ -100,3 +100,15 @@ def test_unknown_name_lists_available() -> None:
         load_device("no-such-device")
     with pytest.raises(ConfigError, match="unknown antenna element"):
         load_element("rx-3x-ula-1x8")
+
+
+def test_installed_wheel_copy_is_preferred(tmp_path, monkeypatch) -> None:
+    import wdtgen
+
+    pkg = tmp_path / "site" / "wdtgen"
+    pkg.mkdir(parents=True)
+    monkeypatch.setattr(wdtgen, "__file__", str(pkg / "__init__.py"))
+    monkeypatch.delenv(ENV_VAR, raising=False)
+    assert antenna_dirs() == [tmp_path / "site" / "antennas"]  # source-tree layout
+    (pkg / "_antennas").mkdir()
+    assert antenna_dirs() == [pkg / "_antennas"]  # wheel: force-included copy
