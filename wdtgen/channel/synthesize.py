@@ -20,6 +20,7 @@ depends only on its own paths and seed, never on the batch it is computed in.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -120,7 +121,7 @@ def synthesize(
     rx_device: Device | str | None,
     tx_device: Device | str | None,
     config: ChannelConfig,
-    seeds,
+    seeds: np.ndarray | Sequence[int] | np.random.SeedSequence | Sequence[np.random.SeedSequence],
 ) -> Measurement:
     """Noisy beam-sweep measurements of every link of ``paths``.
 

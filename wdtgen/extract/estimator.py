@@ -30,18 +30,21 @@ from wdtgen.extract.cp import cp_batched
 from wdtgen.extract.estimates import Estimates
 from wdtgen.extract.scan import ScanTables, scan_aoa, scan_aod, scan_delay, scan_tables
 
-_TABLES: dict[tuple, ScanTables] = {}
+_TABLES: dict[tuple, tuple[Device, Device, ScanTables]] = {}
 
 
 def _tables(rx: Device, tx: Device, half_window: int, cfg: ExtractConfig) -> ScanTables:
+    """Scan tables per (devices, window, grids); the cache holds the devices, so ids stay valid."""
     key = (id(rx), id(tx), half_window, cfg.aoa_grid_deg, cfg.aod_grid_deg, cfg.delay_grid_samples)
-    if key not in _TABLES:
+    hit = _TABLES.get(key)
+    if hit is None or hit[0] is not rx or hit[1] is not tx:
         if len(_TABLES) > 16:
             _TABLES.clear()
-        _TABLES[key] = scan_tables(
+        tables = scan_tables(
             rx, tx, half_window, cfg.aoa_grid_deg, cfg.aod_grid_deg, cfg.delay_grid_samples
         )
-    return _TABLES[key]
+        hit = _TABLES[key] = (rx, tx, tables)
+    return hit[2]
 
 
 def estimate(
