@@ -248,3 +248,21 @@ def test_input_validation():
         trace(scene, [1.0, 2.0], rx)
     with pytest.raises(ConfigError, match="rx_positions"):
         trace(scene, tx, rx[:, :2])
+
+
+@pytest.mark.parametrize("threshold_db", [-200.0, -100.0])
+def test_link_states_use_every_path_not_only_the_kept_ones(threshold_db):
+    from wdtgen.trace import link_states
+
+    fp = procedural_floorplan("synth-B")
+    scene = build_scene(fp)
+    grid = rx_grid(fp).positions[::7]
+    tx = grid[len(grid) // 3] + np.array([0.01, 0.01, 0.0])
+    full = trace(scene, tx, grid, TraceConfig(max_paths=5000, outage_threshold_db=threshold_db))
+    assert full.valid.sum(axis=1).max() < 5000  # nothing truncated
+    state, strongest = link_states(full.gain_db, full.n_interactions, full.valid, threshold_db)
+    np.testing.assert_array_equal(full.link_state, state)
+    one = trace(scene, tx, grid, TraceConfig(max_paths=1, outage_threshold_db=threshold_db))
+    np.testing.assert_array_equal(one.link_state, state)
+    np.testing.assert_array_equal(one.strongest_n_interactions, strongest)
+    assert len(set(state.tolist())) >= 3

@@ -9,7 +9,9 @@ for the paths that are kept. Steps:
 2. Keep the first ``max_paths`` per link; materialise them group by group.
 3. Scatter into the preallocated (L, K) / (L, K, D) arrays of :class:`Output` (rows of the
    block), angles from the direction vectors (world frame).
-4. Link states with :func:`wdtgen.trace.paths.link_states` on the stored (complex64) gains.
+4. Link states with :func:`wdtgen.trace.paths.link_states` over *all* candidates of a link (not
+   only the kept ones, so ``max_paths=1`` still tells NLOS1 from NLOS2), via a two-column summary
+   per link: the strongest path and the counting path with the fewest interactions.
 """
 
 from __future__ import annotations
@@ -39,20 +41,28 @@ class Detail:
 @dataclass(frozen=True, eq=False)
 class PathGroup:
     """Candidate paths of one kind: link (N,) int64 receiver index in the block, gain (N,)
-    complex128 field transfer, length_m (N,) float64 [m]; ``materialize(idx)`` -> Detail."""
+    complex128 field transfer, length_m (N,) float64 [m], n_interactions (N,) int8;
+    ``materialize(idx)`` -> Detail."""
 
     link: np.ndarray
     gain: np.ndarray
     length_m: np.ndarray
+    n_interactions: np.ndarray
     materialize: Callable[[np.ndarray], Detail]
 
 
 class Output:
     """Preallocated output arrays of one TX to ``n_links`` receivers (padding values filled)."""
 
-    def __init__(self, n_links: int, max_paths: int, depth: int) -> None:
+    def __init__(self, n_links: int, max_paths: int, depth: int, threshold_db: float) -> None:
         k = max_paths
         self.max_paths = k
+        self.threshold_db = threshold_db
+        # Link-state summary over *all* candidates (not only the kept ones): the strongest path
+        # and the fewest interactions of any path above the threshold.
+        self.best_db = np.full(n_links, -np.inf)
+        self.best_n = np.full(n_links, -1, dtype=np.int8)
+        self.fewest_n = np.full(n_links, 127, dtype=np.int8)
         self.gain = np.zeros((n_links, k), dtype=np.complex64)
         self.delay = np.full((n_links, k), np.nan)
         self.angles = np.full((4, n_links, k), np.nan, dtype=np.float32)
@@ -73,10 +83,20 @@ class Output:
             [np.full(len(g.link), i, dtype=np.int64) for i, g in enumerate(groups)]
         )
         local = np.concatenate([np.arange(len(g.link), dtype=np.int64) for g in groups])
+        n_int = np.concatenate([g.n_interactions for g in groups])
         order = np.lexsort((-power, link))  # stable: ties keep generation order
         link_s = link[order]
         starts = np.searchsorted(link_s, np.arange(n_block))
         rank = np.arange(len(order)) - starts[link_s]
+        with np.errstate(divide="ignore"):
+            db = 10.0 * np.log10(power)
+        counts = db > self.threshold_db
+        fewest = np.full(n_block, 127, dtype=np.int8)
+        np.minimum.at(fewest, link[counts], n_int[counts])
+        top = order[rank == 0]
+        self.fewest_n[row0 + link[top]] = fewest[link[top]]
+        self.best_db[row0 + link[top]] = db[top]
+        self.best_n[row0 + link[top]] = n_int[top]
         keep = rank < k_max
         order, link_s, rank = order[keep], link_s[keep], rank[keep]
         sel_g, sel_l = gid[order], local[order]
@@ -97,13 +117,14 @@ class Output:
             self.angles[0, rows, cols], self.angles[1, rows, cols] = azimuth_elevation_deg(det.aoa)
             self.valid[rows, cols] = True
 
-    def paths(self, tx: np.ndarray, rx: np.ndarray, threshold_db: float) -> Paths:
-        """Step 4: the :class:`Paths` with link states."""
-        with np.errstate(divide="ignore"):
-            gain_db = np.where(
-                self.valid, 20.0 * np.log10(np.abs(self.gain.astype(np.complex128))), -np.inf
-            )
-        state, strongest = link_states(gain_db, self.n_int, self.valid, threshold_db)
+    def paths(self, tx: np.ndarray, rx: np.ndarray) -> Paths:
+        """Step 4: the :class:`Paths` with link states over all candidates."""
+        # link_states on a two-column summary (strongest path, fewest-interaction counting path)
+        # gives the same states as on every candidate path of the link.
+        summary_db = np.stack([self.best_db, self.best_db], axis=1)
+        summary_n = np.stack([self.best_n, self.fewest_n], axis=1)
+        summary_valid = np.stack([self.best_n >= 0, self.fewest_n < 127], axis=1)
+        state, strongest = link_states(summary_db, summary_n, summary_valid, self.threshold_db)
         a = self.angles
         return Paths(
             tx_position=np.asarray(tx, dtype=np.float64).copy(),
@@ -132,6 +153,6 @@ def assemble(
     threshold_db: float,
 ) -> Paths:
     """Paths of one TX to the receivers ``rx (L, 3)`` from candidate ``groups`` (one block)."""
-    out = Output(len(rx), max_paths, depth)
+    out = Output(len(rx), max_paths, depth, threshold_db)
     out.fill(groups, 0, len(rx))
-    return out.paths(tx, rx, threshold_db)
+    return out.paths(tx, rx)

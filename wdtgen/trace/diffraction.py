@@ -183,4 +183,7 @@ def _variant(geom, tx, rx, e_rep, r_rep, w, pos, d_i, d_d, phi_i, phi_d, k, up, 
             [np.broadcast_to(tx, (len(r_rep), 1, 3)), pts, rx[r_rep][:, None]], axis=1
         )
         check_reflection_paths(geom, chain, codes_s, kinds)
-    return PathGroup(link=r_rep, gain=gain, length_m=length, materialize=materialize)
+    n_int = np.full(len(r_rep), 1 + k, dtype=np.int8)
+    return PathGroup(
+        link=r_rep, gain=gain, length_m=length, n_interactions=n_int, materialize=materialize
+    )

@@ -79,7 +79,7 @@ class Tracer:
         n_rays_disc = rays.n_rays - n_rays0
         if cfg.diffraction:
             wedge_idx, phi_i = visible_wedges(geom, tx, rays.occluded)
-        out = Output(len(rx), cfg.max_paths, depth)
+        out = Output(len(rx), cfg.max_paths, depth, cfg.outage_threshold_db)
         for start in range(0, max(len(rx), 1), cfg.rx_block_size):
             block = rx[start : start + cfg.rx_block_size]
             groups = specular_groups(
@@ -107,7 +107,7 @@ class Tracer:
                     cfg.strict,
                 )
             out.fill(groups, start, len(block))
-        paths = out.paths(tx, rx, cfg.outage_threshold_db)
+        paths = out.paths(tx, rx)
         self.stats = {
             "n_sequences": float(sum(len(s) for s in sequences)),
             "embree_rays_discovery": float(n_rays_disc),

@@ -224,7 +224,13 @@ def _sequence_group(geom, tx, rx, seq, codes, p0, nrm, n_tr, depth, polarization
     def materialize(sel: np.ndarray) -> Detail:
         return Detail(n_int[sel].astype(np.int8), kinds[sel], points[sel], aod[sel], aoa[sel])
 
-    group = PathGroup(link=link, gain=gain, length_m=length, materialize=materialize)
+    group = PathGroup(
+        link=link,
+        gain=gain,
+        length_m=length,
+        n_interactions=n_int.astype(np.int8),
+        materialize=materialize,
+    )
     object.__setattr__(group, "_strict_data", (kinds, points, facet, link))
     return group
 

@@ -249,7 +249,10 @@ def variant_group(
             [np.broadcast_to(tx, (len(idx), 1, 3)), pts, rx[base.rx][:, None]], axis=1
         )
         check_reflection_paths(geom, chain, np.where(refl, code, -9), kinds)
-    return PathGroup(link=base.rx, gain=gain, length_m=s_tot, materialize=materialize)
+    n_int = (m + k + (base.tr_walls >= 0).sum(axis=1)).astype(np.int8)
+    return PathGroup(
+        link=base.rx, gain=gain, length_m=s_tot, n_interactions=n_int, materialize=materialize
+    )
 
 
 def _scalar_coefficients(geom, base, k, codes, hf, vf) -> np.ndarray:
