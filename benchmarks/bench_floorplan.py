@@ -23,13 +23,20 @@ def time_one(fp) -> dict:
     t1 = time.perf_counter()
     rx = rx_grid(fp)
     t2 = time.perf_counter()
-    return {"scene_s": t1 - t0, "rx_s": t2 - t1, "walls": scene.n_walls, "rx": len(rx),
-            "area": fp.free_area_m2}
+    return {
+        "scene_s": t1 - t0,
+        "rx_s": t2 - t1,
+        "walls": scene.n_walls,
+        "rx": len(rx),
+        "area": fp.free_area_m2,
+    }
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    default = os.environ.get("WDTGEN_MAPS_DIR", str(Path(__file__).resolve().parents[2] / "shared/data/gibson-topdown"))
+    default = os.environ.get(
+        "WDTGEN_MAPS_DIR", str(Path(__file__).resolve().parents[2] / "shared/data/gibson-topdown")
+    )
     ap.add_argument("--maps-dir", default=default)
     args = ap.parse_args()
     rows = []
@@ -37,7 +44,11 @@ def main() -> None:
     for name in CATALOGUE:
         rows.append(("procedural", name, time_one(load_floorplan(name))))
     t_proc = time.perf_counter() - t0
-    files = sorted(Path(args.maps_dir).glob("*.glb_topdownmap.out")) if Path(args.maps_dir).is_dir() else []
+    files = (
+        sorted(Path(args.maps_dir).glob("*.glb_topdownmap.out"))
+        if Path(args.maps_dir).is_dir()
+        else []
+    )
     t0 = time.perf_counter()
     read_s = 0.0
     for p in files:
@@ -51,11 +62,16 @@ def main() -> None:
         if not sel:
             continue
         scene = np.array([r["scene_s"] for r in sel])
-        print(f"{kind}: {len(sel)} maps, walls median {np.median([r['walls'] for r in sel]):.0f} "
-              f"(max {max(r['walls'] for r in sel)}), RX points median {np.median([r['rx'] for r in sel]):.0f}, "
-              f"scene build median {1e3 * np.median(scene):.1f} ms (max {1e3 * scene.max():.1f} ms)")
-    print(f"procedural catalogue end to end: {t_proc:.2f} s; gibson maps end to end: {t_gib:.2f} s "
-          f"(parsing {read_s:.2f} s)")
+        print(
+            f"{kind}: {len(sel)} maps, walls median {np.median([r['walls'] for r in sel]):.0f} "
+            f"(max {max(r['walls'] for r in sel)}), "
+            f"RX points median {np.median([r['rx'] for r in sel]):.0f}, "
+            f"scene build median {1e3 * np.median(scene):.1f} ms (max {1e3 * scene.max():.1f} ms)"
+        )
+    print(
+        f"procedural catalogue end to end: {t_proc:.2f} s; gibson maps end to end: {t_gib:.2f} s "
+        f"(parsing {read_s:.2f} s)"
+    )
 
 
 if __name__ == "__main__":

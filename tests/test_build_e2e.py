@@ -14,14 +14,25 @@ from wdtgen.scene import build_scene
 from wdtgen.store.compare import store_differences
 from wdtgen.trace import LOS, NLOS1, NLOS2, TraceConfig, trace
 
-SMALL = ["--set", "rx.spacing_m=0.6", "--set", "targets.n_los=1", "--set", "targets.n_nlos1=1",
-         "--set", "targets.n_nlos2=1", "--no-progress"]
+SMALL = [
+    "--set",
+    "rx.spacing_m=0.6",
+    "--set",
+    "targets.n_los=1",
+    "--set",
+    "targets.n_nlos1=1",
+    "--set",
+    "targets.n_nlos2=1",
+    "--no-progress",
+]
 
 
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
     out = tmp_path_factory.mktemp("stores")
-    r = CliRunner().invoke(cli, ["build", "--map", "synth-B", "-o", str(out), "--workers", "1", *SMALL])
+    r = CliRunner().invoke(
+        cli, ["build", "--map", "synth-B", "-o", str(out), "--workers", "1", *SMALL]
+    )
     assert r.exit_code == 0, r.output
     return out / "synth-B.zarr", r.output
 
@@ -67,8 +78,10 @@ def test_store_contents(built):
 
 def test_rebuild_from_store_is_bitwise_identical_with_two_workers(built, tmp_path):
     path, _ = built
-    r = CliRunner().invoke(cli, ["build", "--config", str(path), "-o", str(tmp_path), "--workers", "2",
-                                 "--no-progress"])
+    r = CliRunner().invoke(
+        cli,
+        ["build", "--config", str(path), "-o", str(tmp_path), "--workers", "2", "--no-progress"],
+    )
     assert r.exit_code == 0, r.output
     assert store_differences(path, tmp_path / "synth-B.zarr") == []
 
@@ -79,8 +92,9 @@ def test_existing_store_guards(built, tmp_path):
     r = CliRunner().invoke(cli, ["build", "--map", "synth-B", "-o", str(path.parent), *SMALL])
     assert r.exit_code == 0 and "already complete" in r.output
     # another configuration into a complete store: refused with a hint
-    r = CliRunner().invoke(cli, ["build", "--map", "synth-B", "-o", str(path.parent), *SMALL,
-                                 "--seed", "5"])
+    r = CliRunner().invoke(
+        cli, ["build", "--map", "synth-B", "-o", str(path.parent), *SMALL, "--seed", "5"]
+    )
     assert r.exit_code == 2 and "--overwrite" in r.output
 
 
@@ -103,7 +117,9 @@ def test_auto_targets_categories():
 
 
 def test_tx_off_floor_exit_2(tmp_path):
-    r = CliRunner().invoke(cli, ["build", "--map", "demo", "--tx", "0,0,1.5", "-o", str(tmp_path / "s")])
+    r = CliRunner().invoke(
+        cli, ["build", "--map", "demo", "--tx", "0,0,1.5", "-o", str(tmp_path / "s")]
+    )
     assert r.exit_code == 2 and "nearest free cell" in r.output
     assert not (tmp_path / "s").exists()
 

@@ -29,7 +29,9 @@ def test_every_command_has_help(path):
 
 
 def test_console_script_runs():
-    r = subprocess.run([sys.executable, "-m", "wdtgen", "--version"], capture_output=True, text=True)
+    r = subprocess.run(
+        [sys.executable, "-m", "wdtgen", "--version"], capture_output=True, text=True
+    )
     assert r.returncode == 0 and "wdtgen" in r.stdout
 
 

@@ -3,20 +3,21 @@
 from __future__ import annotations
 
 import numpy as np
+import shapely
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.ndimage import label
 
-import shapely
-
 from wdtgen.floorplan import CATALOGUE, free_region, procedural_floorplan
-from wdtgen.floorplan.walls import walls_from_region
 from wdtgen.floorplan.procedural import AREA_RANGE_M2
+from wdtgen.floorplan.walls import walls_from_region
 
 names = st.text(alphabet="abcdefghijklmnopqrstuvwxyz0123456789-", min_size=1, max_size=12)
 
 
-def ray_crossings(origins: np.ndarray, dirs: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def ray_crossings(
+    origins: np.ndarray, dirs: np.ndarray, a: np.ndarray, b: np.ndarray
+) -> np.ndarray:
     """(N,) number of wall segments [a, b] each 2D ray crosses (vectorised over rays x walls)."""
     d = b - a  # (W, 2)
     o = origins[:, None, :] - a[None]  # (N, W, 2)
@@ -65,6 +66,8 @@ def test_catalogue_has_varied_layouts():
 
 
 def test_different_names_differ():
-    assert procedural_floorplan("synth-A").shape != procedural_floorplan("synth-B").shape or not np.array_equal(
+    assert procedural_floorplan("synth-A").shape != procedural_floorplan(
+        "synth-B"
+    ).shape or not np.array_equal(
         procedural_floorplan("synth-A").grid, procedural_floorplan("synth-B").grid
     )

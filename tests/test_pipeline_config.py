@@ -10,10 +10,12 @@ from wdtgen.pipeline.targets import read_tx_csv
 
 
 def test_round_trip_dict_and_toml(tmp_path):
-    c = BuildConfig().replace({"seed": 7, "trace.max_reflections": 4, "targets.start_xy_m": [1.0, -2.0]})
+    c = BuildConfig().replace(
+        {"seed": 7, "trace.max_reflections": 4, "targets.start_xy_m": [1.0, -2.0]}
+    )
     assert BuildConfig.from_dict(c.to_dict()) == c
     p = tmp_path / "c.toml"
-    p.write_text(to_toml(c).replace('# start_xy_m = (unset)', ''))
+    p.write_text(to_toml(c).replace("# start_xy_m = (unset)", ""))
     back, extra = load_config_file(p)
     assert back == c and extra == {}
 

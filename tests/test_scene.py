@@ -78,7 +78,9 @@ def test_itu_formulas():
     assert c.relative_permittivity == pytest.approx(5.24)
     assert c.conductivity_s_per_m == pytest.approx(0.0462 * 28**0.7822)
     # eta'' = sigma / (eps0 omega) = 17.98 sigma / f[GHz] (ITU-R P.2040 eq. 9b)
-    assert -c.complex_permittivity().imag == pytest.approx(17.98 * c.conductivity_s_per_m / 28, rel=1e-3)
+    assert -c.complex_permittivity().imag == pytest.approx(
+        17.98 * c.conductivity_s_per_m / 28, rel=1e-3
+    )
     with pytest.raises(ConfigError, match="valid from"):
         material("floorboard", 28e9)
     with pytest.raises(ConfigError, match="unknown material"):
@@ -111,7 +113,9 @@ def test_export_round_trip(tmp_path, demo_scene):
     root = ET.parse(out / "scene.xml").getroot()
     bsdfs = {b.get("id"): b for b in root.iter("bsdf")}
     assert bsdfs["mat-layered-drywall"].get("type") == "radio-material"
-    vals = {f.get("name"): float(f.get("value")) for f in bsdfs["mat-layered-drywall"].iter("float")}
+    vals = {
+        f.get("name"): float(f.get("value")) for f in bsdfs["mat-layered-drywall"].iter("float")
+    }
     assert vals == {"relative_permittivity": 2.94, "conductivity": 0.1226, "thickness": 0.1}
     for shape in root.iter("shape"):
         assert (out / shape.find("string").get("value")).is_file()

@@ -5,18 +5,21 @@ from __future__ import annotations
 import click
 
 from .. import __version__
-from .errors import ErrorMappingGroup
 from .antennas import antennas_group
 from .build import build_cmd, config_group
+from .errors import ErrorMappingGroup
 from .evaluate import evaluate_cmd
 from .export import export_command
 from .inspect import inspect_command
-from .plot import plot_cmd
 from .maps import maps_group
+from .plot import plot_cmd
 from .scene import scene_group
 
 
-@click.group(cls=ErrorMappingGroup, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@click.group(
+    cls=ErrorMappingGroup,
+    context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100},
+)
 @click.version_option(__version__, prog_name="wdtgen")
 def cli():
     """wdtgen: a wireless digital-twin generator for 28 GHz indoor navigation research.
@@ -35,7 +38,14 @@ def cli():
 
 
 for command in (
-    maps_group, scene_group, antennas_group, build_cmd, inspect_command, export_command,
-    plot_cmd, evaluate_cmd, config_group,
+    maps_group,
+    scene_group,
+    antennas_group,
+    build_cmd,
+    inspect_command,
+    export_command,
+    plot_cmd,
+    evaluate_cmd,
+    config_group,
 ):
     cli.add_command(command)

@@ -24,7 +24,9 @@ def _floats(text: str, n: int, what: str) -> tuple[float, ...]:
     try:
         vals = tuple(float(v) for v in text.split(","))
     except ValueError:
-        raise click.BadParameter(f"{what} must be {n} comma-separated numbers [m], got {text!r}") from None
+        raise click.BadParameter(
+            f"{what} must be {n} comma-separated numbers [m], got {text!r}"
+        ) from None
     if len(vals) != n:
         raise click.BadParameter(f"{what} must be {n} comma-separated numbers [m], got {text!r}")
     return vals
@@ -42,7 +44,9 @@ def resolve_config(config_file, sets, seed, max_reflections, diffraction, tx, tx
     overrides = {}
     for item in sets:
         if "=" not in item:
-            raise ConfigError(f"--set expects KEY=VALUE (e.g. trace.max_reflections=4), got {item!r}")
+            raise ConfigError(
+                f"--set expects KEY=VALUE (e.g. trace.max_reflections=4), got {item!r}"
+            )
         key, value = item.split("=", 1)
         overrides[key.strip()] = _parse_value(value.strip())
     if seed is not None:
@@ -65,40 +69,116 @@ def resolve_config(config_file, sets, seed, max_reflections, diffraction, tx, tx
 
 
 @click.command("build")
-@click.option("--map", "maps", multiple=True, metavar="NAME|PATH",
-              help="Map to build (repeatable): built-in (synth-A..synth-U, demo), a name in "
-              "--maps-dir, or a file.")
-@click.option("--maps", "map_range", default=None, metavar="RANGE",
-              help="Several maps at once, e.g. synth-A..synth-U or Bowlus,Adrian.")
+@click.option(
+    "--map",
+    "maps",
+    multiple=True,
+    metavar="NAME|PATH",
+    help="Map to build (repeatable): built-in (synth-A..synth-U, demo), a name in "
+    "--maps-dir, or a file.",
+)
+@click.option(
+    "--maps",
+    "map_range",
+    default=None,
+    metavar="RANGE",
+    help="Several maps at once, e.g. synth-A..synth-U or Bowlus,Adrian.",
+)
 @maps_dir_option
-@click.option("-o", "--out", "out_dir", default="stores", show_default=True,
-              type=click.Path(file_okay=False), help="Folder for the stores (<map>.zarr each).")
-@click.option("--tx", multiple=True, metavar="X,Y,Z",
-              help="Transmitter position [m] (repeatable); replaces the auto targets.")
-@click.option("--tx-file", type=click.Path(dir_okay=False), default=None,
-              help="CSV of transmitter positions with columns x, y, z [m] (optional index column).")
-@click.option("--targets", type=click.Choice(["auto"]), default="auto", show_default=True,
-              help="Without --tx: 10 targets chosen from the start point (3 LOS, 3 first-order "
-              "NLOS, 4 higher-order NLOS).")
-@click.option("--start", default=None, metavar="X,Y",
-              help="Agent start [m] for auto targets [default: the most open RX point].")
-@click.option("--config", "config_file", type=click.Path(), default=None,
-              help="A TOML file (see `wdtgen config show`) or an existing store to rebuild.")
-@click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
-              help="Override one setting, e.g. --set trace.max_reflections=4 (repeatable).")
+@click.option(
+    "-o",
+    "--out",
+    "out_dir",
+    default="stores",
+    show_default=True,
+    type=click.Path(file_okay=False),
+    help="Folder for the stores (<map>.zarr each).",
+)
+@click.option(
+    "--tx",
+    multiple=True,
+    metavar="X,Y,Z",
+    help="Transmitter position [m] (repeatable); replaces the auto targets.",
+)
+@click.option(
+    "--tx-file",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="CSV of transmitter positions with columns x, y, z [m] (optional index column).",
+)
+@click.option(
+    "--targets",
+    type=click.Choice(["auto"]),
+    default="auto",
+    show_default=True,
+    help="Without --tx: 10 targets chosen from the start point (3 LOS, 3 first-order "
+    "NLOS, 4 higher-order NLOS).",
+)
+@click.option(
+    "--start",
+    default=None,
+    metavar="X,Y",
+    help="Agent start [m] for auto targets [default: the most open RX point].",
+)
+@click.option(
+    "--config",
+    "config_file",
+    type=click.Path(),
+    default=None,
+    help="A TOML file (see `wdtgen config show`) or an existing store to rebuild.",
+)
+@click.option(
+    "--set",
+    "sets",
+    multiple=True,
+    metavar="KEY=VALUE",
+    help="Override one setting, e.g. --set trace.max_reflections=4 (repeatable).",
+)
 @click.option("--seed", type=click.IntRange(min=0), default=None, help="Run seed [default 0].")
-@click.option("--max-reflections", type=click.IntRange(0, 6), default=None,
-              help="Specular reflections per path [default 3].")
-@click.option("--diffraction/--no-diffraction", default=None,
-              help="First-order UTD edge diffraction [default on].")
-@click.option("--workers", type=click.IntRange(min=1), default=None,
-              help="Local worker processes [default: all cores].")
-@click.option("--scheduler", default=None, metavar="ADDRESS",
-              help="dask.distributed scheduler (e.g. tcp://host:8786) to run the units on.")
+@click.option(
+    "--max-reflections",
+    type=click.IntRange(0, 6),
+    default=None,
+    help="Specular reflections per path [default 3].",
+)
+@click.option(
+    "--diffraction/--no-diffraction",
+    default=None,
+    help="First-order UTD edge diffraction [default on].",
+)
+@click.option(
+    "--workers",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Local worker processes [default: all cores].",
+)
+@click.option(
+    "--scheduler",
+    default=None,
+    metavar="ADDRESS",
+    help="dask.distributed scheduler (e.g. tcp://host:8786) to run the units on.",
+)
 @click.option("--overwrite", is_flag=True, help="Replace an existing complete store.")
 @click.option("--progress/--no-progress", default=True, show_default=True, help="Progress bars.")
-def build_cmd(maps, map_range, maps_dir, out_dir, tx, tx_file, targets, start, config_file, sets,
-              seed, max_reflections, diffraction, workers, scheduler, overwrite, progress):
+def build_cmd(
+    maps,
+    map_range,
+    maps_dir,
+    out_dir,
+    tx,
+    tx_file,
+    targets,
+    start,
+    config_file,
+    sets,
+    seed,
+    max_reflections,
+    diffraction,
+    workers,
+    scheduler,
+    overwrite,
+    progress,
+):
     """Build one Zarr store per map: scene, RX grid, ray tracing, antenna measurements and the
     top-5 path estimates of every (TX, RX) link.
 
@@ -112,27 +192,37 @@ def build_cmd(maps, map_range, maps_dir, out_dir, tx, tx_file, targets, start, c
       wdtgen build --maps synth-A..synth-U -o stores/
       wdtgen build --config stores/demo.zarr --overwrite     (rebuild a store exactly)
     """
-    from ..floorplan import expand_map_range
+    from ..floorplan import expand_map_range, load_floorplan
     from ..pipeline.build import build_store
 
-    config, extra = resolve_config(config_file, sets, seed, max_reflections, diffraction, tx,
-                                   tx_file, start)
+    config, extra = resolve_config(
+        config_file, sets, seed, max_reflections, diffraction, tx, tx_file, start
+    )
     names = list(maps)
     if map_range:
         names += expand_map_range(map_range)
     if not names:
-        names = list(extra.get("map", [])) + [m for r in extra.get("maps", []) for m in expand_map_range(r)]
+        names = list(extra.get("map", [])) + [
+            m for r in extra.get("maps", []) for m in expand_map_range(r)
+        ]
     if not names:
-        raise InputError("no map given: use --map NAME (e.g. --map demo) or --maps synth-A..synth-U")
+        raise InputError(
+            "no map given: use --map NAME (e.g. --map demo) or --maps synth-A..synth-U"
+        )
     workers = workers or os.cpu_count() or 1
     out = Path(out_dir)
-    for name in names:
-        map_name = Path(name).name.split(".")[0] if os.sep in name or Path(name).suffix else name
-        if map_name == "mesh_z_up":
-            map_name = Path(name).parent.name
-        path = out / f"{map_name}.zarr"
-        summary = build_store(name, path, config, maps_dir=maps_dir, workers=workers,
-                              scheduler=scheduler, overwrite=overwrite, progress=progress)
+    floorplans = [load_floorplan(name, maps_dir) for name in names]  # every map checked first
+    for floorplan in floorplans:
+        summary = build_store(
+            floorplan,
+            out / f"{floorplan.name}.zarr",
+            config,
+            maps_dir=maps_dir,
+            workers=workers,
+            scheduler=scheduler,
+            overwrite=overwrite,
+            progress=progress,
+        )
         click.echo(summary.format())
 
 
@@ -142,8 +232,13 @@ def config_group():
 
 
 @config_group.command("show")
-@click.option("--config", "config_file", type=click.Path(), default=None,
-              help="Show this TOML file or store's configuration instead of the defaults.")
+@click.option(
+    "--config",
+    "config_file",
+    type=click.Path(),
+    default=None,
+    help="Show this TOML file or store's configuration instead of the defaults.",
+)
 def show_cmd(config_file):
     """Print every build setting with its unit and default, as TOML usable with --config."""
     from ..pipeline.config import BuildConfig, load_config_file, to_toml

@@ -36,7 +36,9 @@ class ErrorMappingGroup(click.Group):
                 traceback.print_exc(file=sys.stderr)
             click.secho(
                 f"internal error: {type(exc).__name__}: {exc}\n"
-                "This is a bug in wdtgen; rerun with WDTGEN_DEBUG=1 for the traceback and report it.",
-                fg="red", err=True,
+                "This is a bug in wdtgen; rerun with WDTGEN_DEBUG=1 for the traceback and "
+                "report it.",
+                fg="red",
+                err=True,
             )
             ctx.exit(EXIT_INTERNAL)

@@ -12,15 +12,19 @@ from ..errors import OutputError
 
 @contextlib.contextmanager
 def atomic_output(path: str | Path, suffix: str = ""):
-    """Yield a temporary path next to ``path``; on success it replaces ``path``, on error it is removed."""
+    """Yield a temporary path next to ``path``; it replaces ``path`` on success, else is removed."""
     path = Path(path)
     parent = path.parent if str(path.parent) else Path(".")
     if not parent.is_dir():
         raise OutputError(f"cannot write {path}: folder {parent} does not exist; create it first")
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix or path.suffix, dir=parent)
+        fd, tmp = tempfile.mkstemp(
+            prefix=f".{path.name}.", suffix=suffix or path.suffix, dir=parent
+        )
     except OSError as exc:
-        raise OutputError(f"cannot write {path}: {exc.strerror}; choose a writable location") from None
+        raise OutputError(
+            f"cannot write {path}: {exc.strerror}; choose a writable location"
+        ) from None
     os.close(fd)
     try:
         yield Path(tmp)

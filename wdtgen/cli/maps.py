@@ -17,8 +17,12 @@ def maps_group():
 
 @maps_group.command("list")
 @maps_dir_option
-@click.option("--area/--no-area", default=True, show_default=True,
-              help="Load every map to report its free floor area [m^2] and RX-grid size.")
+@click.option(
+    "--area/--no-area",
+    default=True,
+    show_default=True,
+    help="Load every map to report its free floor area [m^2] and RX-grid size.",
+)
 def list_cmd(maps_dir, area):
     """List the built-in maps and the maps found in --maps-dir / $WDTGEN_MAPS_DIR."""
     from pathlib import Path
@@ -27,7 +31,11 @@ def list_cmd(maps_dir, area):
     click.echo(f"{'name':<16} {'kind':<9} {'free m^2':>9} {'RX pts':>7}  source")
     for e in entries:
         if area:
-            fp = load_floorplan(e.name) if e.kind == "built-in" else read_floorplan_file(Path(e.path))
+            fp = (
+                load_floorplan(e.name)
+                if e.kind == "built-in"
+                else read_floorplan_file(Path(e.path))
+            )
             a, n = f"{fp.free_area_m2:9.1f}", f"{len(rx_grid(fp)):7d}"
         else:
             a, n = f"{'-':>9}", f"{'-':>7}"
@@ -39,10 +47,20 @@ def list_cmd(maps_dir, area):
 @maps_group.command("show")
 @click.argument("name", metavar="NAME|PATH")
 @maps_dir_option
-@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
-              help="PNG to write [default: NAME.png in the current folder].")
-@click.option("--rx-spacing", type=float, default=0.15, show_default=True,
-              help="RX lattice pitch drawn on the map [m].")
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="PNG to write [default: NAME.png in the current folder].",
+)
+@click.option(
+    "--rx-spacing",
+    type=float,
+    default=0.15,
+    show_default=True,
+    help="RX lattice pitch drawn on the map [m].",
+)
 def show_cmd(name, maps_dir, output, rx_spacing):
     """Draw a floorplan with its extracted walls and RX grid into a PNG."""
     from ..floorplan.plot import save_floorplan_png
@@ -53,8 +71,14 @@ def show_cmd(name, maps_dir, output, rx_spacing):
     output = output or f"{fp.name}.png"
     with atomic_output(output) as tmp:
         save_floorplan_png(
-            fp, tmp, walls, rx,
+            fp,
+            tmp,
+            walls,
+            rx,
             title=f"{fp.name}: {fp.free_area_m2:.1f} m² free, {len(walls.start)} walls, "
             f"{len(rx)} RX points ({rx_spacing:g} m)",
         )
-    click.echo(f"wrote {output}  ({fp.free_area_m2:.1f} m^2 free, {len(walls.start)} walls, {len(rx)} RX points)")
+    click.echo(
+        f"wrote {output}  ({fp.free_area_m2:.1f} m^2 free, {len(walls.start)} walls, "
+        f"{len(rx)} RX points)"
+    )

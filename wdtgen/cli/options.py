@@ -24,5 +24,6 @@ def map_option(required: bool = True, multiple: bool = False):
         required=required,
         multiple=multiple,
         metavar="NAME|PATH",
-        help="A built-in map (synth-A..synth-U, demo), a map name found in --maps-dir, or a file path.",
+        help="A built-in map (synth-A..synth-U, demo), a map name found in --maps-dir, or a "
+        "file path.",
     )

@@ -10,13 +10,24 @@ from .io import atomic_output
 @click.command("plot")
 @click.argument("store", type=click.Path(exists=True, file_okay=False))
 @click.option("--tx", type=int, default=0, show_default=True, help="Transmitter index.")
-@click.option("--what", type=click.Choice(["link-state", "snr", "aoa", "paths"]), default="link-state",
-              show_default=True, help="link-state map, strongest-path SNR heat map, AoA arrows, or "
-              "the traced paths to one RX (--rx).")
+@click.option(
+    "--what",
+    type=click.Choice(["link-state", "snr", "aoa", "paths"]),
+    default="link-state",
+    show_default=True,
+    help="link-state map, strongest-path SNR heat map, AoA arrows, or "
+    "the traced paths to one RX (--rx).",
+)
 @click.option("--rx", type=int, default=None, help="Receiver index for --what paths.")
-@click.option("--maps-dir", default=None, envvar="WDTGEN_MAPS_DIR",
-              help="Where the store's map lives (to re-trace --what paths).")
-@click.option("-o", "--output", type=click.Path(dir_okay=False), required=True, help="PNG to write.")
+@click.option(
+    "--maps-dir",
+    default=None,
+    envvar="WDTGEN_MAPS_DIR",
+    help="Where the store's map lives (to re-trace --what paths).",
+)
+@click.option(
+    "-o", "--output", type=click.Path(dir_okay=False), required=True, help="PNG to write."
+)
 def plot_cmd(store, tx, what, rx, maps_dir, output):
     """Draw a store on its floorplan: link states, SNR, angles of arrival, or traced paths.
 

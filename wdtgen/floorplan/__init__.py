@@ -1,4 +1,5 @@
-"""floorplan: 2D input -> :class:`Floorplan` (Habitat grids, meshes, procedural houses); walls; grids."""
+"""floorplan: 2D input -> :class:`Floorplan` (Habitat grids, meshes, procedural houses),
+walls, RX and navigation grids."""
 
 from .catalogue import (
     STUDY_MAPS,
@@ -16,9 +17,29 @@ from .procedural import CATALOGUE, procedural_floorplan
 from .walls import WallConfig, Walls, extract_walls, free_region
 
 __all__ = [
-    "BORDER", "CATALOGUE", "FREE", "OUTSIDE", "STUDY_MAPS", "Floorplan", "MeshSliceConfig",
-    "NavGrid", "RxGrid", "RxGridConfig", "WallConfig", "Walls", "expand_map_range",
-    "extract_walls", "free_region", "list_maps", "load_floorplan", "nav_grid", "procedural_floorplan",
-    "read_floorplan_file", "read_mesh", "read_topdown", "rx_grid", "study_map_name",
+    "BORDER",
+    "CATALOGUE",
+    "FREE",
+    "OUTSIDE",
+    "STUDY_MAPS",
+    "Floorplan",
+    "MeshSliceConfig",
+    "NavGrid",
+    "RxGrid",
+    "RxGridConfig",
+    "WallConfig",
+    "Walls",
+    "expand_map_range",
+    "extract_walls",
+    "free_region",
+    "list_maps",
+    "load_floorplan",
+    "nav_grid",
+    "procedural_floorplan",
+    "read_floorplan_file",
+    "read_mesh",
+    "read_topdown",
+    "rx_grid",
+    "study_map_name",
     "write_topdown",
 ]

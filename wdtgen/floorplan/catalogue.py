@@ -1,7 +1,8 @@
 """Finding floorplans by name: the built-in procedural catalogue, then map directories, then paths.
 
 ``--map NAME`` resolution order:
-1. the built-in catalogue (``synth-A`` ... ``synth-U``, ``demo``);
+1. the built-in catalogue (``synth-A`` ... ``synth-U``, ``demo``), or ``procedural:NAME`` for
+   the procedural house of any name;
 2. each maps directory (``--maps-dir``, else ``$WDTGEN_MAPS_DIR``), trying in turn
    ``NAME.glb_topdownmap.out``, ``NAME.npy``, ``NAME.png``, ``NAME.glb``, ``NAME.obj``,
    ``NAME/mesh_z_up.obj``;
@@ -23,15 +24,25 @@ from .model import Floorplan
 from .procedural import CATALOGUE, procedural_floorplan
 
 MAPS_DIR_ENV = "WDTGEN_MAPS_DIR"
-CANDIDATES = ("{n}.glb_topdownmap.out", "{n}.npy", "{n}.png", "{n}.glb", "{n}.obj", "{n}/mesh_z_up.obj")
+#: ``procedural:NAME`` builds the procedural house of any NAME (the catalogue is a set of names).
+PROCEDURAL_PREFIX = "procedural:"
+CANDIDATES = (
+    "{n}.glb_topdownmap.out",
+    "{n}.npy",
+    "{n}.png",
+    "{n}.glb",
+    "{n}.obj",
+    "{n}/mesh_z_up.obj",
+)
 GRID_SUFFIXES = (".out", ".npy", ".png", ".txt", ".csv")
 
 #: The 21 Gibson maps of the PIRL study by label (train A-O, test P-U).
 STUDY_MAPS = dict(
     zip(
         string.ascii_uppercase[:21],
-        "Bowlus Arkansaw Adrian Anaheim Andover Annawan Azusa Ballou Capistrano Delton Bolton Goffs "
-        "Hainesburg Kerrtown Micanopy Woonsocket Dryville Dunmor Hambleton Colebrook Hometown".split(),
+        "Bowlus Arkansaw Adrian Anaheim Andover Annawan Azusa Ballou Capistrano Delton Bolton "
+        "Goffs Hainesburg Kerrtown Micanopy Woonsocket Dryville Dunmor Hambleton Colebrook "
+        "Hometown".split(),
     )
 )
 
@@ -72,6 +83,8 @@ def load_floorplan(
     """The floorplan named or pointed to by ``spec`` (see the module docstring)."""
     if spec in CATALOGUE:
         return procedural_floorplan(spec)
+    if spec.startswith(PROCEDURAL_PREFIX):
+        return procedural_floorplan(spec.removeprefix(PROCEDURAL_PREFIX))
     found = find_map_file(spec, maps_dir)
     if found is not None:
         return read_floorplan_file(found, slice_config)
@@ -130,7 +143,9 @@ def expand_map_range(spec: str) -> list[str]:
         if m:
             prefix, a, b = m.groups()
             if a > b:
-                raise ConfigError(f"map range {part!r} runs backwards; write it as {prefix}{b}..{a}")
+                raise ConfigError(
+                    f"map range {part!r} runs backwards; write it as {prefix}{b}..{a}"
+                )
             out += [f"{prefix}{chr(c)}" for c in range(ord(a), ord(b) + 1)]
         else:
             out.append(part)
@@ -138,7 +153,7 @@ def expand_map_range(spec: str) -> list[str]:
 
 
 def study_map_name(label: str, maps_dir: str | Path | None = None) -> str:
-    """A study label (``A``..``U``) to a map: the Gibson map when present, else ``synth-<label>``."""
+    """A study label (``A``..``U``) to a map name: Gibson when present, else ``synth-<label>``."""
     if label in STUDY_MAPS:
         gibson = STUDY_MAPS[label]
         return gibson if find_map_file(gibson, maps_dir) is not None else f"synth-{label}"

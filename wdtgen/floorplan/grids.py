@@ -17,7 +17,7 @@ from .model import Floorplan
 
 @dataclass(frozen=True)
 class RxGridConfig:
-    """spacing_m lattice pitch [m] (default 0.15); height_m receiver height above floor [m] (1.5)."""
+    """spacing_m lattice pitch [m] (default 0.15); height_m RX height above the floor [m] (1.5)."""
 
     spacing_m: float = 0.15
     height_m: float = 1.5
@@ -45,7 +45,9 @@ class RxGrid:
 
 
 def _lattice_range(lo: float, hi: float, spacing: float) -> np.ndarray:
-    return np.arange(np.ceil(lo / spacing - 1e-9), np.floor(hi / spacing + 1e-9) + 1, dtype=np.int64)
+    return np.arange(
+        np.ceil(lo / spacing - 1e-9), np.floor(hi / spacing + 1e-9) + 1, dtype=np.int64
+    )
 
 
 def rx_grid(floorplan: Floorplan, config: RxGridConfig = RxGridConfig()) -> RxGrid:
@@ -59,7 +61,8 @@ def rx_grid(floorplan: Floorplan, config: RxGridConfig = RxGridConfig()) -> RxGr
     keep = floorplan.is_free(xy)
     if not keep.any():
         raise EmptyGridError(
-            f"{floorplan.name}: no {s} m lattice point falls on free floor; use a finer --rx-spacing"
+            f"{floorplan.name}: no {s} m lattice point falls on free floor; use a finer "
+            "rx.spacing_m"
         )
     xy = xy[keep]
     pos = np.hstack([xy, np.full((len(xy), 1), float(config.height_m))])
@@ -81,11 +84,15 @@ class NavGrid:
     origin_xy_m: tuple[float, float]
 
 
-def nav_grid(floorplan: Floorplan, resolution_m: float = 0.25, min_free_fraction: float = 0.5) -> NavGrid:
+def nav_grid(
+    floorplan: Floorplan, resolution_m: float = 0.25, min_free_fraction: float = 0.5
+) -> NavGrid:
     """Occupancy at ``resolution_m``: a cell is free when at least ``min_free_fraction`` of the
     fine floorplan cells whose centres fall inside it are free."""
     if not 0.01 <= resolution_m <= 5.0:
-        raise ConfigError(f"navigation grid resolution must be within 0.01..5 m, got {resolution_m}")
+        raise ConfigError(
+            f"navigation grid resolution must be within 0.01..5 m, got {resolution_m}"
+        )
     rows, cols = np.nonzero(np.ones(floorplan.shape, bool))
     xy = floorplan.cell_to_world(rows, cols)
     r = np.floor(-xy[:, 1] / resolution_m + 0.5).astype(np.int64)

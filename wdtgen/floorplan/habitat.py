@@ -1,4 +1,4 @@
-"""Readers and writers for Habitat-style top-down grids: ``.glb_topdownmap.out``, ``.npy``, ``.png``.
+"""Readers and writers for Habitat-style top-down grids (``.glb_topdownmap.out``/.npy/.png).
 
 All three hold the same codes (0 outside, 1 free floor, 2 border), one row of the grid per image
 row; row 0 is world y = 0 and y decreases downwards (see :mod:`wdtgen.floorplan.model`).
@@ -21,7 +21,8 @@ def _check_codes(grid: np.ndarray, path: Path) -> np.ndarray:
     if bad.any():
         r, c = np.argwhere(bad)[0]
         raise MalformedFileError(
-            f"{path}: cell ({r}, {c}) holds {grid[r, c].item()!r}; a top-down map may only hold 0 (outside), "
+            f"{path}: cell ({r}, {c}) holds {grid[r, c].item()!r}; a top-down map may only hold "
+            "0 (outside), "
             "1 (free floor) and 2 (border)"
         )
     return grid.astype(np.uint8)
@@ -34,10 +35,14 @@ def parse_topdown_text(data: bytes, path: Path) -> np.ndarray:
     """
     text = data.strip()
     if not text:
-        raise MalformedFileError(f"{path}: the file is empty; expected rows of comma-separated 0/1/2")
+        raise MalformedFileError(
+            f"{path}: the file is empty; expected rows of comma-separated 0/1/2"
+        )
     raw = np.frombuffer(text, dtype=np.uint8)
     digits = (raw >= 48) & (raw <= 57)
-    allowed = digits | (raw == ord(",")) | (raw == ord("\n")) | (raw == ord("\r")) | (raw == ord(" "))
+    allowed = (
+        digits | (raw == ord(",")) | (raw == ord("\n")) | (raw == ord("\r")) | (raw == ord(" "))
+    )
     single = not np.any(digits[1:] & digits[:-1])
     if allowed.all() and single:
         lines = text.replace(b"\r", b"").replace(b" ", b"").split(b"\n")
@@ -45,23 +50,30 @@ def parse_topdown_text(data: bytes, path: Path) -> np.ndarray:
         widths = {ln.count(b",") + 1 for ln in lines}
         if len(widths) != 1:
             raise MalformedFileError(
-                f"{path}: rows have different lengths {sorted(widths)[:5]}; expected a rectangular grid"
+                f"{path}: rows have different lengths {sorted(widths)[:5]}; expected a "
+                "rectangular grid"
             )
         vals = raw[digits] - 48
         n_cols = widths.pop()
         if vals.size != n_cols * len(lines):
-            raise MalformedFileError(f"{path}: empty fields found; expected one integer between commas")
+            raise MalformedFileError(
+                f"{path}: empty fields found; expected one integer between commas"
+            )
         return _check_codes(vals.reshape(len(lines), n_cols), path)
     try:
         rows = [
-            [int(v) for v in ln.split(",")] for ln in text.decode("ascii").splitlines() if ln.strip()
+            [int(v) for v in ln.split(",")]
+            for ln in text.decode("ascii").splitlines()
+            if ln.strip()
         ]
     except (ValueError, UnicodeDecodeError) as exc:
         raise MalformedFileError(
             f"{path}: not a top-down map ({exc}); expected rows of comma-separated integers 0/1/2"
         ) from None
     if len({len(r) for r in rows}) != 1:
-        raise MalformedFileError(f"{path}: rows have different lengths; expected a rectangular grid")
+        raise MalformedFileError(
+            f"{path}: rows have different lengths; expected a rectangular grid"
+        )
     return _check_codes(np.array(rows), path)
 
 
@@ -79,7 +91,7 @@ def _png_to_codes(img: np.ndarray, path: Path) -> np.ndarray:
 
 
 def read_topdown(path: str | Path, resolution_m: float = HABITAT_RESOLUTION_M) -> Floorplan:
-    """Read a ``.glb_topdownmap.out``, ``.npy`` or ``.png`` top-down grid as a :class:`Floorplan`."""
+    """Read a ``.glb_topdownmap.out``, ``.npy`` or ``.png`` grid as a :class:`Floorplan`."""
     path = Path(path)
     data = path.read_bytes()
     suffix = path.suffix.lower()
@@ -91,12 +103,14 @@ def read_topdown(path: str | Path, resolution_m: float = HABITAT_RESOLUTION_M) -
         except Exception as exc:
             raise MalformedFileError(f"{path}: not a readable .npy array ({exc})") from None
         if grid.ndim != 2:
-            raise MalformedFileError(f"{path}: expected a 2D array of 0/1/2, got shape {grid.shape}")
+            raise MalformedFileError(
+                f"{path}: expected a 2D array of 0/1/2, got shape {grid.shape}"
+            )
         grid = _check_codes(grid, path)
     elif suffix == ".png":
-        from PIL import Image, UnidentifiedImageError
-
         import io
+
+        from PIL import Image, UnidentifiedImageError
 
         try:
             grid = _png_to_codes(np.asarray(Image.open(io.BytesIO(data))), path)
@@ -106,13 +120,17 @@ def read_topdown(path: str | Path, resolution_m: float = HABITAT_RESOLUTION_M) -
         grid = parse_topdown_text(data, path)
     name = path.name.split(".")[0]
     return Floorplan(
-        grid=grid, resolution_m=resolution_m, origin_xy_m=(0.0, 0.0), name=name,
-        source=str(path), sha256=sha256_bytes(data),
+        grid=grid,
+        resolution_m=resolution_m,
+        origin_xy_m=(0.0, 0.0),
+        name=name,
+        source=str(path),
+        sha256=sha256_bytes(data),
     )
 
 
 def write_topdown(floorplan: Floorplan, path: str | Path) -> Path:
-    """Write the grid codes to ``.out`` (text), ``.npy`` or ``.png`` (8-bit, literal codes 0/1/2)."""
+    """Write the grid codes to ``.out`` (text), ``.npy`` or ``.png`` (8-bit, codes 0/1/2)."""
     path = Path(path)
     grid = floorplan.grid
     suffix = path.suffix.lower()

@@ -45,7 +45,8 @@ class MeshSliceConfig:
             raise ConfigError(f"mesh slice resolution must be 0.005..1 m, got {self.resolution_m}")
         if not 0 <= self.band_low_m < self.band_high_m:
             raise ConfigError(
-                f"obstacle band must satisfy 0 <= low < high, got {self.band_low_m}, {self.band_high_m}"
+                "obstacle band must satisfy 0 <= low < high, got "
+                f"{self.band_low_m}, {self.band_high_m}"
             )
 
     def to_dict(self) -> dict:
@@ -78,8 +79,13 @@ def _storey_heights(mesh, floor_mask) -> tuple[np.ndarray, np.ndarray]:
     return np.bincount(inv, weights=area * z) / weights, weights
 
 
-def slice_mesh(mesh, config: MeshSliceConfig = MeshSliceConfig(), name: str = "mesh",
-               source: str = "", sha256: str = "") -> Floorplan:
+def slice_mesh(
+    mesh,
+    config: MeshSliceConfig = MeshSliceConfig(),
+    name: str = "mesh",
+    source: str = "",
+    sha256: str = "",
+) -> Floorplan:
     """A :class:`Floorplan` of one storey of ``mesh`` (see the module docstring)."""
     from trimesh.ray.ray_pyembree import RayMeshIntersector
 
@@ -104,7 +110,9 @@ def slice_mesh(mesh, config: MeshSliceConfig = MeshSliceConfig(), name: str = "m
     origins = np.stack([x, y, np.full_like(x, top)], axis=1)
     dirs = np.tile([0.0, 0.0, -1.0], (len(x), 1))
     rays = RayMeshIntersector(mesh)
-    tri, ray_idx, locs = rays.intersects_id(origins, dirs, multiple_hits=False, return_locations=True)
+    tri, ray_idx, locs = rays.intersects_id(
+        origins, dirs, multiple_hits=False, return_locations=True
+    )
     hit_z = np.full(len(x), -np.inf)
     hit_tri = np.full(len(x), -1)
     hit_z[ray_idx] = locs[:, 2]
@@ -114,7 +122,9 @@ def slice_mesh(mesh, config: MeshSliceConfig = MeshSliceConfig(), name: str = "m
     blocked = (hit_tri >= 0) & (hit_z > floor_z + config.band_low_m)
     # Vertical geometry (walls) is invisible to vertical rays: rasterise horizontal slices.
     levels = np.arange(floor_z + config.band_low_m, top + 1e-9, 0.1)
-    sections = mesh.section_multiplane(plane_origin=[0, 0, 0], plane_normal=[0, 0, 1], heights=levels)
+    sections = mesh.section_multiplane(
+        plane_origin=[0, 0, 0], plane_normal=[0, 0, 1], heights=levels
+    )
     wall_mask = np.zeros((n_rows, n_cols), bool)
     for sec in sections:
         if sec is None:
@@ -125,10 +135,17 @@ def slice_mesh(mesh, config: MeshSliceConfig = MeshSliceConfig(), name: str = "m
     if not free.any():
         raise EmptyGridError(f"{name}: no free floor found at storey z = {floor_z:.2f} m")
     return Floorplan(
-        grid=with_border(free), resolution_m=res, origin_xy_m=(float(ox), float(oy)), name=name,
-        source=source, sha256=sha256,
-        metadata={"floor_z": float(floor_z), "storeys_z": heights[weights > 0.05 * weights.max()].tolist(),
-                  "slice": config.to_dict()},
+        grid=with_border(free),
+        resolution_m=res,
+        origin_xy_m=(float(ox), float(oy)),
+        name=name,
+        source=source,
+        sha256=sha256,
+        metadata={
+            "floor_z": float(floor_z),
+            "storeys_z": heights[weights > 0.05 * weights.max()].tolist(),
+            "slice": config.to_dict(),
+        },
     )
 
 

@@ -41,7 +41,9 @@ class Floorplan:
     def __post_init__(self) -> None:
         grid = np.asarray(self.grid)
         if grid.ndim != 2:
-            raise EmptyGridError(f"{self.name}: a floorplan grid must be 2D, got shape {grid.shape}")
+            raise EmptyGridError(
+                f"{self.name}: a floorplan grid must be 2D, got shape {grid.shape}"
+            )
         object.__setattr__(self, "grid", np.ascontiguousarray(grid, dtype=np.uint8))
         if not np.any(self.grid == FREE):
             raise EmptyGridError(
@@ -71,7 +73,7 @@ class Floorplan:
         return np.stack([x, y], axis=-1)
 
     def world_to_cell(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Nearest cell (rows, cols) int64 of world points ``xy (N, 2)`` [m] (may be outside the grid)."""
+        """Nearest cells (rows, cols) int64 of world points ``xy (N, 2)`` [m], maybe off grid."""
         xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
         cols = np.rint((xy[:, 0] - self.origin_xy_m[0]) / self.resolution_m).astype(np.int64)
         rows = np.rint((self.origin_xy_m[1] - xy[:, 1]) / self.resolution_m).astype(np.int64)
@@ -90,7 +92,12 @@ class Floorplan:
         h = 0.5 * self.resolution_m
         x0 = self.origin_xy_m[0] - h
         y1 = self.origin_xy_m[1] + h
-        return (x0, x0 + self.shape[1] * self.resolution_m, y1 - self.shape[0] * self.resolution_m, y1)
+        return (
+            x0,
+            x0 + self.shape[1] * self.resolution_m,
+            y1 - self.shape[0] * self.resolution_m,
+            y1,
+        )
 
 
 def sha256_bytes(data: bytes) -> str:

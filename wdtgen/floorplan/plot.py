@@ -30,8 +30,12 @@ def draw_floorplan(ax, floorplan: Floorplan, walls: Walls | None = None, rx: RxG
 
 
 def save_floorplan_png(
-    floorplan: Floorplan, path: str | Path, walls: Walls | None = None, rx: RxGrid | None = None,
-    title: str | None = None, dpi: int = 150,
+    floorplan: Floorplan,
+    path: str | Path,
+    walls: Walls | None = None,
+    rx: RxGrid | None = None,
+    title: str | None = None,
+    dpi: int = 150,
 ) -> Path:
     """Write a PNG of the floorplan with walls and RX grid, cropped to the free region."""
     import matplotlib

@@ -51,7 +51,9 @@ def _split(rng, rect, depth, walls, doors, min_room):
     cut = rng.uniform(lo + min_room, hi - min_room)
     for _ in range(8):  # keep the cut clear of doors already in the parent walls
         if not any(
-            (d.bounds[0] - 0.3 <= cut <= d.bounds[2] + 0.3) if vertical else (d.bounds[1] - 0.3 <= cut <= d.bounds[3] + 0.3)
+            (d.bounds[0] - 0.3 <= cut <= d.bounds[2] + 0.3)
+            if vertical
+            else (d.bounds[1] - 0.3 <= cut <= d.bounds[3] + 0.3)
             for d in doors
         ):
             break
@@ -88,23 +90,28 @@ def _draw_house(rng) -> tuple[Polygon, dict]:
         cw = rng.uniform(1.1, 1.5)
         along_x = w >= h
         c0 = rng.uniform(0.35, 0.65) * (h if along_x else w) - cw / 2
-        for side, line in ((0, c0), (1, c0 + cw)):
+        for line in (c0, c0 + cw):
             if along_x:
                 walls.append(box(0, line - WALL_T / 2, w, line + WALL_T / 2))
             else:
                 walls.append(box(line - WALL_T / 2, 0, line + WALL_T / 2, h))
-        halves = [(0, 0, w, c0), (0, c0 + cw, w, h)] if along_x else [(0, 0, c0, h), (c0 + cw, 0, w, h)]
+        halves = (
+            [(0, 0, w, c0), (0, c0 + cw, w, h)] if along_x else [(0, 0, c0, h), (c0 + cw, 0, w, h)]
+        )
         for half, line in zip(halves, (c0, c0 + cw)):
             sub = _split(rng, half, 2, walls, doors, 2.4)
             for r in sub:  # every room touching the corridor gets a door into it
                 rx0, ry0, rx1, ry1 = r
                 lo_, hi_ = (rx0, rx1) if along_x else (ry0, ry1)
-                touches = np.isclose(ry1 if along_x else rx1, line) or np.isclose(ry0 if along_x else rx0, line)
+                touches = np.isclose(ry1 if along_x else rx1, line) or np.isclose(
+                    ry0 if along_x else rx0, line
+                )
                 if touches and hi_ - lo_ > 1.3:
                     dw = rng.uniform(0.8, 1.0)
                     at = rng.uniform(lo_ + 0.2, hi_ - 0.2 - dw)
                     doors.append(
-                        box(at, line - WALL_T, at + dw, line + WALL_T) if along_x
+                        box(at, line - WALL_T, at + dw, line + WALL_T)
+                        if along_x
                         else box(line - WALL_T, at, line + WALL_T, at + dw)
                     )
             rects += sub
@@ -131,7 +138,7 @@ def _draw_house(rng) -> tuple[Polygon, dict]:
 
 
 def rasterise(free: Polygon, resolution_m: float = RESOLUTION_M) -> np.ndarray:
-    """Free mask of a world-frame polygon already placed in x >= 0, y <= 0 (cell (0,0) at origin)."""
+    """Free mask of a world polygon placed in x >= 0, y <= 0 (cell (0, 0) at the origin)."""
     xmin, ymin, xmax, ymax = free.bounds
     n_cols = int(np.ceil((xmax + MARGIN_M) / resolution_m)) + 1
     n_rows = int(np.ceil((-ymin + MARGIN_M) / resolution_m)) + 1
@@ -160,8 +167,14 @@ def procedural_floorplan(name: str, max_tries: int = 50) -> Floorplan:
             info.update(rotation_deg=round(angle, 6), attempt=attempt)
             recipe = f"wdtgen-procedural-v1:{name}"
             return Floorplan(
-                grid=with_border(mask), resolution_m=RESOLUTION_M, origin_xy_m=(0.0, 0.0),
-                name=name, source=f"procedural:{name}",
-                sha256=hashlib.sha256(recipe.encode()).hexdigest(), metadata=info,
+                grid=with_border(mask),
+                resolution_m=RESOLUTION_M,
+                origin_xy_m=(0.0, 0.0),
+                name=name,
+                source=f"procedural:{name}",
+                sha256=hashlib.sha256(recipe.encode()).hexdigest(),
+                metadata=info,
             )
-    raise RuntimeError(f"procedural generator found no valid house for {name!r} in {max_tries} tries")
+    raise RuntimeError(
+        f"procedural generator found no valid house for {name!r} in {max_tries} tries"
+    )

@@ -124,8 +124,10 @@ def walls_from_region(region: MultiPolygon) -> Walls:
         ring_ids.append(np.full(n, i))
         offset += n
     return Walls(
-        start=np.concatenate(starts), end=np.concatenate(ends),
-        next=np.concatenate(nexts).astype(np.int32), ring=np.concatenate(ring_ids).astype(np.int32),
+        start=np.concatenate(starts),
+        end=np.concatenate(ends),
+        next=np.concatenate(nexts).astype(np.int32),
+        ring=np.concatenate(ring_ids).astype(np.int32),
     )
 
 

@@ -110,9 +110,14 @@ def build_store(
     scene, rx, nav, targets = prepare(floorplan, config)
     t2 = time.perf_counter()
     layout = StoreLayout(
-        n_tx=len(targets.positions), n_rx=len(rx), floor_shape=floorplan.shape,
-        nav_shape=nav.free.shape, n_path=config.store.stored_paths, n_est=config.extract.n_paths,
-        n_hop=config.trace.max_depth, rx_block=config.store.rx_block,
+        n_tx=len(targets.positions),
+        n_rx=len(rx),
+        floor_shape=floorplan.shape,
+        nav_shape=nav.free.shape,
+        n_path=config.store.stored_paths,
+        n_est=config.extract.n_paths,
+        n_hop=config.trace.max_depth,
+        rx_block=config.store.rx_block,
     )
     static = StaticData.from_stages(floorplan, rx, nav, targets.positions)
     attrs = {
@@ -124,8 +129,16 @@ def build_store(
     store_config = {"build": config.to_dict(), "map": floorplan.source or floorplan.name}
     compute = BuildCompute(scene, rx.positions, targets.positions, config, layout, floorplan.name)
     return run_build(
-        out, layout, store_config, attrs, static, compute, workers=workers, scheduler=scheduler,
-        overwrite=overwrite, progress=progress,
+        out,
+        layout,
+        store_config,
+        attrs,
+        static,
+        compute,
+        workers=workers,
+        scheduler=scheduler,
+        overwrite=overwrite,
+        progress=progress,
         timings_s={"floorplan": t1 - t0, "scene_grids_targets": t2 - t1},
     )
 
@@ -140,8 +153,7 @@ def retrace_link(store_path, tx: int, rx: int, maps_dir=None):
 
     attrs = dict(zarr.open_group(str(store_path), mode="r").attrs)
     config = BuildConfig.from_dict(attrs["config"]["build"])
-    source = attrs.get("map_source", "")
-    spec = source.removeprefix("procedural:") if source else attrs["map_name"]
+    spec = attrs.get("map_source") or attrs["map_name"]
     try:
         floorplan = load_floorplan(spec, maps_dir)
     except Exception:  # the file moved: look the name up instead

@@ -55,7 +55,9 @@ class TargetsConfig:
             if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v <= 100:
                 raise ConfigError(f"targets.{name} must be an integer in 0..100, got {v!r}")
         if self.mode == "auto" and self.n_los + self.n_nlos1 + self.n_nlos2 == 0:
-            raise ConfigError("targets: at least one target is needed (n_los + n_nlos1 + n_nlos2 > 0)")
+            raise ConfigError(
+                "targets: at least one target is needed (n_los + n_nlos1 + n_nlos2 > 0)"
+            )
         if self.start_xy_m is not None:
             s = tuple(float(v) for v in self.start_xy_m)
             if len(s) != 2:
@@ -66,7 +68,9 @@ class TargetsConfig:
             raise ConfigError("targets.positions must be (x, y, z) triples [m]")
         object.__setattr__(self, "positions", pos)
         if self.mode == "explicit" and not pos:
-            raise ConfigError("targets.mode 'explicit' needs positions (--tx X,Y,Z or --tx-file CSV)")
+            raise ConfigError(
+                "targets.mode 'explicit' needs positions (--tx X,Y,Z or --tx-file CSV)"
+            )
         if not 0 < self.height_m < 20:
             raise ConfigError(f"targets.height_m must be within 0..20 m, got {self.height_m}")
         if self.min_clearance_m < 0 or self.min_separation_m < 0:
@@ -125,7 +129,9 @@ class BuildConfig:
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ConfigError(f"seed must be an integer >= 0, got {self.seed!r}")
         if not 0.05 <= self.nav_resolution_m <= 2.0:
-            raise ConfigError(f"nav_resolution_m must be within 0.05..2 m, got {self.nav_resolution_m}")
+            raise ConfigError(
+                f"nav_resolution_m must be within 0.05..2 m, got {self.nav_resolution_m}"
+            )
         if abs(self.channel.carrier_hz - self.scene.frequency_hz) > 1e-3 * self.scene.frequency_hz:
             raise ConfigError(
                 f"channel.carrier_hz ({self.channel.carrier_hz:g}) and scene.frequency_hz "
@@ -221,8 +227,15 @@ def load_config_file(path: str | Path) -> tuple[BuildConfig, dict]:
 
 
 _UNIT_SUFFIX = {
-    "_m": "m", "_m2": "m^2", "_hz": "Hz", "_db": "dB", "_dbm": "dBm", "_dbm_hz": "dBm/Hz",
-    "_deg": "deg", "_s": "s", "_samples": "samples",
+    "_m": "m",
+    "_m2": "m^2",
+    "_hz": "Hz",
+    "_db": "dB",
+    "_dbm": "dBm",
+    "_dbm_hz": "dBm/Hz",
+    "_deg": "deg",
+    "_s": "s",
+    "_samples": "samples",
 }
 
 

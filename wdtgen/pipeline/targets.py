@@ -71,7 +71,8 @@ def check_on_free_floor(floorplan: Floorplan, positions: np.ndarray, what: str =
     j = int(np.argmin(np.sum((free_xy - p[:2]) ** 2, axis=1)))
     raise InputError(
         f"{what} {i} at ({', '.join(f'{v:g}' for v in p)}) m is not on free floor of "
-        f"{floorplan.name}; the nearest free cell is at ({free_xy[j, 0]:.2f}, {free_xy[j, 1]:.2f}) m"
+        f"{floorplan.name}; the nearest free cell is at "
+        f"({free_xy[j, 0]:.2f}, {free_xy[j, 1]:.2f}) m"
     )
 
 
@@ -93,7 +94,11 @@ def auto_targets(
     floorplan: Floorplan, scene: Scene, rx: RxGrid, config: TargetsConfig, trace_config: TraceConfig
 ) -> Targets:
     """Targets chosen relative to the start (see the module docstring)."""
-    start = np.asarray(config.start_xy_m, float) if config.start_xy_m is not None else default_start(floorplan, rx)
+    start = (
+        np.asarray(config.start_xy_m, float)
+        if config.start_xy_m is not None
+        else default_start(floorplan, rx)
+    )
     check_on_free_floor(floorplan, start[None], "start")
     xy = rx.positions[:, :2]
     ok = (clearance_m(floorplan, xy) >= config.min_clearance_m) & (
@@ -116,10 +121,16 @@ def auto_targets(
             if need <= 0:
                 break
             pool = np.array([i for i in pools[src] if i not in used], dtype=np.int64)
-            picks = _farthest_points(cand[pool, :2], np.array(anchors + [cand[i, :2] for c in chosen.values() for i in c]), need)
+            picks = _farthest_points(
+                cand[pool, :2],
+                np.array(anchors + [cand[i, :2] for c in chosen.values() for i in c]),
+                need,
+            )
             got = [int(pool[p]) for p in picks]
             if src != s and got:
-                notes.append(f"{len(got)} {CATEGORY_NAMES[s]} target(s) filled from {CATEGORY_NAMES[src]}")
+                notes.append(
+                    f"{len(got)} {CATEGORY_NAMES[s]} target(s) filled from {CATEGORY_NAMES[src]}"
+                )
             chosen[s] += got
             used.update(got)
         if len(chosen[s]) < want[s]:
@@ -127,7 +138,8 @@ def auto_targets(
     idx = [i for s in (LOS, NLOS1, NLOS2) for i in chosen[s]]
     if not idx:
         raise InputError(
-            f"{floorplan.name}: no target candidates at least {config.min_clearance_m} m from walls; "
+            f"{floorplan.name}: no target candidates at least {config.min_clearance_m} m "
+            "from walls; "
             "lower targets.min_clearance_m or give --tx positions"
         )
     report = {
@@ -145,9 +157,15 @@ def auto_targets(
 def explicit_targets(floorplan: Floorplan, config: TargetsConfig, rx: RxGrid) -> Targets:
     pos = np.asarray(config.positions, dtype=np.float64).reshape(-1, 3)
     check_on_free_floor(floorplan, pos, "TX")
-    start = np.asarray(config.start_xy_m, float) if config.start_xy_m is not None else default_start(floorplan, rx)
+    start = (
+        np.asarray(config.start_xy_m, float)
+        if config.start_xy_m is not None
+        else default_start(floorplan, rx)
+    )
     return Targets(
-        positions=pos, category=np.full(len(pos), -1, np.int8), start_xy_m=start,
+        positions=pos,
+        category=np.full(len(pos), -1, np.int8),
+        start_xy_m=start,
         report={"mode": "explicit", "start_xy_m": [float(v) for v in start], "notes": []},
     )
 

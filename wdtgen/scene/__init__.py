@@ -6,7 +6,17 @@ from .materials import material, material_names
 from .model import CEILING, FLOOR, WALL, Material, Scene
 
 __all__ = [
-    "CEILING", "FLOOR", "WALL", "Material", "Scene", "SceneConfig", "build_scene",
-    "export_scene", "material", "material_names", "mitsuba_xml", "scene_from_region",
+    "CEILING",
+    "FLOOR",
+    "WALL",
+    "Material",
+    "Scene",
+    "SceneConfig",
+    "build_scene",
+    "export_scene",
+    "material",
+    "material_names",
+    "mitsuba_xml",
+    "scene_from_region",
     "shoebox_scene",
 ]

@@ -126,7 +126,9 @@ def build_scene(floorplan: Floorplan, config: SceneConfig = SceneConfig()) -> Sc
     """The 3D scene of ``floorplan`` (see the module docstring)."""
     region = free_region(floorplan, config.walls)
     scene = scene_from_region(region, config, name=floorplan.name)
-    scene.metadata.update({"floorplan_source": floorplan.source, "floorplan_sha256": floorplan.sha256})
+    scene.metadata.update(
+        {"floorplan_source": floorplan.source, "floorplan_sha256": floorplan.sha256}
+    )
     return scene
 
 

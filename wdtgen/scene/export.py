@@ -27,8 +27,10 @@ def _safe(name: str) -> str:
 
 def mitsuba_xml(scene: Scene, mesh_files: dict[int, str]) -> str:
     """The Mitsuba 3 / Sionna RT scene XML referencing ``mesh_files`` (material index -> path)."""
-    lines = ['<scene version="2.1.0">', f"    <!-- wdtgen scene {scene.name!s}, "
-             f"carrier {scene.frequency_hz / 1e9:g} GHz -->"]
+    lines = [
+        '<scene version="2.1.0">',
+        f"    <!-- wdtgen scene {scene.name!s}, carrier {scene.frequency_hz / 1e9:g} GHz -->",
+    ]
     for i, m in enumerate(scene.materials):
         if i not in mesh_files:
             continue
@@ -71,7 +73,9 @@ def export_scene(scene: Scene, out_dir: str | Path, png: bool = True) -> list[Pa
         out_dir.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=".wdtgen-export-", dir=out_dir))
     except OSError as exc:
-        raise OutputError(f"cannot write to {out_dir}: {exc.strerror}; choose a writable -o folder") from None
+        raise OutputError(
+            f"cannot write to {out_dir}: {exc.strerror}; choose a writable -o folder"
+        ) from None
     try:
         (tmp / "meshes").mkdir()
         mesh_files: dict[int, str] = {}

@@ -1,4 +1,4 @@
-"""ITU-R P.2040 material table (package data ``materials.toml``), evaluated at a carrier frequency."""
+"""ITU-R P.2040 material table (package data ``materials.toml``) evaluated at a carrier."""
 
 from __future__ import annotations
 

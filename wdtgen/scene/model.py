@@ -36,7 +36,7 @@ class Material:
     frequency_hz: float
 
     def complex_permittivity(self) -> complex:
-        """Complex relative permittivity eta = eta' - j sigma/(eps0 2 pi f) (time convention e^{jwt})."""
+        """Complex relative permittivity eta' - j sigma / (eps0 2 pi f), e^{jwt} convention."""
         omega = 2.0 * np.pi * self.frequency_hz
         return complex(self.relative_permittivity, -self.conductivity_s_per_m / (EPS0 * omega))
 

@@ -45,7 +45,11 @@ def _lattice_image(ax, ds, values: np.ndarray, **imshow):
     img[idx[:, 0] - r0, idx[:, 1] - c0] = values
     # spacing from any two lattice points: x = col * s
     j = int(np.argmax(idx[:, 1]))
-    s = pos[j, 0] / idx[j, 1] if idx[j, 1] else float(ds.attrs["config"]["build"]["rx"]["spacing_m"])
+    s = (
+        pos[j, 0] / idx[j, 1]
+        if idx[j, 1]
+        else float(ds.attrs["config"]["build"]["rx"]["spacing_m"])
+    )
     extent = ((c0 - 0.5) * s, (c1 + 0.5) * s, -(r1 + 0.5) * s, -(r0 - 0.5) * s)
     return ax.imshow(img, extent=extent, origin="upper", interpolation="nearest", **imshow), s
 
@@ -75,14 +79,26 @@ def plot_store(ds, tx: int, what: str, out: str | Path, rx: int | None = None, s
         ls = np.asarray(ds["link_state"].values[tx])
         from matplotlib.colors import ListedColormap
 
-        _lattice_image(ax, ds, ls.astype(float), cmap=ListedColormap(LINK_COLOURS), vmin=-0.5,
-                       vmax=3.5, alpha=0.85)
+        _lattice_image(
+            ax,
+            ds,
+            ls.astype(float),
+            cmap=ListedColormap(LINK_COLOURS),
+            vmin=-0.5,
+            vmax=3.5,
+            alpha=0.85,
+        )
         from matplotlib.patches import Patch
 
         names = ("LOS", "1st-order NLOS", "higher-order NLOS", "outage")
         counts = np.bincount(ls.astype(np.int64), minlength=4)
-        ax.legend(handles=[Patch(color=c, label=f"{n} ({k})") for c, n, k in zip(LINK_COLOURS, names, counts)],
-                  loc="upper right", fontsize=8)
+        ax.legend(
+            handles=[
+                Patch(color=c, label=f"{n} ({k})") for c, n, k in zip(LINK_COLOURS, names, counts)
+            ],
+            loc="upper right",
+            fontsize=8,
+        )
         title += ": link state"
     elif what in ("snr", "aoa"):
         snr = np.asarray(ds["est_snr_db"].values[tx, :, 0], dtype=np.float64)
@@ -94,9 +110,17 @@ def plot_store(ds, tx: int, what: str, out: str | Path, rx: int | None = None, s
             step = max(1, int(round(0.6 / spacing)))
             idx = np.asarray(ds["rx_grid_index"].values)
             keep = (idx[:, 0] % step == 0) & (idx[:, 1] % step == 0) & np.isfinite(aoa)
-            ax.quiver(pos[keep, 0], pos[keep, 1], np.cos(aoa[keep]), np.sin(aoa[keep]),
-                      angles="xy", scale_units="xy", scale=1 / (0.8 * step * spacing), width=0.003,
-                      color="k")
+            ax.quiver(
+                pos[keep, 0],
+                pos[keep, 1],
+                np.cos(aoa[keep]),
+                np.sin(aoa[keep]),
+                angles="xy",
+                scale_units="xy",
+                scale=1 / (0.8 * step * spacing),
+                width=0.003,
+                color="k",
+            )
             title += " and AoA (arrows point to where it arrives from)"
     else:
         if rx is None or scene is None:
@@ -111,14 +135,25 @@ def plot_store(ds, tx: int, what: str, out: str | Path, rx: int | None = None, s
             n = int(paths.n_interactions[0, k])
             pts = np.vstack([txp, paths.points[0, k, :n].astype(np.float64), rxp])
             c = cmap(0.15 + 0.8 * (paths.gain_db[0, k] - lo) / max(hi - lo, 1e-9))
-            ax.plot(pts[:, 0], pts[:, 1], color=c, lw=0.6 + 1.4 * (paths.gain_db[0, k] - lo) / max(hi - lo, 1e-9))
+            ax.plot(
+                pts[:, 0],
+                pts[:, 1],
+                color=c,
+                lw=0.6 + 1.4 * (paths.gain_db[0, k] - lo) / max(hi - lo, 1e-9),
+            )
         ax.plot(*rxp[:2], "o", color="tab:blue", ms=7)
         title += f" -> RX {rx}: {len(k_valid)} paths ({lo:.0f} to {hi:.0f} dB)"
     grid = np.asarray(ds["floor_map"].values)
     res = float(ds["floor_map"].attrs["resolution_m"])
     ox, oy = ds["floor_map"].attrs["origin_xy_m"]
-    ax.contour(ox + np.arange(grid.shape[1]) * res, oy - np.arange(grid.shape[0]) * res,
-               (grid == 1).astype(float), levels=[0.5], colors="k", linewidths=0.8)
+    ax.contour(
+        ox + np.arange(grid.shape[1]) * res,
+        oy - np.arange(grid.shape[0]) * res,
+        (grid == 1).astype(float),
+        levels=[0.5],
+        colors="k",
+        linewidths=0.8,
+    )
     ax.plot(txp[0], txp[1], "*", color="k", ms=14, mec="w")
     ax.set_title(title, fontsize=10)
     fig.tight_layout()
