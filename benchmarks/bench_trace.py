@@ -34,11 +34,11 @@ def _run(scene, tx, rx, cfg: TraceConfig, repeat: int) -> dict:
     best = None
     for _ in range(repeat):
         tr = Tracer(scene, cfg)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         p = tr.trace(tx, rx)
-        dt = time.perf_counter() - t0
+        dt, cpu = time.perf_counter() - t0, time.process_time() - c0
         if best is None or dt < best["time_s"]:
-            best = {"time_s": dt, "paths": int(p.valid.sum()), **tr.stats}
+            best = {"time_s": dt, "cpu_s": cpu, "paths": int(p.valid.sum()), **tr.stats}
             best["states"] = np.bincount(p.link_state, minlength=4).tolist()
     best["links"] = len(rx)
     return best
@@ -48,7 +48,8 @@ def _line(label: str, r: dict) -> str:
     t = r["time_s"]
     embree_rate = r["embree_rays"] / r["embree_seconds"] / 1e6
     return (
-        f"{label:<34} {t:7.2f} s  {r['links'] / t:8.0f} links/s  {r['paths'] / t:9.0f} paths/s  "
+        f"{label:<34} {t:7.2f} s (cpu {r['cpu_s']:5.2f} s)  {r['links'] / t:8.0f} links/s  "
+        f"{r['paths'] / t:9.0f} paths/s  "
         f"{r['embree_rays'] / 1e6:5.2f} M Embree rays at {embree_rate:5.1f} M/s "
         f"({100 * r['embree_seconds'] / t:3.0f}% of the time)  ({r['paths']} paths, "
         f"{int(r['n_sequences'])} wall sequences, states LOS/NLOS1/NLOS2/out {r['states']})"
