@@ -155,10 +155,11 @@ def train_pirl_cmd(stores_dir, test_field, maps_spec, maps_dir, reward, env_kind
               exists=True), help="Training run folders (train-pirl -o); repeat.")  # fmt: skip
 @click.option(
     "--eval",
-    "eval_dir",
+    "eval_dirs",
+    multiple=True,
     type=click.Path(file_okay=False, exists=True),
-    default=None,
-    help="Folder written by `wdtgen evaluate` (summary.csv) for the zero-shot tables.",
+    help="Folder written by `wdtgen evaluate` (summary.csv) for the zero-shot and ablation "
+    "tables; repeat to merge several.",
 )
 @click.option(
     "--stores",
@@ -183,10 +184,10 @@ def train_pirl_cmd(stores_dir, test_field, maps_spec, maps_dir, reward, env_kind
     type=click.Path(dir_okay=False),
     help="Markdown file to write (plots beside it).",
 )
-def pirl_results_cmd(runs, eval_dir, stores_dir, map_name, out):
+def pirl_results_cmd(runs, eval_dirs, stores_dir, map_name, out):
     """Write the PIRL experiment tables (docs/results.md) from training runs and an evaluation."""
     _need_torch()
     from ..pirl.results import write_results
 
-    path = write_results(list(runs), eval_dir, out, stores_dir=stores_dir, map_name=map_name)
+    path = write_results(list(runs), list(eval_dirs), out, stores_dir=stores_dir, map_name=map_name)
     click.echo(f"wrote {path}")

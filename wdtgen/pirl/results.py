@@ -65,9 +65,21 @@ def sample_efficiency(infos: list[dict], out_dir: Path) -> list[str]:
     md.append("Episodes a task needed until at least 6 of the last 10 succeeded (capped at the "
               "run's episode budget; 'cap' marks a task that was not solved).\n")  # fmt: skip
     series = {}
+    reached = [
+        [
+            m
+            for m in i["cfg"]["maps"]
+            if any(t["map"] == m and t["phase"] == "main" for t in i["tasks"])
+        ]  # fmt: skip
+        for i in infos
+    ]
+    common = [m for m in reached[0] if all(m in r for r in reached[1:])] if reached else []
+    chosen = common[:1] + ([common[len(common) // 2]] if len(common) > 1 else [])
+    if common:
+        md.append(f"First training map {common[0]}; midway map {chosen[-1]} (the middle of "
+                  f"the {len(common)} maps every run listed has reached: "
+                  f"{', '.join(common)}).\n")  # fmt: skip
     for info in infos:
-        maps = info["cfg"]["maps"]
-        chosen = [maps[0]] + ([maps[len(maps) // 2]] if len(maps) > 1 else [])
         main = [t for t in info["tasks"] if t["phase"] == "main"]
         for m in chosen:
             rows = [t for t in main if t["map"] == m]
@@ -110,12 +122,18 @@ def sample_efficiency(infos: list[dict], out_dir: Path) -> list[str]:
     return md
 
 
-def zero_shot(eval_dir: Path | None) -> list[str]:
-    """Zero-shot tables from ``wdtgen evaluate``'s summary.csv."""
+def zero_shot(eval_dirs: list[Path]) -> list[str]:
+    """Zero-shot tables from the ``summary.csv`` of one or more ``wdtgen evaluate`` folders (a
+    policy already read from an earlier folder is not read again)."""
     md = ["## Zero-shot navigation on the test maps\n"]
-    rows = _rows(eval_dir / "summary.csv") if eval_dir else []
+    rows, seen = [], set()
+    for d in eval_dirs:
+        new = [r for r in _rows(d / "summary.csv") if r["policy"] not in seen]
+        seen |= {r["policy"] for r in new}
+        rows += new
     if not rows:
         return md + ["(no evaluation given: run `wdtgen evaluate` and pass `--eval DIR`)\n"]
+    md.append("From `wdtgen evaluate` in " + ", ".join(f"`{d}`" for d in eval_dirs) + ".\n")
     policies = list(dict.fromkeys(r["policy"] for r in rows))
     maps = [m for m in dict.fromkeys(r["map"] for r in rows) if m != "all"]
     get = {(r["policy"], r["map"], r["category"]): r for r in rows}
@@ -231,7 +249,7 @@ def interpretability(policy_path: Path, scene, out_dir: Path, n: int = 1000,
     return md
 
 
-def write_results(runs: list[str | Path], eval_dir: str | Path | None, out: str | Path,
+def write_results(runs: list[str | Path], eval_dirs, out: str | Path,
                   stores_dir: str | None = None, map_name: str = "synth-P") -> Path:  # fmt: skip
     """Write the report to ``out`` (plots beside it); returns the path."""
     from .train import load_scene
@@ -262,7 +280,9 @@ def write_results(runs: list[str | Path], eval_dir: str | Path | None, out: str 
     md.append("")
     md += sample_efficiency(infos, out.parent)
     md.append("")
-    md += zero_shot(Path(eval_dir) if eval_dir else None)
+    if isinstance(eval_dirs, str | Path):
+        eval_dirs = [eval_dirs]
+    md += zero_shot([Path(d) for d in eval_dirs or []])
     pirl = [i for i in infos if i["kind"] == "pirl"] or infos
     if pirl:
         pol = pirl[0]["path"] / f"{pirl[0]['kind']}.pt"
