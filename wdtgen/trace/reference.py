@@ -99,10 +99,9 @@ def trace_reference(
                 n_tr,
                 depth,
                 cfg.polarization,
+                cfg.strict,
             )
             if g is not None:
-                if cfg.strict:
-                    _strict(geom, tx, rx, g)
                 groups.append(g)
     if cfg.diffraction:
         occ = lambda p, q: occluded_brute(geom, p, q)  # noqa: E731
@@ -114,7 +113,7 @@ def trace_reference(
     return assemble(groups, tx, rx, cfg.max_paths, depth, cfg.outage_threshold_db)
 
 
-def _sequence_group(geom, tx, rx, seq, codes, p0, nrm, n_tr, depth, polarization):
+def _sequence_group(geom, tx, rx, seq, codes, p0, nrm, n_tr, depth, polarization, strict):
     m = len(seq)
     h = geom.height_m
     # Step 2: images.
@@ -231,7 +230,12 @@ def _sequence_group(geom, tx, rx, seq, codes, p0, nrm, n_tr, depth, polarization
         n_interactions=n_int.astype(np.int8),
         materialize=materialize,
     )
-    object.__setattr__(group, "_strict_data", (kinds, points, facet, link))
+    if strict:
+        pts = np.where((kinds < 0)[:, :, None], rx[link][:, None], points)
+        chain = np.concatenate(
+            [np.broadcast_to(tx, (len(link), 1, 3)), pts, rx[link][:, None]], axis=1
+        )
+        check_reflection_paths(geom, chain, facet, kinds)
     return group
 
 
@@ -246,10 +250,3 @@ def _leg_of(chain: np.ndarray, pt: np.ndarray) -> int:
         if d < best_d:
             best, best_d = j, d
     return best
-
-
-def _strict(geom, tx, rx, group) -> None:
-    kinds, points, facet, link = group._strict_data
-    pts = np.where((kinds < 0)[:, :, None], rx[link][:, None], points)
-    chain = np.concatenate([np.broadcast_to(tx, (len(link), 1, 3)), pts, rx[link][:, None]], axis=1)
-    check_reflection_paths(geom, chain, facet, kinds)

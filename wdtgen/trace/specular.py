@@ -13,12 +13,16 @@ For one TX and a block of receivers, per wall order ``m = 0 .. max_reflections``
    length is ``sqrt(L2^2 + (z_k - z_tx)^2)``, every leg has the same elevation, the bounce at
    unfolded height ``-cH`` (floor-first) or ``cH`` (ceiling-first) sits at arclength
    ``s = L2 (h - z_tx) / (z_k - z_tx)``, and wall points get the folded height of the line.
-4. Field: free-space spreading over the unfolded length times the slab coefficient of each bounce
-   at its 3D incidence angle: ``cos = cos_2d * L2 / s`` on walls, ``|z_k - z_tx| / s`` on the
-   floor and ceiling (``field.py`` for the TE/TM assignment).
-5. Each (m, k, image) variant becomes a :class:`PathGroup`; interaction points and directions are
-   only materialised for the paths kept (``assemble.py``). In strict mode every candidate is
-   materialised and checked (``checks.py``).
+4. Field: free-space spreading over the unfolded length times the polarisation transfer through
+   the slab coefficients of every interaction at its 3D incidence angle (``cos = cos_2d L2 / s``
+   on walls, ``|z_k - z_tx| / s`` on the floor and ceiling). ``polarization="jones"`` tracks the
+   field vector through the interactions in path order (``field.jones_gain``), which needs the
+   ordering of step 5 for every candidate; ``"te-tm"`` multiplies TE wall and TM floor/ceiling
+   coefficients (``field.py``).
+5. Interactions in path order: wall, floor/ceiling and transmission points sorted by arclength;
+   each (m, k, image) variant becomes a :class:`PathGroup` whose points and directions are handed
+   to ``assemble.py`` for the kept paths. In strict mode every candidate is checked
+   (``checks.py``).
 """
 
 from __future__ import annotations
