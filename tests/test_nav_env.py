@@ -184,3 +184,24 @@ def test_config_validation():
         NavConfig(robot_radius_m=-1)
     with pytest.raises(ConfigError, match="too small"):
         NavSim(geometric_scene("synth-A", n_tx=4), NavConfig(robot_radius_m=0.01))
+
+
+def test_hierarchical_nav_global_steps(scene):
+    from wdtgen.nav.env import HierarchicalNav
+    from wdtgen.nav.planning import PlannerConfig
+
+    los = [t for t in range(scene.n_tx) if scene.category(t) == 0]
+    assert los, "the test scene needs a LOS target"
+    t = los[0]
+    nav = HierarchicalNav(scene, planner=PlannerConfig(global_interval=10))
+    obs = nav.reset(target=t, seed=0)
+    total, done = 0, False
+    for _ in range(40):
+        aoa = np.radians(obs.wireless[0, 1])  # LOS: the strongest path points at the target
+        obs, n, done, truncated, info = nav.step(float(aoa), 0)
+        assert 1 <= n <= 10
+        total += n
+        assert info["n_actions"] == total
+        if done or truncated:
+            break
+    assert done and info["success"]

@@ -105,14 +105,23 @@ def evaluate_scene(
     seeds: Sequence[int],
     config: NavConfig = DEFAULT_NAV,
     planner: PlannerConfig = DEFAULT_PLANNER,
+    log: Callable[[str], None] = print,
 ) -> tuple[list[dict], dict]:
     """Episode rows of every policy x target x seed on one scene, and the trajectories
-    ``{(policy, target, seed): (n, 2)}``."""
+    ``{(policy, target, seed): (n, 2)}``. Targets the noise-free oracle cannot reach (no
+    robot-sized free space within the success radius, e.g. a TX inside furniture) are skipped
+    and reported through ``log``."""
     oracle = {r.target: r for r in oracle_actions(scene, config, planner)}
+    usable = []
+    for t, r in oracle.items():
+        if not (r.success and np.isfinite(r.shortest_m)):
+            log(f"{scene.name}: target {t} skipped: the oracle cannot reach it")
+        else:
+            usable.append(t)
     rows, trajectories = [], {}
     seeds = np.asarray(list(seeds), np.int64)
     for spec in specs:
-        for t in range(scene.n_tx):
+        for t in usable:
             if spec.make is None:
                 recs = [oracle[t]]
                 recs = [type(recs[0])(**{**recs[0].__dict__, "seed": int(s)}) for s in seeds]
@@ -231,7 +240,7 @@ def evaluate(
     for m in maps:
         t0 = time.perf_counter()
         scene = load_scene(m, stores_dir, n_targets)
-        r, traj = evaluate_scene(scene, specs, range(seeds), config, planner)
+        r, traj = evaluate_scene(scene, specs, range(seeds), config, planner, log)
         rows += r
         plot_trajectories(scene, traj, 0, out / f"trajectories_{m}.png")
         log(f"{m}: {len(r)} episodes in {time.perf_counter() - t0:.1f} s")
