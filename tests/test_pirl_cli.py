@@ -36,6 +36,20 @@ def test_train_smoke_resume_and_report(cli, tmp_path):
     assert "finished" in r.output and (run / "pirl.pt").exists()
     for name in ("episodes.csv", "updates.csv", "tasks.csv", "config.json"):
         assert (run / name).stat().st_size > 0
+    # the evaluation file is what `wdtgen evaluate --policy <checkpoint>` loads
+    import numpy as np
+
+    from wdtgen.nav import GlobalPolicy, HierarchicalAgent, NavConfig, run_episodes
+    from wdtgen.nav.evaluate import policy_spec
+    from wdtgen.nav.testfield import geometric_scene
+
+    spec = policy_spec(str(run / "pirl.pt"))
+    pol = spec.make(0)
+    assert isinstance(pol, GlobalPolicy)
+    scene = geometric_scene("synth-A", n_tx=2)
+    rec = run_episodes(scene, [HierarchicalAgent(pol)], np.array([0]), np.array([0]),
+                       NavConfig(max_actions=60))  # fmt: skip
+    assert rec[0].n_actions <= 60 and len(rec[0].trajectory) == rec[0].n_actions + 1
     out = tmp_path / "docs" / "results.md"
     r = CliRunner().invoke(cli, ["pirl-results", "--runs", str(run), "--map", "synth-A",
                                  "-o", str(out)])  # fmt: skip
