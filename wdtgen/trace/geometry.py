@@ -264,12 +264,14 @@ class WallRays:
 
         A physical wall is an obstacle bounded by wall segments; the leg enters it through a free
         face (counted, one slab transmission) and leaves through a back face (not counted).
-        Returns walls (N, max_count + 1) int32 (-1 padding), distances from ``p`` (N, max_count + 1)
-        float64 [m] (inf padding) and count (N,) int64, where ``max_count + 1`` means "too many".
+        Returns walls (N, max_count + 1) int32 (-1 padding), entry distances from ``p`` and exit
+        distances (the next back face, or the leg's end) (N, max_count + 1) float64 [m] (inf
+        padding), and count (N,) int64, where ``max_count + 1`` means "too many".
         """
         n_rows = len(p)
         walls = np.full((n_rows, max_count + 1), -1, dtype=np.int32)
         dist_at = np.full((n_rows, max_count + 1), np.inf)
+        exit_at = np.full((n_rows, max_count + 1), np.inf)
         count = np.zeros(n_rows, dtype=np.int64)
         v = q - p
         dist = np.hypot(v[:, 0], v[:, 1])
@@ -285,6 +287,10 @@ class WallRays:
             hit = (w >= 0) & (at < dist[act] - OCCLUSION_EPS_M)
             act, w, at = act[hit], w[hit], at[hit]
             front = (d[act] * self._normal[w]).sum(axis=1) < 0.0
+            back = act[~front]
+            open_slot = np.maximum(count[back] - 1, 0)
+            closing = (count[back] > 0) & np.isinf(exit_at[back, open_slot])
+            exit_at[back[closing], open_slot[closing]] = at[~front][closing]
             rows = act[front]
             slot = np.minimum(count[rows], max_count)
             walls[rows, slot] = w[front]
@@ -292,5 +298,7 @@ class WallRays:
             count[rows] += 1
             start[act] = at + OCCLUSION_EPS_M
             act = act[count[act] <= max_count]
+        unclosed = np.isfinite(dist_at) & np.isinf(exit_at)
+        exit_at[unclosed] = np.broadcast_to(dist[:, None], exit_at.shape)[unclosed]
         count[act] = max_count + 1  # still crossing walls after the iteration cap
-        return walls, dist_at, count
+        return walls, dist_at, exit_at, count

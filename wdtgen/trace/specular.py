@@ -48,7 +48,8 @@ class Base2D:
     chain (N, m + 2, 2) [m] TX, reflection points, RX; leg_len (N, m + 1) [m]; l2 (N,) [m];
     cos2d (N, m) |cos| of the horizontal incidence angle at each wall; transmissions: tr_walls
     (N, T) int64 (-1 pad) walls crossed, tr_s (N, T) [m] their arclength along the 2D path,
-    tr_cos2d (N, T) horizontal |cos| at each crossing."""
+    tr_exit_s (N, T) [m] where the path leaves that obstacle again, tr_cos2d (N, T) horizontal
+    |cos| at each crossing."""
 
     rx: np.ndarray
     walls: np.ndarray
@@ -58,6 +59,7 @@ class Base2D:
     cos2d: np.ndarray
     tr_walls: np.ndarray
     tr_s: np.ndarray
+    tr_exit_s: np.ndarray
     tr_cos2d: np.ndarray
 
 
@@ -91,6 +93,7 @@ def paths_2d(
     t_max = max_transmissions
     tr_walls = np.full((n, t_max), -1, dtype=np.int64)
     tr_s = np.full((n, t_max), np.inf)
+    tr_exit = np.full((n, t_max), np.inf)
     alive = np.ones(n, dtype=bool)
     if t_max == 0:
         for leg in [m, *range(m)]:
@@ -102,7 +105,7 @@ def paths_2d(
         leg_start = np.zeros(n)
         for leg in range(m + 1):
             idx = np.flatnonzero(alive)
-            cw, cd, cc = rays.crossings(chain[idx, leg], chain[idx, leg + 1], t_max)
+            cw, cd, ce, cc = rays.crossings(chain[idx, leg], chain[idx, leg + 1], t_max)
             total = tr_count[idx] + cc
             bad = total > t_max
             alive[idx[bad]] = False
@@ -112,12 +115,13 @@ def paths_2d(
                 slot = tr_count[rows] + c
                 tr_walls[rows, slot] = cw[has, c]
                 tr_s[rows, slot] = leg_start[rows] + cd[has, c]
+                tr_exit[rows, slot] = leg_start[rows] + ce[has, c]
             tr_count[idx[~bad]] = total[~bad]
             seg = chain[:, leg + 1] - chain[:, leg]
             leg_start = leg_start + np.hypot(seg[:, 0], seg[:, 1])
     keep = np.flatnonzero(alive)
     rx_idx, walls, chain = rx_idx[keep], walls[keep], chain[keep]
-    tr_walls, tr_s = tr_walls[keep], tr_s[keep]
+    tr_walls, tr_s, tr_exit = tr_walls[keep], tr_s[keep], tr_exit[keep]
 
     seg = chain[:, 1:] - chain[:, :-1]
     leg_len = np.hypot(seg[:, :, 0], seg[:, :, 1])
@@ -137,7 +141,7 @@ def paths_2d(
             d = unit[np.arange(len(keep)), leg]
             w = np.where(has, tr_walls[:, c], 0)
             tr_cos2d[:, c] = np.where(has, np.abs((d * geom.n[w]).sum(axis=1)), 0.0)
-    return Base2D(rx_idx, walls, chain, leg_len, l2, cos2d, tr_walls, tr_s, tr_cos2d)
+    return Base2D(rx_idx, walls, chain, leg_len, l2, cos2d, tr_walls, tr_s, tr_exit, tr_cos2d)
 
 
 def variant_group(
@@ -158,16 +162,25 @@ def variant_group(
     z_img = image_height(rx[base.rx, 2], k, up, h)
     dz = z_img - zt
     s_tot = np.sqrt(base.l2**2 + dz**2)
-    if np.any(s_tot <= _MIN_LENGTH_M):  # an RX on the TX has no direct path
-        keep = np.flatnonzero(s_tot > _MIN_LENGTH_M)
-        base = Base2D(*(getattr(base, f.name)[keep] for f in fields(Base2D)))
-        dz, s_tot = dz[keep], s_tot[keep]
-    hf = base.l2 / s_tot
-    vf = np.abs(dz) / s_tot
     if k:
         heights, codes = crossing_heights(k, up, h)
     else:
         heights, codes = np.zeros(0), np.zeros(0, dtype=np.int64)
+    ok = s_tot > _MIN_LENGTH_M  # an RX on the TX has no direct path
+    if k and (base.tr_walls >= 0).any():
+        # No floor or ceiling inside an obstacle: a bounce between entering and leaving one.
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s_c = base.l2[:, None] * (heights[None, :] - zt) / dz[:, None]
+        inside = (s_c[:, :, None] > base.tr_s[:, None, :]) & (
+            s_c[:, :, None] < base.tr_exit_s[:, None, :]
+        )
+        ok &= ~inside.any(axis=(1, 2))
+    if not ok.all():
+        keep = np.flatnonzero(ok)
+        base = Base2D(*(getattr(base, f.name)[keep] for f in fields(Base2D)))
+        dz, s_tot = dz[keep], s_tot[keep]
+    hf = base.l2 / s_tot
+    vf = np.abs(dz) / s_tot
 
     def build(idx: np.ndarray):
         c2 = base.chain[idx]
