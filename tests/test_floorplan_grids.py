@@ -59,3 +59,16 @@ def test_nav_grid():
         for dy in (-0.1, 0, 0.1):
             near |= fp.is_free(xy + [dx, dy])
     assert near.all()
+
+
+def test_rx_grid_inside_wall_polygons():
+    import shapely
+
+    from wdtgen.floorplan import free_region
+
+    fp = procedural_floorplan("synth-D")
+    region = free_region(fp)
+    full, inside = rx_grid(fp), rx_grid(fp, region=region)
+    assert 0 < len(full) - len(inside) < 0.03 * len(full)
+    pts = inside.positions
+    assert shapely.contains_xy(region, pts[:, 0], pts[:, 1]).all()

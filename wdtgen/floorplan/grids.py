@@ -50,8 +50,19 @@ def _lattice_range(lo: float, hi: float, spacing: float) -> np.ndarray:
     )
 
 
-def rx_grid(floorplan: Floorplan, config: RxGridConfig = RxGridConfig()) -> RxGrid:
-    """Lattice points (world-anchored, ``config.spacing_m``) that fall on free cells, row-major."""
+def rx_grid(
+    floorplan: Floorplan,
+    config: RxGridConfig = RxGridConfig(),
+    region=None,
+    min_wall_distance_m: float = 0.0,
+) -> RxGrid:
+    """Lattice points (world-anchored, ``config.spacing_m``) on free cells, row-major.
+
+    With ``region`` (the wall polygons the scene is extruded from, see
+    :func:`wdtgen.floorplan.free_region`), points outside it or closer than
+    ``min_wall_distance_m`` to a wall are dropped too: the simplified walls cut a few cells off the
+    raster's free floor, and a receiver behind a wall face would see no paths.
+    """
     x0, x1, y0, y1 = floorplan.extent_xy_m()
     s = config.spacing_m
     cols = _lattice_range(x0, x1, s)
@@ -59,6 +70,11 @@ def rx_grid(floorplan: Floorplan, config: RxGridConfig = RxGridConfig()) -> RxGr
     rr, cc = np.meshgrid(rows, cols, indexing="ij")
     xy = np.stack([cc.ravel() * s, -rr.ravel() * s], axis=1)
     keep = floorplan.is_free(xy)
+    if region is not None:
+        import shapely
+
+        inner = region.buffer(-min_wall_distance_m) if min_wall_distance_m > 0 else region
+        keep &= shapely.contains_xy(inner, xy[:, 0], xy[:, 1])
     if not keep.any():
         raise EmptyGridError(
             f"{floorplan.name}: no {s} m lattice point falls on free floor; use a finer "

@@ -24,8 +24,8 @@ from .. import __version__
 from ..antenna import load_device
 from ..channel import link_seeds, synthesize
 from ..extract import estimate
-from ..floorplan import Floorplan, load_floorplan, nav_grid, rx_grid
-from ..scene import Scene, build_scene
+from ..floorplan import Floorplan, free_region, load_floorplan, nav_grid, rx_grid
+from ..scene import Scene, build_scene, scene_from_region
 from ..store import StaticData, StoreLayout
 from ..store.convert import unit_arrays_for_layout
 from ..store.store import map_attrs
@@ -80,8 +80,9 @@ class BuildCompute:
 
 def prepare(floorplan: Floorplan, config: BuildConfig) -> tuple[Scene, object, object, Targets]:
     """Scene, RX grid, nav grid and targets of a map (steps 1-2)."""
-    scene = build_scene(floorplan, config.scene)
-    rx = rx_grid(floorplan, config.rx)
+    region = free_region(floorplan, config.scene.walls)
+    scene = scene_from_region(region, config.scene, name=floorplan.name)
+    rx = rx_grid(floorplan, config.rx, region=region)
     nav = nav_grid(floorplan, config.nav_resolution_m)
     if config.targets.mode == "explicit":
         targets = explicit_targets(floorplan, config.targets, rx)
