@@ -27,9 +27,9 @@ from .paths import Paths, link_states
 
 @dataclass(frozen=True, eq=False)
 class Detail:
-    """Materialised paths: n_interactions (n,) int8, kinds (n, D) int8 (-1 pad), points (n, D, 3)
-    float64 [m] (NaN pad), aod (n, 3) unit departure direction at the TX, aoa (n, 3) unit vector
-    pointing from the RX towards where the wave arrives from."""
+    """Materialised paths: n_interactions (n,) int8, kinds (n, q) int8 (-1 pad), points (n, q, 3)
+    float64 [m] (NaN pad) with q <= D (the output is padded to D), aod (n, 3) unit departure
+    direction at the TX, aoa (n, 3) unit vector from the RX towards where the wave comes from."""
 
     n_interactions: np.ndarray
     kinds: np.ndarray

@@ -140,11 +140,10 @@ def _variant(geom, tx, rx, e_rep, r_rep, w, pos, d_i, d_d, phi_i, phi_d, k, up, 
         p_tx = np.broadcast_to(tx[:2], (n, 2))
         p_e, p_r = pos[sel], rx[r_rep[sel], :2]
         li, l2s, dzs = d_i[sel], l2[sel], dz[sel]
-        s_all = [li[:, None]]
-        xyz = [np.concatenate([p_e, fold_height(z_unf[sel], h)[:, None]], axis=1)[:, None]]
-        kind = [np.full((n, 1), DIFFRACTION, dtype=np.int8)]
-        code = [np.full((n, 1), -9, dtype=np.int64)]
+        edge = np.concatenate([p_e, fold_height(z_unf[sel], h)[:, None]], axis=1)
         if k:
+            # Bounces in path order (their arclengths increase with c); the edge slots in at
+            # the number of bounces before it.
             with np.errstate(divide="ignore", invalid="ignore"):
                 s_c = l2s[:, None] * (heights[None, :] - zt) / dzs[:, None]
             first = s_c < li[:, None]
@@ -153,14 +152,19 @@ def _variant(geom, tx, rx, e_rep, r_rep, w, pos, d_i, d_d, phi_i, phi_d, k, up, 
             b = np.where(first[:, :, None], p_e[:, None], p_r[:, None])
             xy = a + f1[:, :, None] * (b - a)
             z = np.broadcast_to(np.where(codes == -1, 0.0, h), (n, k))
-            s_all.append(s_c)
-            xyz.append(np.concatenate([xy, z[:, :, None]], axis=2))
-            kind.append(np.full((n, k), REFLECTION, dtype=np.int8))
-            code.append(np.broadcast_to(codes, (n, k)))
-        order = np.argsort(np.concatenate(s_all, axis=1), axis=1, kind="stable")
-        pts = np.take_along_axis(np.concatenate(xyz, axis=1), order[:, :, None], axis=1)
-        kinds = np.take_along_axis(np.concatenate(kind, axis=1), order, axis=1)
-        codes_s = np.take_along_axis(np.concatenate(code, axis=1), order, axis=1)
+            bounce = np.concatenate([xy, z[:, :, None]], axis=2)
+            cols = np.arange(k + 1)[None, :]
+            at = first.sum(axis=1)[:, None]
+            is_edge = cols == at
+            src = np.clip(cols - (cols > at), 0, k - 1)
+            gathered = np.take_along_axis(bounce, src[:, :, None], axis=1)
+            pts = np.where(is_edge[:, :, None], edge[:, None, :], gathered)
+            kinds = np.where(is_edge, DIFFRACTION, REFLECTION).astype(np.int8)
+            codes_s = np.where(is_edge, -9, codes[src])
+        else:
+            pts = edge[:, None, :]
+            kinds = np.full((n, 1), DIFFRACTION, dtype=np.int8)
+            codes_s = np.full((n, 1), -9, dtype=np.int64)
         hf = (l2s / length[sel])[:, None]
         vz = dzs / length[sel]
         u_i = (p_e - p_tx) / li[:, None]
@@ -171,11 +175,7 @@ def _variant(geom, tx, rx, e_rep, r_rep, w, pos, d_i, d_d, phi_i, phi_d, k, up, 
 
     def materialize(sel: np.ndarray) -> Detail:
         pts, kinds, _, aod, aoa = build(sel)
-        n, q = kinds.shape
-        kk = np.full((n, depth), -1, dtype=np.int8)
-        pp = np.full((n, depth, 3), np.nan)
-        kk[:, :q], pp[:, :q] = kinds, pts
-        return Detail(np.full(n, q, dtype=np.int8), kk, pp, aod, aoa)
+        return Detail(np.full(len(sel), kinds.shape[1], dtype=np.int8), kinds, pts, aod, aoa)
 
     if strict and len(r_rep):
         pts, kinds, codes_s, _, _ = build(np.arange(len(r_rep)))

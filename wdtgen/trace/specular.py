@@ -248,13 +248,8 @@ def variant_group(
             pts, _, kinds, aod, aoa = (x[idx] for x in every)
         else:
             pts, _, kinds, aod, aoa = build(idx)
-        n, q = kinds.shape
-        kk = np.full((n, depth), -1, dtype=np.int8)
-        pp = np.full((n, depth, 3), np.nan)
-        kk[:, :q] = kinds
-        pp[:, :q] = pts
         n_int = (kinds >= 0).sum(axis=1).astype(np.int8)
-        return Detail(n_int, kk, pp, aod, aoa)
+        return Detail(n_int, kinds, pts, aod, aoa)
 
     if strict and len(base.rx):
         idx = np.arange(len(base.rx))
