@@ -213,9 +213,14 @@ def test_tracer_reuse_and_stats():
     scene, tx, rx = _random_room(6)
     tr = Tracer(scene, TraceConfig(max_reflections=2))
     a = tr.trace(tx, rx)
-    b = tr.trace(tx, rx)
-    assert a.gain.tobytes() == b.gain.tobytes()
     assert tr.stats["embree_rays"] > tr.stats["embree_rays_discovery"] > 0
+    # The same TX again, in two receiver slices: discovery is reused, results identical.
+    b1, b2 = tr.trace(tx, rx[:17]), tr.trace(tx, rx[17:])
+    assert tr.stats["embree_rays_discovery"] == 0
+    assert a.gain.tobytes() == np.concatenate([b1.gain, b2.gain]).tobytes()
+    assert a.link_state.tobytes() == np.concatenate([b1.link_state, b2.link_state]).tobytes()
+    fresh = Tracer(scene, TraceConfig(max_reflections=2)).trace(rx[3], tx[None])
+    assert tr.trace(rx[3], tx[None]).gain.tobytes() == fresh.gain.tobytes()
 
 
 @pytest.mark.parametrize(

@@ -51,6 +51,10 @@ def _check_points(scene: Scene, tx_position, rx_positions) -> tuple[np.ndarray, 
     return tx, rx
 
 
+#: TXs whose discovery a :class:`Tracer` remembers.
+_TX_CACHE_SIZE = 4
+
+
 class Tracer:
     """A scene prepared for tracing (geometry arrays + Embree scene), reusable across TXs."""
 
@@ -60,6 +64,27 @@ class Tracer:
         self.geometry = Geometry.from_scene(scene)
         self.rays = WallRays(scene) if config.engine == "embree" else None
         self.stats: dict[str, float] = {}
+        # TX-only work (discovery, lit wedges) of the last few TXs: the pipeline traces one TX
+        # in several receiver slices, each a separate call.
+        self._tx_cache: dict[bytes, tuple] = {}
+
+    def _tx_work(self, tx: np.ndarray) -> tuple:
+        """Step 2 for ``tx``: (wall sequences, lit wedge indices, their phi_i), memoised."""
+        key = tx.tobytes()
+        if key not in self._tx_cache:
+            cfg, geom, rays = self.config, self.geometry, self.rays
+            n_tr = cfg.max_transmissions if cfg.transmission else 0
+            sequences = discover_sequences(
+                rays, geom, tx[:2], cfg.max_reflections, cfg.n_discovery_rays, n_tr
+            )
+            if cfg.diffraction:
+                wedge_idx, phi_i = visible_wedges(geom, tx, rays.occluded)
+            else:
+                wedge_idx, phi_i = np.zeros(0, np.int64), np.zeros(0)
+            if len(self._tx_cache) >= _TX_CACHE_SIZE:
+                self._tx_cache.pop(next(iter(self._tx_cache)))
+            self._tx_cache[key] = (sequences, wedge_idx, phi_i)
+        return self._tx_cache[key]
 
     def trace(self, tx_position, rx_positions) -> Paths:
         """Paths from ``tx_position (3,)`` to ``rx_positions (L, 3)`` [m]."""
@@ -73,12 +98,8 @@ class Tracer:
         n_rays0, sec0, t0 = rays.n_rays, rays.seconds, time.perf_counter()
         depth = cfg.max_depth
         n_tr = cfg.max_transmissions if cfg.transmission else 0
-        sequences = discover_sequences(
-            rays, geom, tx[:2], cfg.max_reflections, cfg.n_discovery_rays, n_tr
-        )
+        sequences, wedge_idx, phi_i = self._tx_work(tx)
         n_rays_disc = rays.n_rays - n_rays0
-        if cfg.diffraction:
-            wedge_idx, phi_i = visible_wedges(geom, tx, rays.occluded)
         out = Output(len(rx), cfg.max_paths, depth, cfg.outage_threshold_db)
         for start in range(0, max(len(rx), 1), cfg.rx_block_size):
             block = rx[start : start + cfg.rx_block_size]
