@@ -90,7 +90,7 @@ def concat(parts: list[dict]) -> dict:
 def table(metrics: dict[str, dict], markdown: bool) -> str:
     groups = [(n, None) for n in LINK_STATE_NAMES[:3]] + [("LOS, SNR >= 10 dB", 10.0)]
     head = ("state", "method", "links", "detected", "AoA med", "AoA p90", "AoD med", "AoD p90",
-            "recovered", "SNR err med", "|SNR err| p90")  # fmt: skip
+            "recovered", "SNR err med", "abs SNR err p90")  # fmt: skip
     lines = []
     if markdown:
         lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
