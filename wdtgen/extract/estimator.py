@@ -90,15 +90,14 @@ def _estimate_chunk(x, meas, rx, tx, cfg, tables) -> dict[str, np.ndarray]:
     r = cfg.rank
     total = np.sum(np.abs(x.reshape(n, -1).astype(np.complex128)) ** 2, axis=1)  # (n,)
     if cfg.method == "cp":
-        w, fa, fb, fc = cp_batched(x, r, cfg.max_iter, cfg.tol, cfg.ridge, cfg.n_full_iter)
+        _, fa, fb, fc = cp_batched(x, r, cfg.max_iter, cfg.tol, cfg.ridge, cfg.n_full_iter)
         # energy = |<X, a_r o b_r o c_r>|^2 (unit factors): the matched-filter energy of the
         # component's direction. Unlike w_r^2 it is not shrunk by the ridge term and stays bounded
         # for degenerate (diverging, mutually cancelling) components CP can fit to noise.
         fah = np.ascontiguousarray(fa.conj().transpose(0, 2, 1), dtype=x.dtype)
         proj = np.matmul(fah, x.reshape(n, m, d * c))
         kr = (fb[:, :, None, :] * fc[:, None, :, :]).reshape(n, d * c, r)
-        proj = np.abs(np.einsum("lrk,lkr->lr", proj, kr.conj().astype(x.dtype))) ** 2
-        energy = proj
+        energy = np.abs(np.einsum("lrk,lkr->lr", proj, kr.conj().astype(x.dtype))) ** 2
         f_rx = fa.transpose(0, 2, 1).reshape(n * r, m)
         f_d = fb.transpose(0, 2, 1).reshape(n * r, d)
         f_tx = fc.transpose(0, 2, 1).reshape(n * r, c)
@@ -126,9 +125,7 @@ def _estimate_chunk(x, meas, rx, tx, cfg, tables) -> dict[str, np.ndarray]:
     model = energy.reshape(n * r) * s_rx * s_tx * s_d
     noise = meas.noise_power_w
     snr = model * share_rx * share_tx / np.maximum(pulse2, 1e-12) / noise
-    valid = (model >= noise * 10 ** (cfg.noise_floor_db / 10)) & (
-        energy.reshape(n * r) <= 2.0 * np.repeat(total, r)
-    )
+    valid = model >= noise * 10 ** (cfg.noise_floor_db / 10)
     with np.errstate(divide="ignore"):
         snr_db = np.where(valid, 10 * np.log10(np.maximum(snr, 1e-300)), -np.inf).reshape(n, r)
     order = np.argsort(-snr_db, axis=1, kind="stable")[:, : cfg.n_paths]
