@@ -49,3 +49,30 @@ def test_bowlus_full_grid_and_strict_subsample(bowlus_setup):
     # Most of the grid is reached; diffraction makes first-order NLOS the common state here.
     assert (p.link_state != OUTAGE).mean() > 0.8
     assert tr.stats["embree_rays"] > 1e5
+
+
+def test_reciprocity_on_random_bowlus_pairs(bowlus_setup):
+    # Discovery runs from whichever end is the TX: both directions must find the same paths.
+    from wdtgen.trace import checks
+    from wdtgen.trace.geometry import Geometry
+
+    scene, rx, _ = bowlus_setup
+    geom = Geometry.from_scene(scene)
+    ok = np.flatnonzero(
+        checks.inside_free_region(geom, rx[:, :2])
+        & (checks.distance_to_walls(geom, rx[:, :2]) > 0.05)
+    )
+    rng = np.random.default_rng(0)
+    tr = Tracer(scene, TraceConfig(max_reflections=3, max_paths=5000))
+    n_paths = 0
+    for _ in range(12):
+        a, b = rx[rng.choice(ok, 2, replace=False)]
+        p, q = tr.trace(a, b[None]), tr.trace(b, a[None])
+        da = np.sort(np.round(p.delay_s[0][p.valid[0]] * 3e8, 6))
+        db = np.sort(np.round(q.delay_s[0][q.valid[0]] * 3e8, 6))
+        np.testing.assert_array_equal(da, db)
+        ta = np.where(p.valid[0], p.gain[0].astype(np.complex128), 0).sum()
+        tb = np.where(q.valid[0], q.gain[0].astype(np.complex128), 0).sum()
+        assert abs(ta - tb) <= 1e-6 * abs(ta)
+        n_paths += len(da)
+    assert n_paths > 500

@@ -6,7 +6,9 @@ corners, wall ends and door frames, each a vertical edge from z = 0 to z = H. St
 1. TX side: incidence angle ``phi_i`` measured counter-clockwise from the 0-face through free
    space; a wedge counts when ``0 < phi_i < n pi`` and the TX sees the edge (occlusion query
    TX -> edge, which by 2.5D holds at every height).
-2. Per receiver: ``phi_d`` likewise, ``0 <= phi_d <= n pi``, and the edge sees the RX.
+2. Per receiver: ``phi_d`` likewise, ``0 < phi_d < n pi``, and the edge sees the RX. (On a face,
+   phi = 0 or n pi, the soft coefficient vanishes; excluding both ends on both sides keeps the
+   path set reciprocal for points exactly on a face's extension, common on lattice grids.)
 3. Diffraction point on the edge from the Keller cone: with horizontal distances ``d_i``, ``d_d``
    the unfolded TX-edge-RX line is straight, so ``z_D = z_tx + (z_rx - z_tx) d_i / (d_i + d_d)``;
    ``s' = |D - TX|``, ``s = |RX - D|``, ``cos beta0 = (z_D - z_tx) / s'``.
@@ -45,6 +47,8 @@ from .paths import DIFFRACTION, REFLECTION
 
 #: Receivers closer than this to an edge (horizontally) get no diffracted path from it [m].
 _MIN_EDGE_DISTANCE_M = 1e-6
+#: Angles closer than this to a face (phi = 0 or n pi) count as on the face: no diffraction [rad].
+_PHI_EPS = 1e-9
 
 
 def visible_wedges(
@@ -56,7 +60,11 @@ def visible_wedges(
     d = tx[None, :2] - geom.wedge_pos
     dist = np.hypot(d[:, 0], d[:, 1])
     phi_i = ccw_angle(geom.wedge_u0, d)
-    ok = (dist > _MIN_EDGE_DISTANCE_M) & (phi_i > 0.0) & (phi_i < geom.wedge_n * np.pi)
+    ok = (
+        (dist > _MIN_EDGE_DISTANCE_M)
+        & (phi_i > _PHI_EPS)
+        & (phi_i < geom.wedge_n * np.pi - _PHI_EPS)
+    )
     idx = np.flatnonzero(ok)
     vis = ~occluded(np.broadcast_to(tx[:2], (len(idx), 2)).copy(), geom.wedge_pos[idx])
     idx = idx[vis]
@@ -84,9 +92,15 @@ def diffraction_groups(
     d = rx[r_rep, :2] - pos
     d_d = np.hypot(d[:, 0], d[:, 1])
     phi_d = ccw_angle(geom.wedge_u0[w], d)
-    ok = (d_d > _MIN_EDGE_DISTANCE_M) & (phi_d <= geom.wedge_n[w] * np.pi)
+    ok = (
+        (d_d > _MIN_EDGE_DISTANCE_M)
+        & (phi_d > _PHI_EPS)
+        & (phi_d < geom.wedge_n[w] * np.pi - _PHI_EPS)
+    )
     idx = np.flatnonzero(ok)
-    idx = idx[~occluded(pos[idx], rx[r_rep[idx], :2])]
+    # Always query towards the edge (as for the TX): the same (point, edge) pair gets the same
+    # float32 answer whichever end is the TX, which keeps grazing legs reciprocal.
+    idx = idx[~occluded(rx[r_rep[idx], :2], pos[idx])]
     e_rep, r_rep, w, pos = e_rep[idx], r_rep[idx], w[idx], pos[idx]
     d_d, phi_d = d_d[idx], phi_d[idx]
     d_i = np.hypot(tx[0] - pos[:, 0], tx[1] - pos[:, 1])
