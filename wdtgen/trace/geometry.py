@@ -238,11 +238,19 @@ class WallRays:
         t = np.where(hit, res["tfar"].astype(np.float64), np.inf)
         return wall, t
 
-    def occluded(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
-        """(N,) bool: the segment ``p -> q`` (N, 2) crosses a wall (ends trimmed by the epsilon)."""
+    def occluded(self, p: np.ndarray, q: np.ndarray, canonical: bool = False) -> np.ndarray:
+        """(N,) bool: the segment ``p -> q`` (N, 2) crosses a wall (ends trimmed by the epsilon).
+
+        ``canonical``: query every segment from its lexicographically smaller end, so the float32
+        answer for a grazing leg does not depend on the direction it is traversed in (the same
+        leg of a path and of its reverse get the same answer: reciprocity).
+        """
         out = np.zeros(len(p), dtype=bool)
         if len(p) == 0:
             return out
+        if canonical:
+            swap = (q[:, 0] < p[:, 0]) | ((q[:, 0] == p[:, 0]) & (q[:, 1] < p[:, 1]))
+            p, q = np.where(swap[:, None], q, p), np.where(swap[:, None], p, q)
         v = q - p
         dist = np.hypot(v[:, 0], v[:, 1])
         live = dist > 2.0 * OCCLUSION_EPS_M
