@@ -28,7 +28,7 @@ from .planning import (
     long_term_goal,
 )
 from .scene import NLOS2, WirelessScene
-from .sim import DEFAULT_NAV, TURN_LEFT, NavConfig, NavSim
+from .sim import DEFAULT_NAV, FORWARD, TURN_LEFT, NavConfig, NavSim
 
 
 @dataclass(frozen=True, eq=False)
@@ -105,6 +105,7 @@ class HierarchicalAgent:
         self.since_global = self.config.global_interval
         self.was_seen = False
         self.n_global_calls = 0
+        self.wedged, self.escape = 0, 0
 
     def _call_global(self, sim: NavSim, b: int) -> None:
         obs = global_observation(sim, b)
@@ -131,6 +132,14 @@ class HierarchicalAgent:
             self._call_global(sim, b)
         self.was_seen = seen
         pose, lo, hit = sim.est_pose[b], sim.logodds[b], bool(sim.collided[b])
+        self.wedged = self.wedged + 1 if hit and sim.last_step_m[b] < 1e-6 else 0
+        if self.wedged >= 2:  # pushing against a wall without moving: turn away, replan
+            self.wedged = 0
+            self.escape = 3
+        if self.escape > 0:
+            self.escape -= 1
+            self.since_global += 1
+            return TURN_LEFT
         a = self.navigator.act(pose, lo, hit)
         if a is None:  # goal reached or unreachable: ask again once, else turn on the spot
             self._call_global(sim, b)
@@ -179,9 +188,18 @@ class OracleAgent:
 
     def reset(self, sim: NavSim, b: int) -> None:
         self.planner = oracle_planner(sim, int(sim.target[b]))[0]
+        self.escaping = False
 
     def action(self, sim: NavSim, b: int) -> int:
         pose = sim.true_pose[b]
+        if sim.collided[b] and sim.last_step_m[b] < 1e-6:
+            self.escaping = True  # wedged in a corner: back away along the clearance gradient
+        if self.escaping:
+            r, c = sim.scene.world_to_cell(pose[:2])
+            away = pose[:2] + np.array([sim._grad_x[r, c], sim._grad_y[r, c]])
+            a = local_action(pose, away, self.config.turn_tolerance_deg)
+            self.escaping = a != FORWARD
+            return a
         stg, _ = self.planner.short_term_goal(
             pose, self.config.stg_distance_m, self.config.lookahead_m
         )

@@ -27,6 +27,8 @@ class NavConfig:
 
     forward_m / turn_deg           action sizes (0.25 m, 10 deg)
     robot_radius_m                 collision disc radius (0.18 m, a LoCoBot-sized base)
+    slide                          a blocked forward step slides along the wall (True, as
+                                   Habitat's allow_sliding)
     actuation_noise                add Gaussian actuation noise (default True):
       forward_sigma_m              on the forward distance (0.02 m)
       forward_heading_sigma_deg    heading drift while moving forward (1 deg)
@@ -43,6 +45,7 @@ class NavConfig:
     forward_m: float = 0.25
     turn_deg: float = 10.0
     robot_radius_m: float = 0.18
+    slide: bool = True
     actuation_noise: bool = True
     forward_sigma_m: float = 0.02
     forward_heading_sigma_deg: float = 1.0
@@ -146,7 +149,8 @@ class NavSim:
     true_pose (B, 3) / est_pose (B, 3)  (x [m], y [m], heading [rad]); the true pose is hidden
     target (B,) int64 target (TX) index; n_actions (B,); path_length_m (B,) travelled [m]
     logodds (B, h, w) float32 occupancy log-odds; explored (B, h, w) bool
-    ranges (B, n_rays) last range scan [m]; collided (B,) last action hit an obstacle
+    ranges (B, n_rays) last range scan [m]; collided (B,) last action hit an obstacle;
+    last_step_m (B,) distance the last action moved the robot [m]
     """
 
     def __init__(
@@ -167,6 +171,8 @@ class NavSim:
             )
         #: (H+2, W+2) bool cells where the robot centre may be (padded by one blocked cell)
         self.allowed = np.pad(scene.clearance_m >= margin, 1, constant_values=False)
+        gr, gc = np.gradient(scene.clearance_m)
+        self._grad_x, self._grad_y = gc, -gr  # world-frame gradient of the clearance
         self.geom = MapGeometry(scene, config.map_resolution_m, config.map_margin_m)
         h, w = self.geom.shape
         half = np.radians(config.fov_deg) / 2
@@ -185,6 +191,7 @@ class NavSim:
         self.n_actions = np.zeros(self.B, np.int64)
         self.path_length_m = np.zeros(self.B)
         self.collided = np.zeros(self.B, bool)
+        self.last_step_m = np.zeros(self.B)
         self.logodds = np.zeros((self.B, h, w), np.float32)
         self.explored = np.zeros((self.B, h, w), bool)
         self.ranges = np.zeros((self.B, n))
@@ -216,6 +223,7 @@ class NavSim:
         self.n_actions[which] = 0
         self.path_length_m[which] = 0.0
         self.collided[which] = False
+        self.last_step_m[which] = 0.0
         self.logodds[which] = 0.0
         self.explored[which] = False
         self.sense(which)
@@ -225,6 +233,27 @@ class NavSim:
         r, c = self.scene.world_to_cell(xy)
         H, W = self.scene.shape
         return self.allowed[np.clip(r + 1, 0, H + 1), np.clip(c + 1, 0, W + 1)]
+
+    def _slide(self, xy: np.ndarray, u: np.ndarray, remaining: np.ndarray) -> np.ndarray:
+        """Continue a blocked forward step along the wall: the remaining distance times the
+        tangential part of the heading (the heading minus its component along the clearance
+        gradient), checked at the same sub-steps; (k, 2) end positions."""
+        r, c = self.scene.world_to_cell(xy)
+        H, W = self.scene.shape
+        r, c = np.clip(r, 0, H - 1), np.clip(c, 0, W - 1)
+        n = np.stack([self._grad_x[r, c], self._grad_y[r, c]], axis=-1)
+        norm = np.hypot(n[:, 0], n[:, 1])
+        n = np.where(norm[:, None] > 1e-9, n / np.maximum(norm, 1e-9)[:, None], 0.0)
+        into = np.minimum((u * n).sum(axis=1), 0.0)  # only the part pushing into the wall
+        t = u - into[:, None] * n
+        length = remaining * np.hypot(t[:, 0], t[:, 1])
+        t_hat = t / np.maximum(np.hypot(t[:, 0], t[:, 1]), 1e-9)[:, None]
+        n_sub = max(1, int(np.ceil(self.config.forward_m / (0.5 * self.scene.resolution_m))))
+        frac = np.arange(1, n_sub + 1) / n_sub
+        sub = xy[:, None, :] + (length[:, None, None] * frac[None, :, None]) * t_hat[:, None, :]
+        ok = self._allowed(sub)
+        good = np.where(ok.all(axis=1), n_sub, np.argmin(ok, axis=1))
+        return xy + (length * good / n_sub)[:, None] * t_hat
 
     def step(self, actions: np.ndarray, which: np.ndarray | None = None) -> None:
         """Apply ``actions (k,)`` (0 forward, 1 turn left, 2 turn right) to robots ``which``,
@@ -257,15 +286,22 @@ class NavSim:
         first_bad = np.where(ok.all(axis=1), n_sub, np.argmin(ok, axis=1))
         moved = np.where(first_bad > 0, dist * first_bad / n_sub, 0.0)
         new_xy = pose[:, :2] + moved[:, None] * u
-        self.collided[which] = fwd & (first_bad < n_sub)
+        bumped = fwd & (first_bad < n_sub)
+        if cfg.slide and bumped.any():
+            new_xy[bumped] = self._slide(new_xy[bumped], u[bumped], dist[bumped] - moved[bumped])
+        step_xy = new_xy - pose[:, :2]
+        self.collided[which] = bumped
         self.true_pose[which, :2] = new_xy
         self.true_pose[which, 2] = wrap_angle(pose[:, 2] + dth)
-        self.path_length_m[which] += moved
+        self.last_step_m[which] = np.hypot(step_xy[:, 0], step_xy[:, 1])
+        self.path_length_m[which] += self.last_step_m[which]
         # odometry: the measured motion (what the wheels did) with noise, in the robot frame
+        along = step_xy[:, 0] * u[:, 0] + step_xy[:, 1] * u[:, 1]
+        across = step_xy[:, 1] * u[:, 0] - step_xy[:, 0] * u[:, 1]
         est = self.est_pose[which]
         m_dth = dth + odo_on * np.radians(cfg.odom_heading_sigma_deg) * nz[:, 2]
-        m_along = moved + odo_on * fwd * cfg.odom_sigma_m * nz[:, 3]
-        m_across = odo_on * fwd * cfg.odom_sigma_m * nz[:, 2]
+        m_along = along + odo_on * fwd * cfg.odom_sigma_m * nz[:, 3]
+        m_across = across + odo_on * fwd * cfg.odom_sigma_m * nz[:, 2]
         e_head = est[:, 2] + np.where(fwd, 0.5 * m_dth, 0.0)
         ce, se = np.cos(e_head), np.sin(e_head)
         self.est_pose[which, 0] = est[:, 0] + m_along * ce - m_across * se
