@@ -205,3 +205,50 @@ def test_hierarchical_nav_global_steps(scene):
         if done or truncated:
             break
     assert done and info["success"]
+
+
+def test_scene_from_a_real_store(tmp_path, scene):
+    """A wdtgen Zarr store holding the test field opens as the same WirelessScene."""
+    pytest.importorskip("zarr")
+    from wdtgen.floorplan import load_floorplan, nav_grid, rx_grid
+    from wdtgen.store import (
+        StaticData,
+        StoreLayout,
+        create_store,
+        map_attrs,
+        mark_complete,
+        open_dataset,
+        write_unit,
+    )
+    from wdtgen.store.schema import UNIT_VARIABLES, VARIABLES_BY_NAME
+
+    fp = load_floorplan("synth-A")
+    rx, ng = rx_grid(fp), nav_grid(fp)
+    T, R = scene.n_tx, len(rx)
+    layout = StoreLayout(
+        n_tx=T, n_rx=R, floor_shape=fp.shape, nav_shape=ng.free.shape, n_path=2, n_hop=2, rx_block=R
+    )
+    static = StaticData.from_stages(fp, rx, ng, scene.tx_position)
+    path = tmp_path / "synth-A.zarr"
+    group = create_store(path, layout, {"test": "nav"}, map_attrs(fp, 0), static)
+    for t in range(T):
+        arrays = {}
+        for name in UNIT_VARIABLES:
+            var = VARIABLES_BY_NAME[name]
+            shape = (R, *layout.shape(var)[2:])
+            arrays[name] = np.full(shape, var.fill, var.np_dtype)
+        arrays["link_state"] = scene.link_state[t]
+        for name in ("est_snr_db", "est_aoa_az_deg", "est_aod_az_deg"):
+            arrays[name] = getattr(scene, name)[t]
+        write_unit(group, t, slice(0, R), arrays)
+    mark_complete(group)
+    s2 = WirelessScene.from_dataset(open_dataset(path))
+    assert s2.name == "synth-A"
+    np.testing.assert_array_equal(s2.free, scene.free)
+    np.testing.assert_array_equal(s2.est_aoa_az_deg, scene.est_aoa_az_deg)
+    np.testing.assert_array_equal(s2.start_pose, scene.start_pose)
+    from wdtgen.nav.env import WirelessNavEnv
+
+    env = WirelessNavEnv(str(path))
+    obs, _ = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
