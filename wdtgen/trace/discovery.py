@@ -6,9 +6,12 @@ Exhaustive enumeration explodes (W^m sequences), so the Embree engine shoots ray
    mesh; 2.5D: the horizontal projection of every specular path is such a ray).
 2. Bounce each ray specularly on the walls it hits, up to ``max_order`` walls; a ray hitting a wall
    from behind (TX outside the free region) stops. Each ray yields a wall sequence; all its prefixes
-   are candidates.
-3. Bisection refinement: wherever two neighbouring rays disagree on their sequence, a beam boundary
-   (a wall end) lies between them; shoot the mid azimuth, ``refine_levels`` times. Beams thinner
+   are candidates. With transmissions allowed, each free-face hit also spawns a ray through the
+   wall (a ray tree per azimuth; transmissions do not enter the sequence, the image method is
+   unchanged by a thin slab) and a ray inside an obstacle leaves it at the next back face.
+3. Bisection refinement: wherever two neighbouring rays disagree (their trees' order-independent
+   64-bit signatures differ), a beam boundary (a wall end) lies between them; shoot the mid
+   azimuth, ``refine_levels`` times. Beams thinner
    than the base spacing are found this way; between two rays that agree no wall can hide unless it
    is shorter than the ray spacing times the unfolded distance (< 1 cm for the defaults).
 4. Unique sequences per order, sorted lexicographically (deterministic, independent of threads).
