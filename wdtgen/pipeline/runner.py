@@ -85,9 +85,19 @@ class RunReport:
 _WORKER_FN: ComputeFn | None = None
 
 
+_BLAS_LIMIT = None
+
+
 def _init_worker(fn: ComputeFn) -> None:
-    """Process-pool initializer: receive the compute function once per worker process."""
-    global _WORKER_FN
+    """Process-pool initializer: receive the compute function once per worker process.
+
+    Each worker runs one BLAS thread: the stages are vectorised per unit, and N workers with
+    multi-threaded BLAS oversubscribe the cores (measured: a 20x slowdown under load).
+    """
+    global _WORKER_FN, _BLAS_LIMIT
+    from threadpoolctl import threadpool_limits
+
+    _BLAS_LIMIT = threadpool_limits(limits=1)
     _WORKER_FN = fn
 
 
