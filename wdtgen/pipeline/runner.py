@@ -107,8 +107,11 @@ def _run_in_worker(unit: Unit) -> tuple[Unit, dict[str, np.ndarray]]:
 
 
 def _apply(fn: ComputeFn, unit: Unit) -> tuple[Unit, dict[str, np.ndarray]]:
-    """dask task: the compute function arrives as a (scattered) argument."""
-    return unit, fn(unit)
+    """dask task: the compute function arrives as a (scattered) argument; one BLAS thread."""
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1):
+        return unit, fn(unit)
 
 
 # --- executors ----------------------------------------------------------------------------------
