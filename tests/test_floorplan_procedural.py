@@ -71,3 +71,9 @@ def test_different_names_differ():
     ).shape or not np.array_equal(
         procedural_floorplan("synth-A").grid, procedural_floorplan("synth-B").grid
     )
+
+
+def test_regression_narrow_split_has_no_door_crash():
+    """'prop-236' once drew a door wider than its wall (ValueError in rng.uniform)."""
+    fp = procedural_floorplan("prop-236")
+    assert AREA_RANGE_M2[0] <= fp.free_area_m2 <= AREA_RANGE_M2[1]

@@ -58,7 +58,9 @@ def _split(rng, rect, depth, walls, doors, min_room):
         ):
             break
         cut = rng.uniform(lo + min_room, hi - min_room)
-    door_w = rng.uniform(0.8, 1.0)
+    door_w = min(rng.uniform(0.8, 1.0), span_hi - span_lo - 0.4)
+    if door_w < 0.6:  # too narrow for a door (a cut-out corner): leave the room whole
+        return [rect]
     d_at = rng.uniform(span_lo + 0.2, span_hi - 0.2 - door_w)
     if vertical:
         walls.append(box(cut - WALL_T / 2, y0, cut + WALL_T / 2, y1))
