@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import shapely
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from wdtgen.errors import ConfigError
@@ -123,10 +123,7 @@ def test_transmission_through_a_wall_matches_reference():
 @settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 10_000))
 def test_strict_invariants_on_procedural_maps(seed):
-    try:
-        fp = procedural_floorplan(f"prop-{seed}")
-    except ValueError:  # generator bug for some names (e.g. prop-236), reported; not the tracer's
-        assume(False)
+    fp = procedural_floorplan(f"prop-{seed}")
     scene = build_scene(fp)
     grid = rx_grid(fp).positions
     rng = np.random.default_rng(seed)
