@@ -143,7 +143,9 @@ def test_strict_invariants_on_procedural_maps(seed):
     assert np.isfinite(p.gain[p.valid]).all() and (np.abs(p.gain[p.valid]) > 0).all()
     # Sorted by power, padding at the end.
     pw = np.where(p.valid, np.abs(p.gain.astype(np.complex128)), -1.0)
-    assert (np.diff(pw, axis=1) <= 0).all()
+    # (the sort key is the float64 power before the gain is stored as complex64: ties may swap
+    # at the 1e-7 relative level)
+    assert (np.diff(pw, axis=1) <= 1e-6 * pw[:, :-1]).all()
 
 
 def test_strict_check_detects_a_broken_path():
