@@ -145,7 +145,7 @@ def test_strict_invariants_on_procedural_maps(seed):
     pw = np.where(p.valid, np.abs(p.gain.astype(np.complex128)), -1.0)
     # (the sort key is the float64 power before the gain is stored as complex64: ties may swap
     # at the 1e-7 relative level)
-    assert (np.diff(pw, axis=1) <= 1e-6 * pw[:, :-1]).all()
+    assert (np.diff(pw, axis=1) <= 1e-6 * np.abs(pw[:, :-1])).all()
 
 
 def test_strict_check_detects_a_broken_path():
