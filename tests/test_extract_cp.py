@@ -191,3 +191,18 @@ def test_estimates_do_not_depend_on_batching(method: str) -> None:
         a = getattr(full, name)
         np.testing.assert_array_equal(getattr(small, name), a)
         np.testing.assert_array_equal(getattr(part, name), a[sub])
+
+
+def test_aoa_scan_is_non_coherent_across_rx_arrays() -> None:
+    """A phase rotation of any RX array (no phase sync between arrays) changes no estimate."""
+    paths = planted_paths(10, np.random.default_rng(6))
+    meas = synthesize(paths, RX, TX, ChannelConfig(), link_seeds(5, "phase", 0, range(10)))
+    rot = np.exp(1j * np.array([0.0, 2.1, -1.3], dtype=np.float32)).astype(np.complex64)
+    x = (meas.tensor.reshape(10, 3, 8, 11, 24) * rot[None, :, None, None, None]).reshape(
+        meas.tensor.shape
+    )
+    a = estimate(meas, RX, TX, ExtractConfig())
+    b = estimate(dataclasses.replace(meas, tensor=x), RX, TX, ExtractConfig())
+    np.testing.assert_allclose(b.aoa_az_deg, a.aoa_az_deg, atol=1e-2)
+    np.testing.assert_allclose(b.aod_az_deg, a.aod_az_deg, atol=1e-2)
+    np.testing.assert_allclose(b.snr_db, a.snr_db, atol=1e-2)
