@@ -118,8 +118,14 @@ def _apply(fn: ComputeFn, unit: Unit) -> tuple[Unit, dict[str, np.ndarray]]:
 
 
 def _serial(units: Sequence[Unit], fn: ComputeFn) -> Iterator[tuple[Unit, dict]]:
+    """In this process, with one BLAS thread like every worker: BLAS results can depend on the
+    thread count in the last bits, and stores must not depend on the execution mode."""
+    from threadpoolctl import threadpool_limits
+
     for unit in units:
-        yield unit, fn(unit)
+        with threadpool_limits(limits=1):
+            out = fn(unit)
+        yield unit, out
 
 
 def _mp_context():
