@@ -162,7 +162,10 @@ def zero_shot(eval_dirs: list[Path]) -> list[str]:
         md.append(f"| {p} | " + " | ".join(cells) + " |")
     md.append("")
     abl = [p for p in policies if p in ("pirl", "no-snr", "no-ls", "pirl-printed", "nprl")]
-    if len(abl) > 1:
+    if not any(p in ("no-snr", "no-ls") for p in abl):
+        md += ["## Ablations\n", "(no `no-snr` / `no-ls` policy in the evaluation given; the "
+               "training-side comparison is in the sample-efficiency table)\n"]  # fmt: skip
+    else:
         md += ["## Ablations (NPL per category, all test maps)\n",
                "| reward | " + " | ".join(CATEGORIES) + " | all |",
                "|---|" + "---|" * (len(CATEGORIES) + 1)]  # fmt: skip
@@ -187,6 +190,40 @@ def probe_positions(scene, seed: int = 0) -> list[tuple[str, int, np.ndarray]]:
             d = np.hypot(*(scene.rx_position[idx, :2] - start).T)
             out.append((name, best_t, scene.rx_position[idx[np.argmin(d)], :2]))
     return out
+
+
+def alignment_table(net, scene, n_points: int = 200, seed: int = 0) -> list[str]:
+    """Share of the policy's direction probability within +-30 deg of the physics reference
+    (strongest AoA in LOS / NLOS1, nu in NLOS2), averaged over up to ``n_points`` random RX
+    points per category (all targets), against a uniform policy's share."""
+    rng = np.random.default_rng(seed)
+    bins = net.bin_centres_rad().numpy()
+    md = ["Alignment over many positions (fresh GRU state each): mean probability mass within "
+          "+-30 deg of the reference, policy vs a uniform policy.\n",
+          "| category | positions | policy | uniform |", "|---|---|---|---|"]  # fmt: skip
+    T, R = scene.link_state.shape
+    for s, name in enumerate(CATEGORIES):
+        tt, rr = np.nonzero((scene.link_state == s) & np.isfinite(scene.est_snr_db).any(-1))
+        if tt.size == 0:
+            md.append(f"| {name} | 0 | - | - |")
+            continue
+        pick = rng.choice(tt.size, size=min(n_points, tt.size), replace=False)
+        tt, rr = tt[pick], rr[pick]
+        w = np.stack([scene.est_snr_db[tt, rr], scene.est_aoa_az_deg[tt, rr],
+                      scene.est_aod_az_deg[tt, rr]], axis=-1)  # fmt: skip
+        if name == "NLOS2":
+            ref = np.array([best_snr_direction(scene, int(t), scene.rx_position[r, None, :2])[0][0]
+                            for t, r in zip(tt, rr, strict=True)])  # fmt: skip
+        else:
+            ref = np.radians(strongest_aoa_deg(w))
+        x = torch.from_numpy(encode_wireless(w))[:, None]
+        with torch.no_grad():
+            p = torch.softmax(net(x, net.initial_state(len(x)))[0][:, 0], -1).numpy()
+        near = np.abs((bins[None, :] - ref[:, None] + np.pi) % (2 * np.pi) - np.pi)
+        near = near <= np.radians(30) + 1e-9
+        md.append(f"| {name} | {len(x)} | {(p * near).sum(1).mean():.3f} | "
+                  f"{near.mean(1).mean():.3f} |")  # fmt: skip
+    return md
 
 
 def interpretability(policy_path: Path, scene, out_dir: Path, n: int = 1000,
@@ -226,6 +263,7 @@ def interpretability(policy_path: Path, scene, out_dir: Path, n: int = 1000,
                   f"{np.degrees(bins[k]):.0f} | {np.degrees(cmean) % 360:.0f} | "
                   f"{(err <= np.radians(30)).mean():.2f} | "
                   + " / ".join(f"{v:.2f}" for v in share) + " |")  # fmt: skip
+    md += ["", *alignment_table(net, scene, seed=seed), ""]
     try:
         import matplotlib
 
@@ -284,10 +322,26 @@ def write_results(runs: list[str | Path], eval_dirs, out: str | Path,
         eval_dirs = [eval_dirs]
     md += zero_shot([Path(d) for d in eval_dirs or []])
     pirl = [i for i in infos if i["kind"] == "pirl"] or infos
+    scene = None
     if pirl:
         pol = pirl[0]["path"] / f"{pirl[0]['kind']}.pt"
         if pol.exists():
             scene = load_scene(map_name, stores_dir, stores_dir is None)
             md += interpretability(pol, scene, out.parent)
+    if scene is not None and len(infos) > 1:
+        md += [f"### Alignment of every run's policy (map {scene.name})\n",
+               "| run | LOS | NLOS1 | NLOS2 |", "|---|---|---|---|"]  # fmt: skip
+        uniform = None
+        for i in infos:
+            f = i["path"] / f"{i['kind']}.pt"
+            if not f.exists():
+                continue
+            rows = alignment_table(load_network(f)[0], scene)[3:]
+            cells = [r.split("|")[3].strip() for r in rows]
+            uniform = [r.split("|")[4].strip() for r in rows]
+            md.append(f"| {i['path'].name} ({i['kind']}) | " + " | ".join(cells) + " |")
+        if uniform:
+            md.append("| uniform policy | " + " | ".join(uniform) + " |")
+        md.append("")
     out.write_text("\n".join(md) + "\n")
     return out
