@@ -12,6 +12,7 @@ from .evaluate import evaluate_cmd
 from .export import export_command
 from .inspect import inspect_command
 from .maps import maps_group
+from .pirl import pirl_results_cmd, train_pirl_cmd
 from .plot import plot_cmd
 from .scene import scene_group
 
@@ -46,6 +47,8 @@ for command in (
     export_command,
     plot_cmd,
     evaluate_cmd,
+    train_pirl_cmd,
+    pirl_results_cmd,
     config_group,
 ):
     cli.add_command(command)
