@@ -12,10 +12,11 @@ import time
 import numpy as np
 import pytest
 
+from wdtgen.channel import link_seeds
 from wdtgen.errors import ConfigError, StoreError
 from wdtgen.pipeline.runner import run_units
 from wdtgen.pipeline.synthetic import build_synthetic_store, synthetic_build
-from wdtgen.pipeline.units import Unit, link_seed, link_seeds, make_units, unit_seed
+from wdtgen.pipeline.units import Unit, make_units, unit_seed
 from wdtgen.store import create_store, mark_complete, store_status
 from wdtgen.store.compare import store_differences
 from wdtgen.store.store import UnitWriter
@@ -211,10 +212,9 @@ def test_seeds_are_deterministic_and_distinct():
         unit_seed(42, "Arkansaw", 3, 1),
         unit_seed(42, "Bowlus", 2, 1),
         unit_seed(42, "Bowlus", 3, 0),
-        link_seed(42, "Bowlus", 3, 1),
     ]
     states = {tuple(s.generate_state(4)) for s in others} | {tuple(a)}
-    assert len(states) == 6
+    assert len(states) == 5
     u = make_units(4, 100, 32, "Bowlus", 42)[5]
     np.testing.assert_array_equal(u.rng().random(3), u.rng().random(3))
     np.testing.assert_array_equal(
@@ -222,7 +222,8 @@ def test_seeds_are_deterministic_and_distinct():
     )
     s = link_seeds(42, "Bowlus", 0, np.arange(10))
     assert s.dtype == np.uint64 and len(set(s.tolist())) == 10
-    assert s[7] == link_seed(42, "Bowlus", 0, 7).generate_state(1, np.uint64)[0]
+    assert s[7] == link_seeds(42, "Bowlus", 0, [7])[0]  # independent of the batch
+    assert s[7] != link_seeds(42, "Bowlus", 1, [7])[0] != link_seeds(43, "Bowlus", 0, [7])[0]
     with pytest.raises(ConfigError):
         unit_seed(-1, "m", 0, 0)
 

@@ -9,10 +9,9 @@ Randomness (never global RNG state): every random draw of a unit comes from
     unit_seed(run_seed, map_name, tx, block)
         = SeedSequence(entropy=run_seed, spawn_key=(crc32(map_name), tx, 0, block))
 
-and, where a stage needs draws that do not depend on the block size, from
-
-    link_seed(run_seed, map_name, tx, rx)
-        = SeedSequence(entropy=run_seed, spawn_key=(crc32(map_name), tx, 1, rx))
+and, where a stage needs draws that do not depend on the block size (the channel's noise and
+random phases), from the per-link seeds of :func:`wdtgen.channel.link_seeds` (a splitmix64 hash
+of run seed, crc32(map_name), tx and rx, vectorised over receivers),
 
 so the data of a unit depends only on (run seed, map, tx, block or rx) — never on the worker
 that computes it, the order units run in, or how often a build was interrupted.
@@ -27,7 +26,7 @@ import numpy as np
 
 from ..errors import ConfigError
 
-_UNIT_TAG, _LINK_TAG = 0, 1
+_UNIT_TAG = 0
 
 
 def map_key(map_name: str) -> int:
@@ -45,23 +44,6 @@ def unit_seed(run_seed: int, map_name: str, tx_index: int, rx_block: int) -> np.
     """The SeedSequence of unit (tx_index, rx_block) of ``map_name`` in run ``run_seed``."""
     key = (map_key(map_name), int(tx_index), _UNIT_TAG, int(rx_block))
     return np.random.SeedSequence(entropy=_check_seed(run_seed), spawn_key=key)
-
-
-def link_seed(run_seed: int, map_name: str, tx_index: int, rx_index: int) -> np.random.SeedSequence:
-    """The SeedSequence of link (tx_index, rx_index), independent of the rx block size."""
-    key = (map_key(map_name), int(tx_index), _LINK_TAG, int(rx_index))
-    return np.random.SeedSequence(entropy=_check_seed(run_seed), spawn_key=key)
-
-
-def link_seeds(run_seed: int, map_name: str, tx_index: int, rx_indices: np.ndarray) -> np.ndarray:
-    """(N,) uint64 seeds, one per link, from :func:`link_seed` (for per-link generators)."""
-    return np.array(
-        [
-            link_seed(run_seed, map_name, tx_index, int(r)).generate_state(1, np.uint64)[0]
-            for r in np.asarray(rx_indices).ravel()
-        ],
-        dtype=np.uint64,
-    )
 
 
 @dataclass(frozen=True, order=True)
