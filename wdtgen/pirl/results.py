@@ -126,14 +126,25 @@ def zero_shot(eval_dirs: list[Path]) -> list[str]:
     """Zero-shot tables from the ``summary.csv`` of one or more ``wdtgen evaluate`` folders (a
     policy already read from an earlier folder is not read again)."""
     md = ["## Zero-shot navigation on the test maps\n"]
-    rows, seen = [], set()
-    for d in eval_dirs:
-        new = [r for r in _rows(d / "summary.csv") if r["policy"] not in seen]
-        seen |= {r["policy"] for r in new}
-        rows += new
+    from ..nav.metrics import summarise
+
+    episodes, seen = [], set()
+    for d in eval_dirs:  # episode rows of all folders, first occurrence wins
+        for r in _rows(d / "episodes.csv"):
+            key = (r["policy"], r["map"], r["target"], r["seed"])
+            if key not in seen:
+                seen.add(key)
+                episodes.append(r)
+    rows = []
+    for (p, m, c), st in summarise(episodes).items():
+        row = {"policy": p, "map": m, "category": c, "episodes": st["npl"][2]}
+        for metric, (mean, std, _) in st.items():
+            row[f"{metric}_mean"], row[f"{metric}_std"] = mean, std
+        rows.append(row)
     if not rows:
         return md + ["(no evaluation given: run `wdtgen evaluate` and pass `--eval DIR`)\n"]
-    md.append("From `wdtgen evaluate` in " + ", ".join(f"`{d}`" for d in eval_dirs) + ".\n")
+    md.append("From the episodes of `wdtgen evaluate` in " + ", ".join(f"`{d}`" for d in eval_dirs)
+              + " (merged; each policy x map x target x seed once).\n")  # fmt: skip
     policies = list(dict.fromkeys(r["policy"] for r in rows))
     maps = [m for m in dict.fromkeys(r["map"] for r in rows) if m != "all"]
     get = {(r["policy"], r["map"], r["category"]): r for r in rows}
