@@ -184,10 +184,19 @@ def train_pirl_cmd(stores_dir, test_field, maps_spec, maps_dir, reward, env_kind
     type=click.Path(dir_okay=False),
     help="Markdown file to write (plots beside it).",
 )
-def pirl_results_cmd(runs, eval_dirs, stores_dir, map_name, out):
+@click.option(
+    "--note",
+    "notes",
+    multiple=True,
+    help="Provenance remark printed with the "
+    "zero-shot tables (e.g. where an evaluation folder came from); repeatable.",
+)
+def pirl_results_cmd(runs, eval_dirs, stores_dir, map_name, out, notes):
     """Write the PIRL experiment tables (docs/results.md) from training runs and an evaluation."""
     _need_torch()
     from ..pirl.results import write_results
 
-    path = write_results(list(runs), list(eval_dirs), out, stores_dir=stores_dir, map_name=map_name)
+    path = write_results(
+        list(runs), list(eval_dirs), out, stores_dir=stores_dir, map_name=map_name, notes=notes
+    )
     click.echo(f"wrote {path}")

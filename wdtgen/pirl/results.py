@@ -299,8 +299,10 @@ def interpretability(policy_path: Path, scene, out_dir: Path, n: int = 1000,
 
 
 def write_results(runs: list[str | Path], eval_dirs, out: str | Path,
-                  stores_dir: str | None = None, map_name: str = "synth-P") -> Path:  # fmt: skip
-    """Write the report to ``out`` (plots beside it); returns the path."""
+                  stores_dir: str | None = None, map_name: str = "synth-P",
+                  notes: list[str] | None = None) -> Path:  # fmt: skip
+    """Write the report to ``out`` (plots beside it); ``notes`` (provenance remarks) go under
+    the zero-shot heading. Returns the path."""
     from .train import load_scene
 
     out = Path(out)
@@ -331,7 +333,8 @@ def write_results(runs: list[str | Path], eval_dirs, out: str | Path,
     md.append("")
     if isinstance(eval_dirs, str | Path):
         eval_dirs = [eval_dirs]
-    md += zero_shot([Path(d) for d in eval_dirs or []])
+    zs = zero_shot([Path(d) for d in eval_dirs or []])
+    md += zs[:1] + [f"Note: {n}\n" for n in notes or []] + zs[1:]
     pirl = [i for i in infos if i["kind"] == "pirl"] or infos
     scene = None
     if pirl:
