@@ -132,3 +132,48 @@ def test_config_show_round_trips(tmp_path):
     from wdtgen.pipeline.config import load_config_file
 
     assert load_config_file(p)[0] == BuildConfig()
+
+
+@pytest.mark.parametrize("what", ["link-state", "snr", "aoa", "paths"])
+def test_plot_each_view(built, tmp_path, what):
+    path, _ = built
+    out = tmp_path / f"{what}.png"
+    r = CliRunner().invoke(
+        cli, ["plot", str(path), "--tx", "1", "--what", what, "--rx", "5", "-o", str(out)]
+    )
+    assert r.exit_code == 0, r.output
+    assert out.read_bytes()[:4] == b"\x89PNG" and out.stat().st_size > 20_000
+    assert [p.name for p in tmp_path.iterdir()] == [out.name]  # no temporary file left
+
+
+def test_plot_bad_tx_exit_2(built, tmp_path):
+    path, _ = built
+    r = CliRunner().invoke(cli, ["plot", str(path), "--tx", "99", "-o", str(tmp_path / "x.png")])
+    assert r.exit_code == 2 and "--tx must be in 0..2" in r.output
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_retraced_paths_match_the_store(built):
+    import xarray as xr
+
+    from wdtgen.pipeline.build import retrace_link
+
+    path, _ = built
+    ds = xr.open_zarr(path)
+    p = retrace_link(path, 1, 5)
+    stored = ds["path_delay_s"].values[1, 5]
+    n = int(np.isfinite(stored).sum())
+    np.testing.assert_allclose(p.delay_s[0, :n], stored[:n], rtol=1e-6)
+
+
+def test_inspect_and_export(built, tmp_path):
+    path, _ = built
+    r = CliRunner().invoke(cli, ["inspect", str(path)])
+    assert r.exit_code == 0 and "complete" in r.output and "link_state" in r.output
+    r = CliRunner().invoke(cli, ["export", str(path), "--format", "nyu-csv", "-o", str(tmp_path)])
+    assert r.exit_code == 0, r.output
+    files = sorted(p.name for p in tmp_path.glob("*.csv"))
+    assert files == [f"synth-B_Tx_{i}_beam_search.csv" for i in (1, 2, 3)]
+    header = (tmp_path / files[0]).read_text().splitlines()[0]
+    assert header.startswith("lineIndex,rxPos_1,rxPos_2,rxPosInd_1,rxPosInd_2")
+    assert "aoaAzResult_1" in header and "snrResult_5" in header
