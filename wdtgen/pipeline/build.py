@@ -23,6 +23,7 @@ import numpy as np
 from .. import __version__
 from ..antenna import load_device
 from ..channel import link_seeds, synthesize
+from ..errors import MapNotFoundError
 from ..extract import estimate
 from ..floorplan import Floorplan, free_region, load_floorplan, nav_grid, rx_grid
 from ..scene import Scene, build_scene, scene_from_region
@@ -157,7 +158,7 @@ def retrace_link(store_path, tx: int, rx: int, maps_dir=None):
     spec = attrs.get("map_source") or attrs["map_name"]
     try:
         floorplan = load_floorplan(spec, maps_dir)
-    except Exception:  # the file moved: look the name up instead
+    except MapNotFoundError:  # the file moved: look the name up instead
         floorplan = load_floorplan(attrs["map_name"], maps_dir)
     group = zarr.open_group(str(store_path), mode="r")
     tx_pos = np.asarray(group["tx_position"][tx])

@@ -16,6 +16,7 @@ Auto targets, a deterministic choice relative to the agent's start:
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -106,7 +107,7 @@ def auto_targets(
     )
     cand = np.column_stack([xy[ok], np.full(ok.sum(), config.height_m)])
     start3 = np.array([start[0], start[1], config.height_m])
-    cfg = TraceConfig(**{**trace_config.to_dict(), "max_paths": 1})
+    cfg = dataclasses.replace(trace_config, max_paths=1)  # link states use all paths anyway
     states = trace(scene, start3, cand, cfg).link_state
     want = {LOS: config.n_los, NLOS1: config.n_nlos1, NLOS2: config.n_nlos2}
     pools = {s: np.flatnonzero(states == s) for s in want}
