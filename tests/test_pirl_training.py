@@ -69,7 +69,7 @@ def test_ppo_improves_a_tiny_task(tmp_path):
     rows = list(csv.DictReader((tmp_path / "run" / "episodes.csv").open()))
     ok = np.array([int(r["success"]) for r in rows])
     acts = np.array([int(r["n_actions"]) for r in rows])
-    assert len(rows) == 100
+    assert len(rows) == 100 or ok[-10:].all()  # the cap, or solved (10 of the last 10)
     assert ok[-30:].mean() > ok[:30].mean()
     assert acts[-30:].mean() < acts[:30].mean()
     # the evaluation file is a GlobalPolicy of wdtgen.nav

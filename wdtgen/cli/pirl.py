@@ -88,6 +88,15 @@ def _maps(spec: str, maps_dir) -> tuple[str, ...]:
 @click.option(
     "--max-actions", type=int, default=2000, show_default=True, help="Local-action cap per episode."
 )
+@click.option(
+    "--start",
+    type=click.Choice(["random", "fixed"]),
+    default="random",
+    show_default=True,
+    help="Episode start of the standin env: a seeded random free position (so the policy must "
+    "read W(p) rather than memorise one path per task) or the map's fixed start (nav env: "
+    "always fixed).",
+)
 @click.option("--seed", type=int, default=0, show_default=True, help="Run seed.")
 @click.option(
     "--smoke",
@@ -111,8 +120,8 @@ def _maps(spec: str, maps_dir) -> tuple[str, ...]:
     "tasks.csv, config.json.",
 )
 def train_pirl_cmd(stores_dir, test_field, maps_spec, maps_dir, reward, env_kind,
-                   targets_per_map, max_episodes, n_envs, rotation, max_actions, seed, smoke,
-                   resume, max_updates, out_dir):  # fmt: skip
+                   targets_per_map, max_episodes, n_envs, rotation, max_actions, start, seed,
+                   smoke, resume, max_updates, out_dir):  # fmt: skip
     """Train the PIRL global navigation policy with PPO on the sequential task protocol.
 
     Example: wdtgen train-pirl --stores stores/ --maps A..O --reward pirl -o runs/pirl
@@ -131,7 +140,8 @@ def train_pirl_cmd(stores_dir, test_field, maps_spec, maps_dir, reward, env_kind
     if not stores_dir and not test_field:
         raise ConfigError("give --stores DIR (holding <map>.zarr) or --test-field")
     common = dict(stores_dir=stores_dir, test_field=bool(test_field), env=env_kind,
-                  reward=RewardConfig(kind=reward), rotation=rotation, seed=seed)  # fmt: skip
+                  reward=RewardConfig(kind=reward), rotation=rotation, seed=seed,
+                  random_start=start == "random" and env_kind == "standin")  # fmt: skip
     if smoke:
         cfg = smoke_config(maps=maps[:1], **common)
     else:

@@ -15,8 +15,14 @@ Stand-in local controller (per global step, at most ``local_steps`` actions):
 3. move forward 0.25 m per action along the heading; a move whose end point is closer than the
    robot radius to a wall is blocked, and the controller slides: it tries heading +-10, +-20, ...
    +-60 deg and takes the first free move (the action is spent either way);
-4. stop at the long-term goal distance, at the action budget, or within ``success_m`` of the
-   target (success, episode over); the episode also ends at ``max_actions``.
+4. stop at the long-term goal distance, at the action budget, within ``success_m`` of the
+   target (success, episode over), or when no slide direction is free (the blocked action is
+   spent and the policy chooses again: a policy facing a wall is not made to waste the whole
+   budget); the episode also ends at ``max_actions``.
+
+With ``random_start`` (a :class:`TaskGeometry` is then required) every episode starts at a
+position and heading drawn from its seed among the free cells with robot clearance from which
+the target is reachable and farther than 1 m; otherwise at the scene's fixed start pose.
 """
 
 from __future__ import annotations
@@ -128,9 +134,15 @@ class StandinGlobalEnv:
         success_m: float = 0.5,
         goal_m: tuple[float, float] = (2.5, 7.5),
         robot_radius_m: float = 0.18,
+        random_start: bool = False,
+        geometry: TaskGeometry | None = None,
     ):
         if local_steps < 1 or max_actions < 1:
             raise ConfigError("local_steps and max_actions must be >= 1")
+        if random_start and geometry is None:
+            raise ConfigError("random_start needs the TaskGeometry of the scene")
+        self.random_start, self.geometry = bool(random_start), geometry
+        self._start_cells: dict[int, np.ndarray] = {}
         self.scene = scene
         self.local_steps, self.max_actions = int(local_steps), int(max_actions)
         self.forward_m, self.turn_rad = float(forward_m), np.radians(turn_deg)
@@ -163,10 +175,28 @@ class StandinGlobalEnv:
         if not 0 <= tx < self.scene.n_tx:
             raise ConfigError(f"target {tx} outside 0..{self.scene.n_tx - 1}")
         self.tx = int(tx)
-        self._xy = np.asarray(self.scene.start_pose[:2], np.float64).copy()
-        self._heading = float(self.scene.start_pose[2])
+        if self.random_start:
+            rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0x57A2]))
+            rows, cols = self.start_cells(self.tx)
+            k = int(rng.integers(rows.size))
+            self._xy = self.scene.cell_to_world(rows[k], cols[k]).astype(np.float64)
+            self._heading = float(rng.uniform(-np.pi, np.pi))
+        else:
+            self._xy = np.asarray(self.scene.start_pose[:2], np.float64).copy()
+            self._heading = float(self.scene.start_pose[2])
         self.n_actions = 0
         return self._obs()
+
+    def start_cells(self, tx: int) -> tuple[np.ndarray, np.ndarray]:
+        """(rows, cols) of the random-start cells of target ``tx`` (module docstring)."""
+        if tx not in self._start_cells:
+            sc = self.scene
+            d = self.geometry.distance_field(tx)
+            ok = sc.free & (sc.clearance_m >= self.radius) & np.isfinite(d) & (d > 1.0)
+            if not ok.any():
+                raise ConfigError(f"{sc.name}: no free start cell reaches target {tx}")
+            self._start_cells[tx] = np.nonzero(ok)
+        return self._start_cells[tx]
 
     def step(self, heading_rad: float, link_state_estimate: int) -> GlobalStep:
         goal = self.goal_m[1] if int(link_state_estimate) >= 2 else self.goal_m[0]
@@ -189,6 +219,8 @@ class StandinGlobalEnv:
                     moved += self.forward_m
                     path.append(q.copy())
                     break
+            else:  # blocked in every slide direction: hand back to the policy
+                break
             success = self._at_target()
         self.n_actions += used
         done = success or self.n_actions >= self.max_actions

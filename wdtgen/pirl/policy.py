@@ -42,7 +42,11 @@ def load_network(path: str | Path) -> tuple[PolicyNet, dict]:
 class PIRLPolicy:
     """Global policy from a trained network. ``deterministic`` takes the most likely direction
     bin, otherwise one is sampled with ``seed``; the link-state estimate is always the arg max
-    (0 LOS, 1 first-order NLOS, 2 higher-order NLOS)."""
+    (0 LOS, 1 first-order NLOS, 2 higher-order NLOS).
+
+    Like every hierarchical policy of :mod:`wdtgen.nav.policies` (WAN, V-SLAM), it heads straight
+    for the target once the target is in the range sensor's unobstructed view (the stand-in for
+    recognising the target in the camera image); the GRU still sees that observation."""
 
     name = "pirl"
 
@@ -76,6 +80,9 @@ class PIRLPolicy:
     def act(self, observation) -> tuple[float, int]:
         """(heading [rad] in the world frame, link-state estimate) for one observation."""
         p, q = self.distribution(observation)
+        if getattr(observation, "target_seen", False):
+            pose, polar = observation.pose, observation.target_polar
+            return float(pose[2] + polar[1]), 0
         if self.deterministic:
             k = int(np.argmax(p))
         else:

@@ -65,6 +65,9 @@ class TrainConfig:
     n_envs             parallel environments (episodes per batch)
     rotation           rotation training; None = on for ``nprl`` only
     max_actions        local-action cap of an episode (2000)
+    random_start       ``standin`` episodes start at a seeded random free position and heading
+                       instead of the map's fixed start (the fixed start lets the recurrent
+                       policy memorise one trajectory per task instead of reading W(p))
     seed               run seed
     checkpoint_every   also checkpoint after every N updates (tasks always end with one)
     """
@@ -80,6 +83,7 @@ class TrainConfig:
     n_envs: int = 4
     rotation: bool | None = None
     max_actions: int = 2000
+    random_start: bool = False
     seed: int = 0
     checkpoint_every: int = 10
     reward: RewardConfig = field(default_factory=RewardConfig)
@@ -304,10 +308,11 @@ class Trainer:
         """``n`` environments of map ``m`` (kept; every episode resets them from its seed)."""
         envs = self._env_cache.setdefault(m, [])
         while len(envs) < n:
-            envs.append(self._make_env(self._scene(m)))
+            envs.append(self._make_env(m))
         return envs[:n]
 
-    def _make_env(self, scene):
+    def _make_env(self, m: str):
+        scene = self._scene(m)
         if self.cfg.env == "nav":
             try:
                 return NavGlobalEnv(scene, self.cfg.ppo.local_steps, self.cfg.max_actions)
@@ -315,7 +320,9 @@ class Trainer:
                 raise ConfigError(f"--env nav needs the nav extra ({exc}); install "
                                   "'wdtgen[nav]' or train with --env standin") from exc  # fmt: skip
         return StandinGlobalEnv(scene, local_steps=self.cfg.ppo.local_steps,
-                                max_actions=self.cfg.max_actions)  # fmt: skip
+                                max_actions=self.cfg.max_actions,
+                                random_start=self.cfg.random_start,
+                                geometry=self.geoms[m])  # fmt: skip
 
     def run_batch(self, stage: int, first_episode: int, n: int) -> list[dict]:
         """Run ``n`` episodes of the current stage's task in lockstep; returns their summaries

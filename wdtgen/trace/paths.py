@@ -68,7 +68,9 @@ class Paths:
     def gain_db(self) -> np.ndarray:
         """(L, K) float64 path gain [dB], -inf for padding."""
         with np.errstate(divide="ignore"):
-            return np.where(self.valid, 20.0 * np.log10(np.abs(self.gain.astype(np.complex128))), -np.inf)
+            return np.where(
+                self.valid, 20.0 * np.log10(np.abs(self.gain.astype(np.complex128))), -np.inf
+            )
 
 
 def link_states(
