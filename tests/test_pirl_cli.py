@@ -90,3 +90,20 @@ def test_nav_adapter_records_the_true_local_path():
         if res.done:
             break
     assert env.n_actions == total
+
+
+def test_study_comparison_states_the_goal_check():
+    from wdtgen.pirl.results import study_comparison
+
+    def row(npl, succ=1.0):
+        return {"npl_mean": npl, "success_mean": succ}
+
+    get = {("pirl", "all", "all"): row(2.0, 0.9), ("pirl", "all", "LOS"): row(1.1),
+           ("pirl", "all", "NLOS2"): row(3.0), ("wan", "all", "NLOS2"): row(4.0),
+           ("nprl", "all", "NLOS2"): row(2.5), ("oracle", "all", "NLOS2"): row(1.0)}  # fmt: skip
+    text = "\n".join(study_comparison(get, ["oracle", "pirl", "wan", "nprl"]))
+    assert "| study (reported) | 1.01 | 1.40 | 2.60 | 1.00 |" in text
+    assert "| pirl (measured here) | 1.10 | - | 3.00 | 0.90 |" in text
+    assert "is better than wan (4.00)" in text and "is not better than nprl (2.50)" in text
+    assert "oracle" not in text.split("(the goal)")[1]
+    assert study_comparison({}, ["wan"]) == []

@@ -122,6 +122,37 @@ def sample_efficiency(infos: list[dict], out_dir: Path) -> list[str]:
     return md
 
 
+#: The study's reported zero-shot PIRL figures (NPL per category, success rate): the goal.
+STUDY_PIRL = {"LOS": 1.01, "NLOS1": 1.4, "NLOS2": 2.6, "success": 1.0}
+
+
+def study_comparison(get: dict, policies: list[str]) -> list[str]:
+    """The goal check: measured PIRL against the study's figures, and PIRL against every other
+    policy in higher-order NLOS (NPL, lower is better)."""
+    if ("pirl", "all", "all") not in get:
+        return []
+    md = ["### PIRL against the study's reported figures (the goal)\n",
+          "| | NPL LOS | NPL NLOS1 | NPL NLOS2 | success (all) |", "|---|---|---|---|---|",
+          f"| study (reported) | {STUDY_PIRL['LOS']:.2f} | {STUDY_PIRL['NLOS1']:.2f} | "
+          f"{STUDY_PIRL['NLOS2']:.2f} | {STUDY_PIRL['success']:.2f} |"]  # fmt: skip
+    cells = [_fmt(float(get[("pirl", "all", c)]["npl_mean"])) if ("pirl", "all", c) in get
+             else "-" for c in CATEGORIES]  # fmt: skip
+    succ = float(get[("pirl", "all", "all")]["success_mean"])
+    md += [f"| pirl (measured here) | {' | '.join(cells)} | {succ:.2f} |", ""]
+    ref = get.get(("pirl", "all", "NLOS2"))
+    if ref is not None:
+        mine = float(ref["npl_mean"])
+        for p in policies:
+            o = get.get((p, "all", "NLOS2"))
+            if p in ("pirl", "oracle") or o is None:
+                continue
+            other = float(o["npl_mean"])
+            word = "better than" if mine < other else "not better than"
+            md.append(f"- higher-order NLOS: pirl NPL {mine:.2f} is {word} {p} ({other:.2f})")
+        md.append("")
+    return md
+
+
 def zero_shot(eval_dirs: list[Path]) -> list[str]:
     """Zero-shot tables from the ``summary.csv`` of one or more ``wdtgen evaluate`` folders (a
     policy already read from an earlier folder is not read again)."""
@@ -172,6 +203,7 @@ def zero_shot(eval_dirs: list[Path]) -> list[str]:
                  for m, c in cols]  # fmt: skip
         md.append(f"| {p} | " + " | ".join(cells) + " |")
     md.append("")
+    md += study_comparison(get, policies)
     abl = [p for p in policies if p in ("pirl", "no-snr", "no-ls", "pirl-printed", "nprl")]
     if not any(p in ("no-snr", "no-ls") for p in abl):
         md += ["## Ablations\n", "(no `no-snr` / `no-ls` policy in the evaluation given; the "
