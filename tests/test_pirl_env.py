@@ -40,19 +40,30 @@ def test_random_start_needs_the_geometry(room):
         StandinGlobalEnv(room, random_start=True)
 
 
-def test_blocked_move_hands_back_to_the_policy(room):
+def test_blocked_move_ends_the_step_and_forfeits_its_budget(room):
     env = StandinGlobalEnv(room, local_steps=50)
     env.reset(0, 0)
-    # head straight into the west wall (the start is 1 m from it): the robot moves until no
-    # slide within +-60 deg is free, then the global step ends long before its 50 actions
-    res = env.step(np.pi, 0)
-    assert res.n_actions < 50 and not res.done
-    x_min = res.path_xy[:, 0].min()
-    assert x_min >= env.radius - 1e-9 and x_min < 0.5
-    again = env.step(np.pi, 0)
-    assert again.n_actions == 1 and len(again.path_xy) == 1  # still blocked: one action spent
+    # head into the south-west corner: the controller slides along the walls (+-90 deg) into
+    # the corner, where no slide is free; the step ends there with its whole budget spent
+    res = env.step(np.radians(225.0), 2)  # 7.5 m goal
+    assert res.n_actions == 50 and not res.done
+    end = res.path_xy[-1]
+    assert np.all(end >= env.radius - room.resolution_m) and np.all(end < env.radius + 0.25)
+    assert len(res.path_xy) - 1 < 25  # far fewer moves than the budget
+    again = env.step(np.radians(225.0), 0)
+    assert again.n_actions == 50 and len(again.path_xy) == 1  # still blocked: budget forfeited
+    assert env.n_actions == 100
     towards = env.step(0.0, 0)  # the policy turns around: progress resumes
     assert towards.path_xy[-1, 0] > towards.path_xy[0, 0] + 2.0
+
+
+def test_heading_into_a_flat_wall_slides_along_it(room):
+    env = StandinGlobalEnv(room, local_steps=50)
+    env.reset(0, 0)
+    res = env.step(np.radians(170.0), 2)  # almost straight at the west wall, a little north
+    assert res.path_xy[:, 0].min() >= env.radius - room.resolution_m  # cell-quantised clearance
+    assert res.path_xy[-1, 1] > res.path_xy[0, 1] + 1.0  # slid north along the wall
+    assert res.path_xy[-1, 1] > 4.0 - env.radius - 0.25  # ... up to the north-west corner
 
 
 def test_pirl_policy_heads_for_a_visible_target():

@@ -11,7 +11,19 @@ from .runner import RunReport, run_units
 from .units import Unit, make_units, unit_seed
 
 __all__ = [
-    "BuildCompute", "BuildConfig", "BuildSummary", "RunReport", "StoreConfig", "TargetsConfig",
-    "Unit", "build_store", "load_config_file", "make_units", "retrace_link", "run_build",
-    "run_units", "to_toml", "unit_seed",
+    "BuildCompute",
+    "BuildConfig",
+    "BuildSummary",
+    "RunReport",
+    "StoreConfig",
+    "TargetsConfig",
+    "Unit",
+    "build_store",
+    "load_config_file",
+    "make_units",
+    "retrace_link",
+    "run_build",
+    "run_units",
+    "to_toml",
+    "unit_seed",
 ]

@@ -14,11 +14,12 @@ Stand-in local controller (per global step, at most ``local_steps`` actions):
 2. turn in 10 deg actions towards the heading (quantised to 10 deg), one action each;
 3. move forward 0.25 m per action along the heading; a move whose end point is closer than the
    robot radius to a wall is blocked, and the controller slides: it tries heading +-10, +-20, ...
-   +-60 deg and takes the first free move (the action is spent either way);
-4. stop at the long-term goal distance, at the action budget, within ``success_m`` of the
-   target (success, episode over), or when no slide direction is free (the blocked action is
-   spent and the policy chooses again: a policy facing a wall is not made to waste the whole
-   budget); the episode also ends at ``max_actions``.
+   +-90 deg (along the wall) and takes the first free move (the action is spent either way);
+4. stop at the long-term goal distance, at the action budget, or within ``success_m`` of the
+   target (success, episode over); when no slide direction is free the step ends and forfeits
+   its remaining actions (what the nav env does: its navigator turns on the spot until the next
+   global call), so stalling against a wall costs time, not just one cheap global step; the
+   episode also ends at ``max_actions``.
 
 With ``random_start`` (a :class:`TaskGeometry` is then required) every episode starts at a
 position and heading drawn from its seed among the free cells with robot clearance from which
@@ -208,7 +209,7 @@ class StandinGlobalEnv:
             self._heading = float((h + np.pi) % (2 * np.pi) - np.pi)
         path = [self._xy.copy()]
         moved, success = 0.0, self._at_target()
-        slides = [0.0] + [s * k * self.turn_rad for k in range(1, 7) for s in (1, -1)]
+        slides = [0.0] + [s * k * self.turn_rad for k in range(1, 10) for s in (1, -1)]
         while used < budget and moved < goal - 1e-9 and not success:
             used += 1
             for ds in slides:
@@ -219,7 +220,8 @@ class StandinGlobalEnv:
                     moved += self.forward_m
                     path.append(q.copy())
                     break
-            else:  # blocked in every slide direction: hand back to the policy
+            else:  # blocked in every slide direction: the rest of the budget is forfeited
+                used = budget
                 break
             success = self._at_target()
         self.n_actions += used
