@@ -14,11 +14,18 @@ from __future__ import annotations
 from .rewards import REWARD_KINDS, RewardConfig, best_snr_direction, step_reward
 
 
-def load_policy(path, seed: int = 0, deterministic: bool = True):
+def load_policy(path, seed: int = 0, deterministic: bool = False):
     """A ``wdtgen.nav`` GlobalPolicy from a ``<reward>.pt`` / ``checkpoint.pt`` of
-    ``wdtgen train-pirl`` (needs PyTorch)."""
+    ``wdtgen train-pirl`` (needs PyTorch). By default the direction is *sampled* from the
+    policy with ``seed`` (the stochastic policy PPO trained; the arg max, ``deterministic=True``,
+    repeats one heading into a wall while the observation does not change). Sets PyTorch to one
+    thread: this small network runs once per global step, and thread start-up cost more than the
+    forward pass (7 ms vs < 1 ms per call measured in ``wdtgen evaluate``)."""
+    import torch
+
     from .policy import PIRLPolicy
 
+    torch.set_num_threads(1)
     return PIRLPolicy.load(path, deterministic=deterministic, seed=seed)
 
 

@@ -68,6 +68,12 @@ class PolicyNet(nn.Module):
         value = self.value(zc).squeeze(-1)
         return self.direction(za), self.link_state(za), value, torch.cat([ha, hc], dim=-1)
 
+    def actor_step(self, x: torch.Tensor, h_actor: torch.Tensor):
+        """The actor alone (deployment: no critic): x (B, T, 30), h_actor (1, B, G) ->
+        (direction logits, link-state logits, h_actor_T)."""
+        za, ha = self.actor(x, h_actor)
+        return self.direction(za), self.link_state(za), ha
+
     def bin_centres_rad(self) -> torch.Tensor:
         """(n_bins,) world-frame direction [rad] of each bin."""
         n = self.cfg.n_bins

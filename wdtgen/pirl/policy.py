@@ -65,15 +65,15 @@ class PIRLPolicy:
 
     def reset(self) -> None:
         """Start of an episode: clear the GRU state (and restart the sampling stream)."""
-        self._h = self.net.initial_state(1)
+        self._h = torch.zeros(1, 1, self.net.cfg.hidden)  # the actor's GRU state only
         self._gen = torch.Generator().manual_seed(self._seed)
 
     def distribution(self, observation) -> tuple[np.ndarray, np.ndarray]:
         """(direction probabilities (n_bins,), link-state probabilities (3,)) for one observation,
         advancing the GRU state."""
         x = torch.from_numpy(encode_wireless(wireless_array(observation)))[None, None]
-        with torch.no_grad():
-            logits, ls_logits, _, self._h = self.net(x, self._h)
+        with torch.inference_mode():
+            logits, ls_logits, self._h = self.net.actor_step(x, self._h)
         return (torch.softmax(logits[0, 0], -1).numpy().astype(np.float64),
                 torch.softmax(ls_logits[0, 0], -1).numpy().astype(np.float64))  # fmt: skip
 
