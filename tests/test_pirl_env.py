@@ -88,3 +88,18 @@ def test_pirl_policy_heads_for_a_visible_target():
     h_before = pol._h.clone()
     pol.act(obs(False))
     assert not torch.equal(pol._h, h_before)  # the GRU kept integrating observations
+
+
+def test_nav_env_random_start_uses_the_same_draw(room):
+    from wdtgen.pirl.env import NavGlobalEnv
+
+    geom = TaskGeometry(room)
+    env = NavGlobalEnv(room, max_actions=100, random_start=True, geometry=geom)
+    for seed in (3, 11):
+        obs = env.reset(0, seed)
+        want = geom.random_start(0, seed, env.nav.config.robot_radius_m + 0.05)
+        assert np.allclose(env.nav.sim.true_pose[0], want)
+        assert np.allclose(obs.pose, want)  # odometry starts at the true pose
+    fixed = NavGlobalEnv(room, max_actions=100)
+    fixed.reset(0, 3)
+    assert np.allclose(fixed.nav.sim.true_pose[0], room.start_pose)

@@ -93,9 +93,8 @@ def _maps(spec: str, maps_dir) -> tuple[str, ...]:
     type=click.Choice(["random", "fixed"]),
     default="random",
     show_default=True,
-    help="Episode start of the standin env: a seeded random free position (so the policy must "
-    "read W(p) rather than memorise one path per task) or the map's fixed start (nav env: "
-    "always fixed).",
+    help="Episode start: a seeded random free position and heading (so the policy must read "
+    "W(p) rather than memorise one path per task) or the map's fixed start.",
 )
 @click.option("--seed", type=int, default=0, show_default=True, help="Run seed.")
 @click.option(
@@ -141,7 +140,7 @@ def train_pirl_cmd(stores_dir, test_field, maps_spec, maps_dir, reward, env_kind
         raise ConfigError("give --stores DIR (holding <map>.zarr) or --test-field")
     common = dict(stores_dir=stores_dir, test_field=bool(test_field), env=env_kind,
                   reward=RewardConfig(kind=reward), rotation=rotation, seed=seed,
-                  random_start=start == "random" and env_kind == "standin")  # fmt: skip
+                  random_start=start == "random")  # fmt: skip
     if smoke:
         cfg = smoke_config(maps=maps[:1], **common)
     else:

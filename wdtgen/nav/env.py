@@ -178,9 +178,14 @@ class HierarchicalNav:
         self.sim = self.sims[0]
         self._agent = HierarchicalAgent(_Fixed(), self.planner)
 
-    def reset(self, target: int = 0, seed: int = 0, scene: int = 0) -> GlobalObservation:
+    def reset(
+        self, target: int = 0, seed: int = 0, scene: int = 0, start_pose=None
+    ) -> GlobalObservation:
+        """Start an episode (at ``start_pose`` (3,) x, y [m], heading [rad] if given, else at the
+        scene's start pose)."""
         self.sim = self.sims[int(scene)]
-        self.sim.reset(np.array([int(target)]), np.array([int(seed)]))
+        poses = None if start_pose is None else np.asarray(start_pose, np.float64)[None]
+        self.sim.reset(np.array([int(target)]), np.array([int(seed)]), start_poses=poses)
         self._agent.reset(self.sim, 0)
         return global_observation(self.sim, 0)
 

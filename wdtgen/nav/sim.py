@@ -202,10 +202,15 @@ class NavSim:
 
     # --- episode --------------------------------------------------------------------------
     def reset(
-        self, targets: np.ndarray, seeds: np.ndarray, which: np.ndarray | None = None
+        self,
+        targets: np.ndarray,
+        seeds: np.ndarray,
+        which: np.ndarray | None = None,
+        start_poses: np.ndarray | None = None,
     ) -> None:
         """Start episodes for robots ``which`` (default all) with targets ``(k,)`` and integer
-        seeds ``(k,)``: pose at the scene's start, empty map, noise drawn from the seed."""
+        seeds ``(k,)``: pose at the scene's start (or ``start_poses (k, 3)``: x [m], y [m],
+        heading [rad]), empty map, noise drawn from the seed."""
         which = np.arange(self.B) if which is None else np.asarray(which, np.int64)
         targets = np.broadcast_to(np.asarray(targets, np.int64), which.shape)
         seeds = np.broadcast_to(np.asarray(seeds), which.shape)
@@ -217,8 +222,9 @@ class NavSim:
             self._noise[b] = rng.standard_normal(self._noise.shape[1:])
             if cfg.range_sigma_m > 0:
                 self._range_noise[b] = rng.standard_normal(self._range_noise.shape[1:])
-        self.true_pose[which] = self.scene.start_pose
-        self.est_pose[which] = self.scene.start_pose
+        start = self.scene.start_pose if start_poses is None else np.asarray(start_poses)
+        self.true_pose[which] = start
+        self.est_pose[which] = start
         self.target[which] = targets
         self.n_actions[which] = 0
         self.path_length_m[which] = 0.0

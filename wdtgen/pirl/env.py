@@ -81,6 +81,7 @@ class TaskGeometry:
         self.scene = scene
         self.snr_args = (snr_range_m, snr_step_deg, snr_floor_db)
         self._dist: dict[int, np.ndarray] = {}
+        self._starts: dict[tuple[int, float], tuple[np.ndarray, np.ndarray]] = {}
 
     def distance_field(self, tx: int) -> np.ndarray:
         """(H, W) geodesic distance [m] to target ``tx`` on the true floorplan (inf unreachable)."""
@@ -110,6 +111,28 @@ class TaskGeometry:
     def link_states(self, tx: int, xy) -> np.ndarray:
         """(...,) true link state at the RX points nearest ``xy (..., 2)``."""
         return self.scene.link_state[tx, self.scene.nearest_rx(np.asarray(xy, np.float64))]
+
+    def start_cells(self, tx: int, radius_m: float) -> tuple[np.ndarray, np.ndarray]:
+        """(rows, cols) of the random-start cells of target ``tx``: free, with ``radius_m``
+        clearance, the target reachable and more than 1 m away (geodesic)."""
+        key = (int(tx), float(radius_m))
+        if key not in self._starts:
+            sc = self.scene
+            d = self.distance_field(tx)
+            ok = sc.free & (sc.clearance_m >= radius_m) & np.isfinite(d) & (d > 1.0)
+            if not ok.any():
+                raise ConfigError(f"{sc.name}: no free start cell reaches target {tx}")
+            self._starts[key] = np.nonzero(ok)
+        return self._starts[key]
+
+    def random_start(self, tx: int, seed: int, radius_m: float) -> np.ndarray:
+        """(3,) start pose (x [m], y [m], heading [rad]) drawn from ``seed`` among
+        :meth:`start_cells`."""
+        rng = np.random.default_rng(np.random.SeedSequence([int(seed) % 2**63, 0x57A2]))
+        rows, cols = self.start_cells(tx, radius_m)
+        k = int(rng.integers(rows.size))
+        xy = self.scene.cell_to_world(rows[k], cols[k]).astype(np.float64)
+        return np.array([xy[0], xy[1], rng.uniform(-np.pi, np.pi)])
 
     def nu(self, tx: int, xy) -> float:
         """Best-SNR direction [rad] at ``xy (2,)``."""
@@ -143,7 +166,6 @@ class StandinGlobalEnv:
         if random_start and geometry is None:
             raise ConfigError("random_start needs the TaskGeometry of the scene")
         self.random_start, self.geometry = bool(random_start), geometry
-        self._start_cells: dict[int, np.ndarray] = {}
         self.scene = scene
         self.local_steps, self.max_actions = int(local_steps), int(max_actions)
         self.forward_m, self.turn_rad = float(forward_m), np.radians(turn_deg)
@@ -177,27 +199,13 @@ class StandinGlobalEnv:
             raise ConfigError(f"target {tx} outside 0..{self.scene.n_tx - 1}")
         self.tx = int(tx)
         if self.random_start:
-            rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0x57A2]))
-            rows, cols = self.start_cells(self.tx)
-            k = int(rng.integers(rows.size))
-            self._xy = self.scene.cell_to_world(rows[k], cols[k]).astype(np.float64)
-            self._heading = float(rng.uniform(-np.pi, np.pi))
+            pose = self.geometry.random_start(self.tx, seed, self.radius)
+            self._xy, self._heading = pose[:2].copy(), float(pose[2])
         else:
             self._xy = np.asarray(self.scene.start_pose[:2], np.float64).copy()
             self._heading = float(self.scene.start_pose[2])
         self.n_actions = 0
         return self._obs()
-
-    def start_cells(self, tx: int) -> tuple[np.ndarray, np.ndarray]:
-        """(rows, cols) of the random-start cells of target ``tx`` (module docstring)."""
-        if tx not in self._start_cells:
-            sc = self.scene
-            d = self.geometry.distance_field(tx)
-            ok = sc.free & (sc.clearance_m >= self.radius) & np.isfinite(d) & (d > 1.0)
-            if not ok.any():
-                raise ConfigError(f"{sc.name}: no free start cell reaches target {tx}")
-            self._start_cells[tx] = np.nonzero(ok)
-        return self._start_cells[tx]
 
     def step(self, heading_rad: float, link_state_estimate: int) -> GlobalStep:
         goal = self.goal_m[1] if int(link_state_estimate) >= 2 else self.goal_m[0]
@@ -233,10 +241,12 @@ class NavGlobalEnv:
     """:class:`GlobalEnv` over the full hierarchical navigation task of :mod:`wdtgen.nav`
     (:class:`wdtgen.nav.env.HierarchicalNav`: noisy actuation and odometry, range-sensor mapping,
     fast-marching planner, long-term goal 2.5 / 7.5 m). The true positions of the local steps
-    are recorded from the simulator after every local action (for C_LS)."""
+    are recorded from the simulator after every local action (for C_LS). ``random_start``: as
+    in :class:`StandinGlobalEnv` (5 cm more clearance)."""
 
     def __init__(self, scene, local_steps: int = 50, max_actions: int = 2000, nav_config=None,
-                 planner_config=None):  # fmt: skip
+                 planner_config=None, random_start: bool = False,
+                 geometry: TaskGeometry | None = None):  # fmt: skip
         from dataclasses import replace
 
         from ..nav.env import HierarchicalNav
@@ -245,7 +255,10 @@ class NavGlobalEnv:
 
         nav_cfg = replace(nav_config or NavConfig(), max_actions=int(max_actions))
         plan_cfg = replace(planner_config or PlannerConfig(), global_interval=int(local_steps))
+        if random_start and geometry is None:
+            raise ConfigError("random_start needs the TaskGeometry of the scene")
         self.scene = scene
+        self.random_start, self.geometry = bool(random_start), geometry
         self.nav = HierarchicalNav(scene, nav_cfg, plan_cfg)
         self.max_actions = int(max_actions)
         self._trace: list[np.ndarray] = []
@@ -265,7 +278,11 @@ class NavGlobalEnv:
 
     def reset(self, tx: int, seed: int = 0):
         self.n_actions = 0
-        return self.nav.reset(int(tx), int(seed) % (2**31))
+        pose = None
+        if self.random_start:
+            radius = self.nav.config.robot_radius_m + 0.05  # a margin inside the sim's free space
+            pose = self.geometry.random_start(int(tx), seed, radius)
+        return self.nav.reset(int(tx), int(seed) % (2**31), start_pose=pose)
 
     def step(self, heading_rad: float, link_state_estimate: int) -> GlobalStep:
         self._trace = [self.true_xy]

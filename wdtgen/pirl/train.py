@@ -65,7 +65,7 @@ class TrainConfig:
     n_envs             parallel environments (episodes per batch)
     rotation           rotation training; None = on for ``nprl`` only
     max_actions        local-action cap of an episode (2000)
-    random_start       ``standin`` episodes start at a seeded random free position and heading
+    random_start       episodes start at a seeded random free position and heading
                        instead of the map's fixed start (the fixed start lets the recurrent
                        policy memorise one trajectory per task instead of reading W(p))
     seed               run seed
@@ -315,7 +315,9 @@ class Trainer:
         scene = self._scene(m)
         if self.cfg.env == "nav":
             try:
-                return NavGlobalEnv(scene, self.cfg.ppo.local_steps, self.cfg.max_actions)
+                return NavGlobalEnv(scene, self.cfg.ppo.local_steps, self.cfg.max_actions,
+                                    random_start=self.cfg.random_start,
+                                    geometry=self.geoms[m])  # fmt: skip
             except ImportError as exc:
                 raise ConfigError(f"--env nav needs the nav extra ({exc}); install "
                                   "'wdtgen[nav]' or train with --env standin") from exc  # fmt: skip
