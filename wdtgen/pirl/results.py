@@ -127,24 +127,29 @@ STUDY_PIRL = {"LOS": 1.01, "NLOS1": 1.4, "NLOS2": 2.6, "success": 1.0}
 
 
 def study_comparison(get: dict, policies: list[str]) -> list[str]:
-    """The goal check: measured PIRL against the study's figures, and PIRL against every other
-    policy in higher-order NLOS (NPL, lower is better)."""
+    """The goal check: measured PIRL (and its training-seed reruns ``pirl-s<k>``) against the
+    study's figures, and ``pirl`` against every other policy in higher-order NLOS (NPL, lower is
+    better)."""
     if ("pirl", "all", "all") not in get:
         return []
     md = ["### PIRL against the study's reported figures (the goal)\n",
           "| | NPL LOS | NPL NLOS1 | NPL NLOS2 | success (all) |", "|---|---|---|---|---|",
           f"| study (reported) | {STUDY_PIRL['LOS']:.2f} | {STUDY_PIRL['NLOS1']:.2f} | "
           f"{STUDY_PIRL['NLOS2']:.2f} | {STUDY_PIRL['success']:.2f} |"]  # fmt: skip
-    cells = [_fmt(float(get[("pirl", "all", c)]["npl_mean"])) if ("pirl", "all", c) in get
-             else "-" for c in CATEGORIES]  # fmt: skip
-    succ = float(get[("pirl", "all", "all")]["success_mean"])
-    md += [f"| pirl (measured here) | {' | '.join(cells)} | {succ:.2f} |", ""]
+    for name in [q for q in policies if q == "pirl" or q.startswith("pirl-s")]:  # seed reruns
+        if (name, "all", "all") not in get:
+            continue
+        cells = [_fmt(float(get[(name, "all", c)]["npl_mean"])) if (name, "all", c) in get
+                 else "-" for c in CATEGORIES]  # fmt: skip
+        succ = float(get[(name, "all", "all")]["success_mean"])
+        md.append(f"| {name} (measured here) | {' | '.join(cells)} | {succ:.2f} |")
+    md.append("")
     ref = get.get(("pirl", "all", "NLOS2"))
     if ref is not None:
         mine = float(ref["npl_mean"])
         for p in policies:
             o = get.get((p, "all", "NLOS2"))
-            if p in ("pirl", "oracle") or o is None:
+            if p in ("pirl", "oracle") or p.startswith("pirl-s") or o is None:
                 continue
             other = float(o["npl_mean"])
             word = "better than" if mine < other else "not better than"
