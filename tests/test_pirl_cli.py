@@ -101,7 +101,8 @@ def test_study_comparison_states_the_goal_check():
     get = {("pirl", "all", "all"): row(2.0, 0.9), ("pirl", "all", "LOS"): row(1.1),
            ("pirl", "all", "NLOS2"): row(3.0), ("wan", "all", "NLOS2"): row(4.0),
            ("nprl", "all", "NLOS2"): row(2.5), ("oracle", "all", "NLOS2"): row(1.0),
-           ("pirl-s1", "all", "all"): row(2.2, 0.8), ("pirl-s1", "all", "NLOS2"): row(3.5)}  # fmt: skip
+           ("pirl-s1", "all", "all"): row(2.2, 0.8),
+           ("pirl-s1", "all", "NLOS2"): row(3.5)}  # fmt: skip
     text = "\n".join(study_comparison(get, ["oracle", "pirl", "wan", "nprl", "pirl-s1"]))
     assert "| pirl-s1 (measured here) | - | - | 3.50 | 0.80 |" in text
     assert "(3.50)" not in text  # seed reruns are not compared with pirl
