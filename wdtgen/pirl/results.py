@@ -158,9 +158,10 @@ def study_comparison(get: dict, policies: list[str]) -> list[str]:
     return md
 
 
-def zero_shot(eval_dirs: list[Path]) -> list[str]:
-    """Zero-shot tables from the ``summary.csv`` of one or more ``wdtgen evaluate`` folders (a
-    policy already read from an earlier folder is not read again)."""
+def zero_shot(eval_dirs: list[Path], out_dir: Path | None = None) -> list[str]:
+    """Zero-shot tables from the ``episodes.csv`` of one or more ``wdtgen evaluate`` folders
+    (an episode already read from an earlier folder is not read again); with ``out_dir``, also
+    the NPL / SPL bar plot of the merged episodes (``pirl_zero_shot.png``)."""
     md = ["## Zero-shot navigation on the test maps\n"]
     from ..nav.metrics import summarise
 
@@ -172,7 +173,8 @@ def zero_shot(eval_dirs: list[Path]) -> list[str]:
                 seen.add(key)
                 episodes.append(r)
     rows = []
-    for (p, m, c), st in summarise(episodes).items():
+    merged = summarise(episodes)
+    for (p, m, c), st in merged.items():
         row = {"policy": p, "map": m, "category": c, "episodes": st["npl"][2]}
         for metric, (mean, std, _) in st.items():
             row[f"{metric}_mean"], row[f"{metric}_std"] = mean, std
@@ -183,6 +185,15 @@ def zero_shot(eval_dirs: list[Path]) -> list[str]:
               + " (merged; each policy x map x target x seed once).\n")  # fmt: skip
     policies = list(dict.fromkeys(r["policy"] for r in rows))
     maps = [m for m in dict.fromkeys(r["map"] for r in rows) if m != "all"]
+    plot = ""
+    if out_dir is not None:
+        try:
+            from ..nav.evaluate import plot_bars
+
+            png = plot_bars(merged, out_dir / "pirl_zero_shot.png")
+            plot = f"\n![NPL and SPL per category]({png.name})\n"
+        except ImportError:  # matplotlib is optional
+            pass
     get = {(r["policy"], r["map"], r["category"]): r for r in rows}
     n_ep = {p: get.get((p, "all", "all"), {}).get("episodes", "?") for p in policies}
     md.append(f"Maps {', '.join(maps)}; episodes per policy: "
@@ -199,6 +210,8 @@ def zero_shot(eval_dirs: list[Path]) -> list[str]:
                              if r else "-")  # fmt: skip
             md.append(f"| {p} | " + " | ".join(cells) + " |")
         md.append("")
+    if plot:
+        md.append(plot)
     md += ["### NPL per map and category\n"]
     cols = [(m, c) for m in maps for c in CATEGORIES if any((p, m, c) in get for p in policies)]
     md += ["| policy | " + " | ".join(f"{m} {c}" for m, c in cols) + " |",
@@ -283,9 +296,10 @@ def interpretability(policy_path: Path, scene, out_dir: Path, n: int = 1000,
           "state; the reference direction is the strongest-path AoA in LOS / first-order NLOS "
           "and the best-SNR direction nu in higher-order NLOS. 'within 30 deg' is the share of "
           "samples within +-30 deg of the reference.\n",
-          "| position | target | reference [deg] | mode [deg] | circular mean [deg] | "
+          "| position | target | reference [deg] | strongest AoA [deg] | mode [deg] | "
+          "circular mean [deg] | "
           "within 30 deg | gradient share: " + " / ".join(FEATURE_NAMES) + " |",
-          "|---|---|---|---|---|---|---|"]  # fmt: skip
+          "|---|---|---|---|---|---|---|---|"]  # fmt: skip
     gen = torch.Generator().manual_seed(seed)
     bins = net.bin_centres_rad().numpy()
     hists = []
@@ -306,8 +320,10 @@ def interpretability(policy_path: Path, scene, out_dir: Path, n: int = 1000,
         ang = bins[samples]
         cmean = float(np.arctan2(np.sin(ang).mean(), np.cos(ang).mean()))
         err = np.abs((ang - ref + np.pi) % (2 * np.pi) - np.pi)
-        hists.append((name, np.bincount(samples, minlength=len(bins)), ref))
+        aoa = float(np.radians(strongest_aoa_deg(w)))
+        hists.append((name, np.bincount(samples, minlength=len(bins)), ref, aoa))
         md.append(f"| {name} ({xy[0]:.2f}, {xy[1]:.2f}) | {t} | {np.degrees(ref) % 360:.0f} | "
+                  f"{np.degrees(aoa) % 360:.0f} | "
                   f"{np.degrees(bins[k]):.0f} | {np.degrees(cmean) % 360:.0f} | "
                   f"{(err <= np.radians(30)).mean():.2f} | "
                   + " / ".join(f"{v:.2f}" for v in share) + " |")  # fmt: skip
@@ -320,9 +336,11 @@ def interpretability(policy_path: Path, scene, out_dir: Path, n: int = 1000,
 
         fig, axes = plt.subplots(1, len(hists), subplot_kw={"projection": "polar"},
                                  figsize=(4 * len(hists), 4), squeeze=False)  # fmt: skip
-        for ax, (name, h, ref) in zip(axes[0], hists, strict=True):
+        for ax, (name, h, ref, aoa) in zip(axes[0], hists, strict=True):
             ax.bar(bins, h, width=2 * np.pi / len(bins), alpha=0.7)
             ax.plot([ref, ref], [0, h.max()], "r-", lw=2, label="AoA" if name != "NLOS2" else "nu")
+            if name == "NLOS2":
+                ax.plot([aoa, aoa], [0, h.max()], "k--", lw=1.5, label="strongest AoA")
             ax.set_title(name)
             ax.legend(loc="lower right")
         fig.tight_layout()
@@ -370,7 +388,7 @@ def write_results(runs: list[str | Path], eval_dirs, out: str | Path,
     md.append("")
     if isinstance(eval_dirs, str | Path):
         eval_dirs = [eval_dirs]
-    zs = zero_shot([Path(d) for d in eval_dirs or []])
+    zs = zero_shot([Path(d) for d in eval_dirs or []], out.parent)
     md += zs[:1] + [f"Note: {n}\n" for n in notes or []] + zs[1:]
     pirl = [i for i in infos if i["kind"] == "pirl"] or infos
     scene = None
