@@ -79,12 +79,15 @@ def sample_efficiency(infos: list[dict], out_dir: Path) -> list[str]:
         md.append(f"First training map {common[0]}; midway map {chosen[-1]} (the middle of "
                   f"the {len(common)} maps every run listed has reached: "
                   f"{', '.join(common)}).\n")  # fmt: skip
-    for info in infos:
+    elif reached:
+        md.append("The runs share no training map: each run's own first and midway map.\n")
+    for info, own in zip(infos, reached, strict=True):
         main = [t for t in info["tasks"] if t["phase"] == "main"]
-        for m in chosen:
+        maps = chosen if common else own[:1] + ([own[len(own) // 2]] if len(own) > 1 else [])
+        for m in maps:
             rows = [t for t in main if t["map"] == m]
             if rows:
-                series[(info["kind"], m)] = rows
+                series[(info["path"].name, m)] = rows
     if not series:
         return md + ["(no finished task in the runs given)\n"]
     md += ["| run | map | task (target, category): episodes | mean episodes | solved |",
