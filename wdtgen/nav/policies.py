@@ -86,6 +86,13 @@ def frontier_heading(
     return float(np.arctan2(aim[1] - xy[1], aim[0] - xy[0]))
 
 
+def heading_to_target(obs: GlobalObservation) -> float:
+    """World-frame heading [rad] at the target when it is in view (``obs.target_seen``): the
+    odometry heading plus the sensed bearing. Every hierarchical policy goes this way once it
+    sees the target (the stand-in for recognising it in the camera image)."""
+    return float(obs.pose[2] + obs.target_polar[1])
+
+
 class _Base:
     """Shared seeded randomness, stuck detection and target-in-view behaviour."""
 
@@ -104,10 +111,6 @@ class _Base:
         self.last_xy = obs.pose[:2].copy()
         return bool(stuck)
 
-    @staticmethod
-    def _to_target(obs: GlobalObservation) -> float:
-        return float(obs.pose[2] + obs.target_polar[1])
-
 
 class VslamPolicy(_Base):
     """Frontier exploration of the estimated map; straight for the target once seen."""
@@ -115,7 +118,7 @@ class VslamPolicy(_Base):
     def act(self, obs: GlobalObservation) -> tuple[float, int]:
         stuck = self._stuck(obs)
         if obs.target_seen:
-            return self._to_target(obs), LOS
+            return heading_to_target(obs), LOS
         heading = None if stuck else frontier_heading(obs)
         if heading is None:
             heading = float(self.rng.uniform(-np.pi, np.pi))
@@ -133,7 +136,7 @@ class WanPolicy(_Base):
     def act(self, obs: GlobalObservation) -> tuple[float, int]:
         stuck = self._stuck(obs)
         if obs.target_seen:
-            return self._to_target(obs), LOS
+            return heading_to_target(obs), LOS
         w = np.asarray(obs.wireless)
         link = int(self.classifier.predict(w[None])[0])
         aoa = np.radians(w[0, 1]) if np.isfinite(w[0, 1]) else None

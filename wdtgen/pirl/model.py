@@ -63,10 +63,9 @@ class PolicyNet(nn.Module):
         """x (B, T, 30) features, h (1, B, 2 G) -> (direction logits (B, T, n_bins), link-state
         logits (B, T, 3), value (B, T), h_T (1, B, 2 G))."""
         G = self.cfg.hidden
-        za, ha = self.actor(x, h[..., :G].contiguous())
+        logits, ls_logits, ha = self.actor_step(x, h[..., :G].contiguous())
         zc, hc = self.critic(x, h[..., G:].contiguous())
-        value = self.value(zc).squeeze(-1)
-        return self.direction(za), self.link_state(za), value, torch.cat([ha, hc], dim=-1)
+        return logits, ls_logits, self.value(zc).squeeze(-1), torch.cat([ha, hc], dim=-1)
 
     def actor_step(self, x: torch.Tensor, h_actor: torch.Tensor):
         """The actor alone (deployment: no critic): x (B, T, 30), h_actor (1, B, G) ->

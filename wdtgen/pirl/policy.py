@@ -14,6 +14,8 @@ import numpy as np
 import torch
 
 from ..errors import MalformedFileError
+from ..nav.policies import heading_to_target
+from ..nav.scene import LOS
 from .features import encode_wireless, wireless_array
 from .model import NetConfig, PolicyNet
 
@@ -81,8 +83,7 @@ class PIRLPolicy:
         """(heading [rad] in the world frame, link-state estimate) for one observation."""
         p, q = self.distribution(observation)
         if getattr(observation, "target_seen", False):
-            pose, polar = observation.pose, observation.target_polar
-            return float(pose[2] + polar[1]), 0
+            return heading_to_target(observation), LOS
         if self.deterministic:
             k = int(np.argmax(p))
         else:

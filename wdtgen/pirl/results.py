@@ -139,7 +139,8 @@ def study_comparison(get: dict, policies: list[str]) -> list[str]:
           "| | NPL LOS | NPL NLOS1 | NPL NLOS2 | success (all) |", "|---|---|---|---|---|",
           f"| study (reported) | {STUDY_PIRL['LOS']:.2f} | {STUDY_PIRL['NLOS1']:.2f} | "
           f"{STUDY_PIRL['NLOS2']:.2f} | {STUDY_PIRL['success']:.2f} |"]  # fmt: skip
-    for name in [q for q in policies if q == "pirl" or q.startswith("pirl-s")]:  # seed reruns
+    runs = [q for q in policies if q == "pirl" or q.startswith("pirl-s")]  # + seed reruns
+    for name in runs:
         if (name, "all", "all") not in get:
             continue
         cells = [_fmt(float(get[(name, "all", c)]["npl_mean"])) if (name, "all", c) in get
@@ -152,7 +153,7 @@ def study_comparison(get: dict, policies: list[str]) -> list[str]:
         mine = float(ref["npl_mean"])
         for p in policies:
             o = get.get((p, "all", "NLOS2"))
-            if p in ("pirl", "oracle") or p.startswith("pirl-s") or o is None:
+            if p in runs or p == "oracle" or o is None:
                 continue
             other = float(o["npl_mean"])
             word = "better than" if mine < other else "not better than"
