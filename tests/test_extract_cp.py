@@ -153,7 +153,8 @@ def test_estimates_contract_shapes_and_dtypes() -> None:
         assert a.shape == (3, 4) and a.dtype == np.float32
     assert est.valid.dtype == bool
     assert np.all((est.aoa_az_deg > -180) & (est.aoa_az_deg <= 180))
-    assert np.all((est.peak_frac > 0) & (est.peak_frac < 1.5))
+    d = ChannelConfig().n_delay  # peak_frac = max / mean of |delay correlation| over d taps
+    assert np.all((est.peak_frac >= 1) & (est.peak_frac <= d))
 
 
 def test_extract_config_validation() -> None:

@@ -15,7 +15,8 @@ class Estimates:
     aoa_az_deg  (L, E) float32 [deg], world frame, (-180, 180], NaN where invalid
     aod_az_deg  (L, E) float32 [deg], world frame, (-180, 180], NaN where invalid
     delay_s     (L, E) float32 [s] relative to the strongest tap of the link, NaN where invalid
-    peak_frac   (L, E) float32 [1], share of the component's power in the measured tensor
+    peak_frac   (L, E) float32 [1], max / mean of the magnitude of the path's delay correlation
+                (the original peakFrac), in [1, 2 h + 1]
     valid       (L, E) bool: above the noise floor (outage links: all False)
     """
 

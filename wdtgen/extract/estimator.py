@@ -15,7 +15,11 @@ Per link (batched over links):
 4. SNR = model energy x (best RX array share of the RX signature energy) x (best codeword share)
    / (pulse energy in the window) / N: the beamformed SNR of one path with the best RX array and
    the best codeword, the same definition as :func:`wdtgen.channel.path_snr_db`.
-5. Sort by SNR, keep E; invalid and outage entries are NaN.
+5. Peak fraction, the original study's ``peakFrac``: the delay correlation of the component,
+   y(d) = sum_{m, c} conj(a_m) X[m, d, c] conj(c_c) (``svd``: the RX factor and the strongest
+   codeword), and peak_frac = max_d |y(d)| / mean_d |y(d)| over the 2 h + 1 measured taps
+   (1 for a flat profile, 2 h + 1 for all energy in one tap).
+6. Sort by SNR, keep E; invalid and outage entries are NaN.
 """
 
 from __future__ import annotations
@@ -88,7 +92,6 @@ def estimate(
 def _estimate_chunk(x, meas, rx, tx, cfg, tables) -> dict[str, np.ndarray]:
     n, m, d, c = x.shape
     r = cfg.rank
-    total = np.sum(np.abs(x.reshape(n, -1).astype(np.complex128)) ** 2, axis=1)  # (n,)
     if cfg.method == "cp":
         _, fa, fb, fc = cp_batched(x, r, cfg.max_iter, cfg.tol, cfg.ridge, cfg.n_full_iter)
         # energy = |<X, a_r o b_r o c_r>|^2 (unit factors): the matched-filter energy of the
@@ -102,6 +105,7 @@ def _estimate_chunk(x, meas, rx, tx, cfg, tables) -> dict[str, np.ndarray]:
         f_d = fb.transpose(0, 2, 1).reshape(n * r, d)
         f_tx = fc.transpose(0, 2, 1).reshape(n * r, c)
         aod, s_tx, share_tx = scan_aod(f_tx, tables)
+        corr = np.einsum("lrdc,lcr->lrd", proj.reshape(n, r, d, c), fc.conj().astype(x.dtype))
     else:
         x1 = x.reshape(n, m, d * c)
         g = np.matmul(x1, x1.conj().transpose(0, 2, 1)).astype(np.complex128)
@@ -117,6 +121,9 @@ def _estimate_chunk(x, meas, rx, tx, cfg, tables) -> dict[str, np.ndarray]:
         f_d = f_d / np.sqrt(np.maximum(e_best, 1e-300))[:, None]
         f_rx = u.transpose(0, 2, 1).reshape(n * r, m)
         energy = lam * 1.0
+        uh = np.ascontiguousarray(u.conj().transpose(0, 2, 1)).astype(x.dtype)  # (n, r, M)
+        proj = np.matmul(uh, x1).reshape(n * r, d, c)
+        corr = proj[np.arange(n * r), :, best].reshape(n, r, d)
         aod = tx.codebook.az_deg[best]
         s_tx = e_best / np.maximum(e_cw.sum(axis=1), 1e-300)
         share_tx = np.ones(n * r)
@@ -133,7 +140,8 @@ def _estimate_chunk(x, meas, rx, tx, cfg, tables) -> dict[str, np.ndarray]:
     def pick(a):
         return np.take_along_axis(np.asarray(a).reshape(n, r), order, axis=1)
 
-    pf = energy.reshape(n, r) / np.maximum(total, 1e-300)[:, None]
+    mag = np.abs(corr).astype(np.float64)  # (n, r, D)
+    pf = mag.max(axis=2) / np.maximum(mag.mean(axis=2), 1e-300)
     return {
         "snr": pick(snr_db),
         "aoa": pick(aoa),

@@ -132,7 +132,8 @@ class FreeSpaceCompute:
         )
 
     def estimates(self, paths: Paths, rng: np.random.Generator) -> Estimates:
-        """Noisy estimates of the strongest ``n_est`` paths (SNR sigma 0.5 dB, angles 1 deg)."""
+        """Noisy estimates of the strongest ``n_est`` paths (SNR sigma 0.5 dB, angles 1 deg; peak
+        fraction of a sinc pulse at a random sub-sample offset over the noise floor)."""
         E = self.n_est
         L, K = paths.gain.shape
         idx = np.arange(E)
@@ -148,9 +149,12 @@ class FreeSpaceCompute:
         aod = _wrap_deg(pad(paths.aod_az_deg) + rng.normal(0.0, 1.0, (L, E)))
         d = pad(paths.delay_s)
         delay = d - np.where(valid[:, :1], d[:, :1], np.nan)
-        lin = np.where(valid, 10 ** (np.nan_to_num(snr) / 10), 0.0)
-        tot = lin.sum(axis=1, keepdims=True)
-        frac = np.divide(lin, tot, out=np.zeros_like(lin), where=tot > 0)
+        # peak-to-mean of an 11-tap delay correlation |sinc(d - offset)| over a noise floor
+        taps = np.arange(-5, 6)
+        offset = rng.uniform(-0.5, 0.5, (L, E))
+        floor = 10 ** (-np.nan_to_num(snr, nan=0.0) / 20)
+        mag = np.abs(np.sinc(taps - offset[..., None])) + floor[..., None]
+        frac = mag.max(axis=-1) / mag.mean(axis=-1)
         f32 = lambda a: np.where(valid, a, np.nan).astype(np.float32)  # noqa: E731
         return Estimates(
             snr_db=f32(snr),
