@@ -27,15 +27,34 @@ def _masked(values: np.ndarray, valid: np.ndarray, dtype, fill) -> np.ndarray:
     return np.where(valid, np.asarray(values), fill).astype(dtype)
 
 
+def path_vertices(paths: Paths, kinds: np.ndarray) -> np.ndarray:
+    """(L, K, D, 3) float32 [m] interaction points of every path, NaN padding.
+
+    Taken from ``paths.points`` when the tracer provides them (NaN where a hop is padding or
+    the path invalid); all NaN when the ``Paths`` carries no ``points`` (a tracer without them).
+    """
+    L, K, D = kinds.shape
+    points = getattr(paths, "points", None)
+    if points is None:
+        return np.full((L, K, D, 3), np.nan, np.float32)
+    points = np.asarray(points, np.float32)
+    if points.ndim != 4 or points.shape[:2] != (L, K) or points.shape[3] != 3:
+        raise ValueError(f"Paths.points has shape {points.shape}, expected ({L}, {K}, D, 3)")
+    points = _fit(points, 2, D, np.nan)
+    return np.where((kinds >= 0)[..., None], points, np.float32(np.nan))
+
+
 def unit_arrays(
     paths: Paths, estimates: Estimates, n_path: int = 25, n_est: int = 5, n_hop: int = 6
 ) -> dict[str, np.ndarray]:
     """The per-unit arrays ``{name: (L, ...)}`` of :data:`wdtgen.store.schema.UNIT_VARIABLES`.
 
     Paths are already sorted strongest first, so keeping the first ``n_path`` keeps the strongest;
-    fewer are padded (NaN / -1). ``path_phase_deg`` is the angle of the complex gain in
-    (-180, 180]. Padding follows ``paths.valid`` / ``estimates.valid``. Interactions beyond
-    ``n_hop`` are an error (the layout's hop dimension is too small), never silently dropped.
+    fewer are padded (NaN / -1). ``path_vertices`` holds the interaction points of the tracer's
+    ``Paths.points`` (all NaN when the Paths carries none). ``path_phase_deg`` is the angle of
+    the complex gain in (-180, 180]. Padding follows ``paths.valid`` / ``estimates.valid``.
+    Interactions beyond ``n_hop`` are an error (the layout's hop dimension is too small),
+    never silently dropped.
     """
     L = paths.n_links
     if estimates.n_links != L:
@@ -70,6 +89,7 @@ def unit_arrays(
     for name, arr in per_path.items():
         out[name] = _fit(arr, 1, n_path, -1 if arr.dtype == np.int8 else nan)
     out["path_kinds"] = _fit(_fit(kinds, 2, n_hop, -1), 1, n_path, -1)
+    out["path_vertices"] = _fit(_fit(path_vertices(paths, kinds), 2, n_hop, nan), 1, n_path, nan)
     ev = np.asarray(estimates.valid, bool)
     for name in ("snr_db", "aoa_az_deg", "aod_az_deg", "delay_s", "peak_frac"):
         arr = _masked(getattr(estimates, name), ev, f32, nan)

@@ -21,8 +21,10 @@ import numpy as np
 
 from ..errors import ConfigError
 
-#: Bumped when a variable, dimension or attribute changes meaning.
-SCHEMA_VERSION = 1
+#: Bumped when a variable, dimension or attribute changes meaning. 2: coordinate variables,
+#: ``path_vertices``, crc32c checksums on every chunk, ``est_peak_frac`` as max/mean of the
+#: correlation, ``dataset_card``.
+SCHEMA_VERSION = 2
 
 #: Root attribute that marks a group as a wdtgen store (value: SCHEMA_VERSION).
 SCHEMA_ATTR = "wdtgen_schema"
@@ -92,6 +94,22 @@ _TRP = ("tx", "rx", "path")
 _TRE = ("tx", "rx", "est")
 
 VARIABLES: tuple[Variable, ...] = (
+    # --- static: coordinates (xarray reads them as coordinates, see COORDINATES) ----------
+    Variable("tx", ("tx",), "int32", -1, "1", "transmitter index 0..n_tx-1 (dimension coordinate)",
+             "static"),
+    Variable("rx", ("rx",), "int32", -1, "1", "receiver index 0..n_rx-1 (dimension coordinate)",
+             "static"),
+    Variable("tx_x", ("tx",), "float64", _NAN, "m", "transmitter x, world frame", "static"),
+    Variable("tx_y", ("tx",), "float64", _NAN, "m", "transmitter y, world frame", "static"),
+    Variable("tx_z", ("tx",), "float64", _NAN, "m", "transmitter height z above the floor",
+             "static"),
+    Variable("rx_x", ("rx",), "float64", _NAN, "m", "receiver x, world frame", "static"),
+    Variable("rx_y", ("rx",), "float64", _NAN, "m", "receiver y, world frame", "static"),
+    Variable("rx_z", ("rx",), "float64", _NAN, "m", "receiver height z above the floor", "static"),
+    Variable("rx_row", ("rx",), "int32", -1, "1",
+             "RX lattice row (y = -row * spacing), as rx_grid_index[:, 0]", "static"),
+    Variable("rx_col", ("rx",), "int32", -1, "1",
+             "RX lattice column (x = col * spacing), as rx_grid_index[:, 1]", "static"),
     # --- static --------------------------------------------------------------------------
     Variable("tx_position", ("tx", "xyz"), "float64", _NAN, "m",
              "transmitter position, world frame", "static"),
@@ -144,6 +162,12 @@ VARIABLES: tuple[Variable, ...] = (
         "kind of each interaction from TX to RX: 0 reflection, 1 diffraction, 2 transmission "
         "(-1 padding)", "unit", _KIND_FLAGS,
     ),
+    Variable(
+        "path_vertices", ("tx", "rx", "path", "hop", "xyz"), "float32", _NAN, "m",
+        "world coordinates of each interaction point from TX to RX: the path runs tx_position "
+        "-> vertex 0 -> ... -> vertex n-1 -> rx_position, n = path_interactions (NaN padding)",
+        "unit",
+    ),
     # --- per unit: estimates -------------------------------------------------------------
     Variable("est_snr_db", _TRE, "float32", _NAN, "dB",
              "SNR of the estimated path (beam sweep + CP decomposition; NaN invalid)", "unit"),
@@ -154,7 +178,9 @@ VARIABLES: tuple[Variable, ...] = (
     Variable("est_delay_s", _TRE, "float32", _NAN, "s",
              "estimated delay relative to the strongest tap of the link (NaN invalid)", "unit"),
     Variable("est_peak_frac", _TRE, "float32", _NAN, "1",
-             "share of the component's power in the measured tensor (NaN invalid)", "unit"),
+             "peak-to-mean ratio max_d |y(d)| / mean_d |y(d)| of the path's delay correlation y "
+             "(the measurement combined with the estimated RX and TX beams), the original "
+             "peakFrac definition; in [1, 2 half_window + 1] (NaN invalid)", "unit"),
     # --- record ---------------------------------------------------------------------------
     Variable(
         "unit_done", ("tx", "rx_block"), "uint8", 0, "1",
@@ -164,6 +190,10 @@ VARIABLES: tuple[Variable, ...] = (
 )  # fmt: skip
 
 VARIABLES_BY_NAME = {v.name: v for v in VARIABLES}
+
+#: Variables xarray opens as (non-index) coordinates, listed in the root ``coordinates``
+#: attribute (CF convention); ``tx`` and ``rx`` are dimension coordinates by their names.
+COORDINATES = ("tx_x", "tx_y", "tx_z", "rx_x", "rx_y", "rx_z", "rx_row", "rx_col")
 STATIC_VARIABLES = tuple(v.name for v in VARIABLES if v.group == "static")
 UNIT_VARIABLES = tuple(v.name for v in VARIABLES if v.group == "unit")
 
@@ -183,6 +213,9 @@ ROOT_ATTRIBUTES: dict[str, str] = {
     "completed_utc": "ISO 8601 completion time (volatile)",
     "stage_timings_s": "wall-clock seconds per pipeline stage (volatile)",
     "link_state_counts": "number of links per link state over the whole store",
+    "coordinates": "names of the coordinate variables (CF convention, read by xarray)",
+    "dataset_card": "human-readable dataset card (Markdown): provenance, schema, how to cite the "
+    "map source, licence of the data (`wdtgen inspect --card`)",
 }
 
 #: Root attributes that legitimately differ between two builds of the same configuration.
@@ -286,3 +319,7 @@ class StoreLayout:
 
 #: Compression of every chunk (zstd, deterministic for identical bytes).
 ZSTD_LEVEL = 3
+
+#: Every chunk ends in a crc32c checksum of its compressed bytes (Zarr v3 ``crc32c`` codec), and
+#: every shard index too, so a damaged chunk is detected (``wdtgen inspect --verify``).
+CHECKSUM_CODEC = "crc32c"

@@ -29,12 +29,13 @@ from pathlib import Path
 
 import numpy as np
 import zarr
-from zarr.codecs import ZstdCodec
+from zarr.codecs import Crc32cCodec, ZstdCodec
 from zarr.core.sync import sync as zarr_sync
 
 from .. import __version__
 from ..errors import ConfigError, OutputError, StoreError
 from . import schema
+from .card import dataset_card
 from .schema import SCHEMA_ATTR, VARIABLES_BY_NAME, StoreLayout, Variable
 
 StorePath = str | os.PathLike
@@ -44,6 +45,14 @@ METADATA_PREFIXES = ("timing_", "__")
 
 #: Root attributes the caller must supply in ``attrs``.
 REQUIRED_ATTRS = ("seed", "map_name", "map_source", "map_sha256")
+
+
+@contextlib.contextmanager
+def _writing() -> Iterator[None]:
+    """Write every chunk, also one equal to the fill value, so that a chunk missing from a
+    written unit is damage (detected by :func:`wdtgen.store.verify_store`), never a shortcut."""
+    with zarr.config.set({"array.write_empty_chunks": True}):
+        yield
 
 
 @contextlib.contextmanager
@@ -181,7 +190,23 @@ class StaticData:
         )
 
     def arrays(self) -> dict[str, np.ndarray]:
-        return {name: getattr(self, name) for name in schema.STATIC_VARIABLES}
+        """Every static variable; the coordinate variables derived from the positions."""
+        tx = np.asarray(self.tx_position, np.float64)
+        rx = np.asarray(self.rx_position, np.float64)
+        idx = np.asarray(self.rx_grid_index)
+        for name, arr, cols in (("tx_position", tx, 3), ("rx_position", rx, 3),
+                                ("rx_grid_index", idx, 2)):  # fmt: skip
+            if arr.ndim != 2 or arr.shape[1] != cols:
+                raise ConfigError(f"store: {name} must be (n, {cols}), got shape {arr.shape}")
+        derived = {"tx": np.arange(len(tx), dtype=np.int32)}
+        derived["rx"] = np.arange(len(rx), dtype=np.int32)
+        for i, a in enumerate("xyz"):
+            derived[f"tx_{a}"], derived[f"rx_{a}"] = tx[:, i], rx[:, i]
+        derived["rx_row"], derived["rx_col"] = idx[:, 0], idx[:, 1]
+        return {
+            name: derived[name] if name in derived else getattr(self, name)
+            for name in schema.STATIC_VARIABLES
+        }
 
     def grid_attrs(self, name: str) -> dict:
         prefix = "floor" if name == "floor_map" else "nav"
@@ -203,7 +228,8 @@ def map_attrs(floorplan, seed: int) -> dict:
 
 def _validate_static(layout: StoreLayout, static: StaticData) -> dict[str, np.ndarray]:
     out = {}
-    for name, arr in static.arrays().items():
+    derived = {"tx", "rx", *schema.COORDINATES}  # after the arrays they come from
+    for name, arr in sorted(static.arrays().items(), key=lambda kv: kv[0] in derived):
         var = VARIABLES_BY_NAME[name]
         arr = np.asarray(arr)
         want = layout.shape(var)
@@ -227,6 +253,7 @@ def _validate_attrs(attrs: Mapping) -> dict:
     if missing:
         raise ConfigError(f"store: missing root attributes {missing} (expected {REQUIRED_ATTRS})")
     reserved = {SCHEMA_ATTR, "config", "config_sha256", "layout", "complete", "created_utc"}
+    reserved |= {"coordinates", "dataset_card"}
     clash = sorted(reserved & set(attrs))
     if clash:
         raise ConfigError(f"store: attributes {clash} are set by wdtgen itself")
@@ -246,7 +273,7 @@ def _create_array(group: zarr.Group, var: Variable, layout: StoreLayout, attrs: 
         dtype=var.np_dtype,
         chunks=chunks,
         shards=shards,
-        compressors=ZstdCodec(level=schema.ZSTD_LEVEL),
+        compressors=(ZstdCodec(level=schema.ZSTD_LEVEL), Crc32cCodec()),
         fill_value=var.fill,
         dimension_names=var.dims,
         attributes=attrs,
@@ -264,9 +291,11 @@ def _write_skeleton(
         "layout": layout.to_dict(),
         "created_utc": _utc_now(),
         "complete": False,
+        "coordinates": " ".join(schema.COORDINATES),
         **attrs,
     }
-    with _quiet():
+    root_attrs["dataset_card"] = dataset_card(root_attrs)
+    with _quiet(), _writing():
         group = zarr.open_group(str(path), mode="w-", attributes=root_attrs, zarr_format=3)
         for var in schema.VARIABLES:
             var_attrs = var.attrs()
@@ -311,7 +340,8 @@ def _check_resumable(
             f"{path} is an unfinished store with layout {stored}, the build asks for "
             f"{layout.to_dict()}; pass --overwrite to start again"
         )
-    for name, arr in static.items():
+    derived = {"tx", "rx", *schema.COORDINATES}  # checked after the arrays they come from
+    for name, arr in sorted(static.items(), key=lambda kv: kv[0] in derived):
         if not np.array_equal(np.asarray(group[name][...]), arr, equal_nan=arr.dtype.kind == "f"):
             raise StoreError(
                 f"{path}: stored {name} differs from this build's; pass --overwrite to start again"
@@ -454,9 +484,10 @@ class UnitWriter:
                 )
             )
 
-        zarr_sync(_write_all())  # every data write has finished before the record below
-        block = sl.start // self.layout.rx_block
-        self.arrays["unit_done"][tx_index, block] = 1
+        with _writing():
+            zarr_sync(_write_all())  # every data write has finished before the record below
+            block = sl.start // self.layout.rx_block
+            self.arrays["unit_done"][tx_index, block] = 1
 
     def done(self) -> np.ndarray:
         """(n_tx, n_blocks) bool: units already written."""
@@ -519,17 +550,34 @@ def mark_complete(
 
 
 def open_dataset(path: StorePath, allow_incomplete: bool = False, chunks=None):
-    """The store as a lazily loaded ``xarray.Dataset``.
+    """The store as a lazily loaded ``xarray.Dataset``, with coordinates ``tx``, ``rx``,
+    ``tx_x`` ... ``rx_z``, ``rx_row``, ``rx_col`` (schema >= 2).
 
     ``chunks=None`` (default) reads on access without dask (indexing reads only the chunks it
     needs; loading everything is ~4x faster than through dask); ``chunks={}`` gives dask arrays
     chunked like the store, as ``xarray.open_zarr`` does.
+
+    ``path`` may also be a netCDF-4 / HDF5 file written by ``wdtgen export --format
+    netcdf|hdf5`` (or :func:`wdtgen.store.formats.to_netcdf`): its JSON-encoded attributes are
+    decoded, so the dataset equals the store's.
 
     Raises StoreError for a path that is not a wdtgen store, or for an incomplete store unless
     ``allow_incomplete`` (then a RuntimeWarning; unwritten values read as the fill values).
     """
     import xarray as xr
 
+    from .formats import NETCDF_SUFFIXES, decode_file_dataset
+
+    p = Path(path)
+    if p.is_file() and p.suffix.lower() in NETCDF_SUFFIXES:
+        try:
+            ds = xr.open_dataset(p, engine="h5netcdf", chunks=chunks)
+        except Exception as exc:  # noqa: BLE001 - any unreadable file is bad input
+            raise StoreError(f"{p} is not a readable netCDF-4 / HDF5 file: {exc}") from None
+        ds = decode_file_dataset(ds)
+        if SCHEMA_ATTR not in ds.attrs:
+            raise StoreError(f"{p} holds no wdtgen dataset (no '{SCHEMA_ATTR}' attribute)")
+        return ds
     status = store_status(path)
     if not status.exists:
         raise StoreError(f"no store at {path}")
@@ -547,7 +595,13 @@ def open_dataset(path: StorePath, allow_incomplete: bool = False, chunks=None):
     with _quiet():
         root = json.loads((Path(path) / "zarr.json").read_text())
         consolidated = root.get("consolidated_metadata") is not None
-        return xr.open_zarr(str(path), consolidated=consolidated, zarr_format=3, chunks=chunks)
+        try:
+            return xr.open_zarr(str(path), consolidated=consolidated, zarr_format=3, chunks=chunks)
+        except Exception as exc:  # noqa: BLE001 - e.g. a corrupt coordinate chunk
+            raise StoreError(
+                f"{path} cannot be opened ({type(exc).__name__}: {exc}); the store is damaged: "
+                f"`wdtgen inspect --verify {path}` locates the damage"
+            ) from None
 
 
 def store_size_bytes(path: StorePath) -> tuple[int, int]:
