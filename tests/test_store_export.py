@@ -32,9 +32,14 @@ def test_nyu_csv_layout_and_values(tmp_path, built):
     assert [f.name for f in files] == [
         "synth-room_Tx_1_beam_search.csv",
         "synth-room_Tx_2_beam_search.csv",
+        "synth-room_tx_pos.csv",
     ]
     ds = open_dataset(path)
-    for t, f in enumerate(files):
+    # {map}_tx_pos.csv: the layout of the published Bowlus_tx_pos.csv (",x,y,z", 0-based index)
+    pos = pd.read_csv(files[-1], index_col=0)
+    assert list(pos.columns) == ["x", "y", "z"] and list(pos.index) == [0, 1]
+    np.testing.assert_allclose(pos.to_numpy(), ds.tx_position.values, atol=1e-6)
+    for t, f in enumerate(files[:-1]):
         header = f.read_text().splitlines()[0].split(",")
         assert header == nyu_columns(5)
         assert header[:8] == [
@@ -79,7 +84,7 @@ def test_export_cli(tmp_path, built):
     out = tmp_path / "o"
     res = CliRunner().invoke(export_command, [str(path), "--format", "nyu-csv", "-o", str(out)])
     assert res.exit_code == 0, res.output
-    assert "wrote 2 nyu-csv files" in res.output
+    assert "wrote 3 nyu-csv files" in res.output
     res = CliRunner().invoke(export_command, [str(path), "-o", str(out)])
     assert isinstance(res.exception, OutputError)
     res = CliRunner().invoke(export_command, [str(path), "--format", "parquet", "-o", str(out)])

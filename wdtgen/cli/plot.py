@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import click
 
+from ..store.plot import VIEWS
 from .io import atomic_output
 
 
@@ -12,36 +13,45 @@ from .io import atomic_output
 @click.option("--tx", type=int, default=0, show_default=True, help="Transmitter index.")
 @click.option(
     "--what",
-    type=click.Choice(["link-state", "snr", "aoa", "paths"]),
+    type=click.Choice(list(VIEWS)),
     default="link-state",
     show_default=True,
-    help="link-state map, strongest-path SNR heat map, AoA arrows, or "
-    "the traced paths to one RX (--rx).",
+    help="; ".join(f"{k}: {v}" for k, v in VIEWS.items()) + ".",
 )
 @click.option("--rx", type=int, default=None, help="Receiver index for --what paths.")
 @click.option(
     "--maps-dir",
     default=None,
     envvar="WDTGEN_MAPS_DIR",
-    help="Where the store's map lives (to re-trace --what paths).",
+    help="Where the store's map lives (to re-trace --what paths of stores without vertices).",
 )
 @click.option(
     "-o", "--output", type=click.Path(dir_okay=False), required=True, help="PNG to write."
 )
 def plot_cmd(store, tx, what, rx, maps_dir, output):
-    """Draw a store on its floorplan: link states, SNR, angles of arrival, or traced paths.
+    """Draw a store on its floorplan: link states, SNR, angles of arrival, radio maps (path
+    gain, RSS, delay spread, angular spread) or the stored paths of one link.
 
-    Example: wdtgen plot stores/demo.zarr --tx 0 --what aoa -o demo-aoa.png
+    The variables a view reads are checked first: a damaged store exits 2 (see `wdtgen
+    inspect --verify`) instead of drawing wrong numbers.
+
+    \b
+    Examples:
+      wdtgen plot stores/demo.zarr --tx 0 --what aoa -o demo-aoa.png
+      wdtgen plot stores/demo.zarr --tx 0 --what rss -o demo-rss.png
+      wdtgen plot stores/demo.zarr --tx 0 --what paths --rx 120 -o demo-paths.png
     """
-    from ..store import open_dataset
-    from ..store.plot import plot_store
+    from ..errors import ConfigError
+    from ..store import open_dataset, require_intact
+    from ..store.plot import plot_store, view_variables
 
     ds = open_dataset(store)
+    if not 0 <= tx < ds.sizes["tx"]:
+        raise ConfigError(f"--tx must be in 0..{ds.sizes['tx'] - 1} for this store, got {tx}")
+    require_intact(store, view_variables(what), tx=tx)
     trace_one = None
     if what == "paths":
         if rx is None or not 0 <= rx < ds.sizes["rx"]:
-            from ..errors import ConfigError
-
             raise ConfigError(f"--what paths needs --rx in 0..{ds.sizes['rx'] - 1}")
 
         def trace_one():

@@ -88,15 +88,120 @@ def render_markdown() -> str:
         "- `config` holds the full resolved configuration; `config_sha256` guards against "
         "finishing a store with a different configuration.",
         "",
-        "## Export: `wdtgen export STORE --format nyu-csv -o DIR`",
+        "- Every chunk and every shard index ends in a crc32c checksum (Zarr v3 `crc32c` "
+        "codec, after zstd), and every chunk of a written unit is stored even when it holds "
+        "only padding, so damage is detectable: `wdtgen inspect --verify STORE` "
+        "(`wdtgen.store.verify_store(path)`) reads every chunk and reports missing or corrupt "
+        "chunks and written units that hold padding, by variable and unit, and exits 2. "
+        "`plot` and `export` check the variables they read first and refuse a damaged store "
+        "(exit 2); `wdtgen.store.require_intact(path, variables, tx)` raises `StoreError` the "
+        "same way for other callers.",
+        "- A build holds the lock file `.<store name>.lock` next to the store (holder pid, host "
+        "and start time inside); a second build into the same store exits 2 naming the holder. "
+        "A lock left by a killed build (its `flock` is released by the kernel) is taken over.",
         "",
-        "One `{map}_Tx_{n}_beam_search.csv` per transmitter (`n` from 1), in the column layout "
-        "of the public mmWave navigation datasets (no index column): `lineIndex` (1-based), "
-        "`rxPos_1`, `rxPos_2` (x, y [m]), `rxPosInd_1`, `rxPosInd_2` (RX lattice row, col, "
-        "1-based), `los`, `linkState` (1 LOS, 2 first-order NLOS, 3 higher-order NLOS, 0 "
-        "outage), `Nlos1st`, then `aoaAzResult_1..5`, `aodAzResult_1..5` [deg], `snrResult_1..5` "
-        "[dB], `peakFracResult_1..5`; invalid estimates and outage rows hold 0, as in the "
-        "original files. `los` / `Nlos1st` are 1 for LOS / first-order NLOS links, else 0.",
+        "## Coordinates and the RX lattice",
+        "",
+        "`tx` and `rx` are dimension coordinates (indices), and `tx_x`, `tx_y`, `tx_z`, `rx_x`, "
+        "`rx_y`, `rx_z` [m], `rx_row`, `rx_col` are coordinates on them (the root attribute "
+        "`coordinates` lists them, so `xarray.open_zarr` shows them as coordinates):",
+        "",
+        "```python",
+        "ds.path_gain_db.sel(tx=2).where(ds.rx_x > 3.0)          # label-based selection",
+        "g = wdtgen.store.lattice(ds.est_snr_db.isel(tx=0, est=0))  # (y, x) image, x/y in m",
+        'g.sel(x=3.2, y=-4.1, method="nearest")                    # value at the nearest RX',
+        'g.rx_index.sel(x=3.2, y=-4.1, method="nearest")          # ... and its receiver index',
+        "```",
+        "",
+        "`lattice(obj)` works on any Dataset / DataArray with an `rx` dimension; lattice points "
+        "without a receiver (walls, outside) hold NaN (-1 for integers).",
+        "",
+        "## Channel responses and radio maps",
+        "",
+        "`wdtgen.channel.cir(ds, tx, rx=None, rx_array=None, tx_array=None)` returns the path "
+        "coefficients `a (n_rx, n_rx_ant, n_tx_ant, n_path)` (a_k = 10^(path_gain_db/20) "
+        "exp(j path_phase_deg), times the element signatures of the arrays toward AoA / AoD; "
+        "default isotropic, 1 x 1) and delays `tau_s (n_rx, n_path)`; `wdtgen.channel.cfr(ds, "
+        "tx, rx, n_subcarriers=64, bandwidth_hz=None)` the OFDM response H(f_n) = sum_k a_k "
+        "exp(-j 2 pi f_n tau_k) at baseband f_n = (n - N // 2) bandwidth / N (default "
+        "bandwidth: the store's sample rate). Padding paths contribute nothing. "
+        "`wdtgen export --format cir` writes both per transmitter.",
+        "",
+        "Radio maps (`wdtgen plot --what gain|rss|delay-spread|angular-spread`, "
+        "`wdtgen.channel.radio_map(ds, tx, what)`), per receiver over its stored paths with "
+        "p_k = 10^(path_gain_db_k / 10) (isotropic antennas):",
+        "",
+        "| map | definition | units |",
+        "|---|---|---|",
+        "| `gain` | G = 10 log10 sum_k p_k (incoherent sum of the path powers) | dB |",
+        "| `rss` | P_tx + G, P_tx = `channel.tx_power_dbm` of the store | dBm |",
+        "| `delay-spread` | sqrt(sum_k p_k (tau_k - tau_bar)^2 / sum_k p_k), "
+        "tau_bar = sum_k p_k tau_k / sum_k p_k | s (plotted in ns) |",
+        "| `angular-spread` | sqrt(-2 ln abs(sum_k p_k exp(j phi_k) / sum_k p_k)), phi_k = "
+        "`path_aoa_az_deg` (circular RMS spread of the azimuth of arrival) | deg |",
+        "",
+        "Links in outage (no stored path) are NaN, drawn in the outage colour.",
+        "",
+        "## Export: `wdtgen export STORE --format FORMAT -o DIR`",
+        "",
+        "| format | files |",
+        "|---|---|",
+        "| `nyu-csv` | `{map}_Tx_{n}_beam_search.csv` per transmitter (n from 1) and "
+        "`{map}_tx_pos.csv` |",
+        "| `netcdf` | `{map}.nc`: the whole dataset as netCDF-4 (`wdtgen.open_dataset` reads it "
+        "back identically) |",
+        "| `hdf5` | `{map}.h5`: the same layout under an HDF5 name (h5py, MATLAB `h5read`) |",
+        "| `mat` | `{map}.mat` (MATLAB v5): structs `meta` (map name, schema version, dataset "
+        "card, `attributes_json`), `static` (static variables) and `tx_1` ... `tx_T` (the "
+        "per-link variables of that transmitter, `rx` first, plus `tx_position`); field names "
+        "are the variable names above, values and dtypes as stored (0-based indices) |",
+        "| `cir` | `{map}_Tx_{n}_cir.npz`: `a (n_rx, n_path)`, `tau_s`, `valid`, "
+        "`h (n_rx, n_subcarriers)`, `frequencies_hz`, `rx_position`, `tx_position` |",
+        "",
+        "netCDF / HDF5 attributes are flat: strings and numbers are kept, every other value "
+        "(dicts, lists, booleans) is written as JSON and its name listed in the attribute "
+        '`wdtgen_json_attrs`; `wdtgen.open_dataset("x.nc")` decodes them. For a plain '
+        "`ds.to_netcdf()` use `wdtgen.store.to_netcdf(ds, path)` (or "
+        "`ds.assign_attrs(...)` with `wdtgen.store.flat_attrs(ds.attrs)`).",
+        "",
+        "### nyu-csv columns and their meanings",
+        "",
+        "One `{map}_Tx_{n}_beam_search.csv` per transmitter in the column layout of the public "
+        "mmWave navigation datasets (no index column), and `{map}_tx_pos.csv` (header "
+        "`,x,y,z`, a 0-based index column, positions [m], as the published "
+        "`Bowlus_tx_pos.csv`):",
+        "",
+        "| column | meaning |",
+        "|---|---|",
+        "| `lineIndex` | 1-based row number (receiver index + 1) |",
+        "| `rxPos_1`, `rxPos_2` | receiver x, y [m] |",
+        "| `rxPosInd_1`, `rxPosInd_2` | RX lattice row, col, 1-based |",
+        "| `los` | 1 for a LOS link, else 0 |",
+        "| `linkState` | 1 LOS, 2 first-order NLOS, 3 higher-order NLOS, 0 outage |",
+        "| `Nlos1st` | 1 for a first-order NLOS link, else 0 |",
+        "| `aoaAzResult_1..5` | estimated azimuth of arrival [deg], world frame |",
+        "| `aodAzResult_1..5` | estimated azimuth of departure [deg], world frame |",
+        "| `snrResult_1..5` | estimated SNR [dB], definition below |",
+        "| `peakFracResult_1..5` | peak-to-mean ratio of the delay correlation, definition below |",
+        "",
+        "Invalid estimates and outage rows hold 0, as in the original files. Estimates are "
+        "sorted by SNR, strongest first.",
+        "",
+        "- **peakFracResult**: as in the original, max over mean of the magnitude of the "
+        "path's correlation: y(d) = the measurement combined with the estimated RX beam and "
+        "TX codeword, at delay tap d; peakFrac = max_d |y(d)| / mean_d |y(d)|. wdtgen "
+        "correlates over its 2 h + 1 = 11 measured taps, so the value lies in [1, 11] (11 "
+        "for all energy in one tap, 3.1 for one noise-free path half a sample off a tap, lower "
+        "when noise or other paths fill the window); the published files correlate over a "
+        "longer capture, hence their larger range (2.3-26.4). Compare values between the "
+        "two only after accounting for the window length.",
+        "- **snrResult**: wdtgen's SNR is the beamformed SNR of one path, P_tx |a|^2 G_rx "
+        "G_tx / N, estimated from the fitted component energy with the best RX array and TX "
+        "codeword (N = kTB + noise figure over the 400 MHz sample rate); it is not capped, "
+        "and LOS links at 1-2 m reach 60-70 dB. The original's SNR is measured from the "
+        "correlation peak over the noise floor of a real capture and saturates near 52-55 "
+        "dB in the published files (the dynamic range of the measurement). To compare with "
+        "them, cap wdtgen's values: `min(snrResult, 55)`.",
         "",
     ]
     return "\n".join(out)

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import OutputError
+from ..errors import ConfigError, OutputError
 from . import schema
 from .store import link_state_counts, open_dataset, store_size_bytes, store_status
 
@@ -67,15 +67,33 @@ def nyu_table(ds, tx: int) -> tuple[list[str], np.ndarray, list[str]]:
     return nyu_columns(ds.sizes["est"]), table, fmts
 
 
-def export_nyu_csv(
-    store, out_dir, overwrite: bool = False, allow_incomplete: bool = False
-) -> list[Path]:
-    """Write ``{map}_Tx_{n}_beam_search.csv`` (n = tx + 1) for every transmitter; returns the
-    files. Existing files are kept unless ``overwrite`` (OutputError naming --overwrite)."""
-    ds = open_dataset(store, allow_incomplete=allow_incomplete)
-    name = ds.attrs["map_name"]
-    out = Path(out_dir)
-    targets = [out / f"{name}_Tx_{t + 1}_beam_search.csv" for t in range(ds.sizes["tx"])]
+#: Export formats: name -> what is written.
+FORMATS = {
+    "nyu-csv": "{map}_Tx_{n}_beam_search.csv per transmitter (public dataset layout) and "
+    "{map}_tx_pos.csv",
+    "netcdf": "{map}.nc: the whole dataset, netCDF-4 (wdtgen.open_dataset reads it back)",
+    "hdf5": "{map}.h5: the same as netcdf with an HDF5 name (h5py, MATLAB h5read)",
+    "mat": "{map}.mat: MATLAB v5, structs meta, static and tx_1..tx_T",
+    "cir": "{map}_Tx_{n}_cir.npz per transmitter: impulse response (a, tau) and OFDM "
+    "frequency response H of every link",
+}
+
+#: Variables each format reads (checked with verify_store before anything is written).
+_FORMAT_VARS = {
+    "nyu-csv": ("link_state", "rx_position", "rx_grid_index", "tx_position", *_RESULT_VARS),
+    "cir": ("path_gain_db", "path_phase_deg", "path_delay_s", "rx_position", "tx_position"),
+}
+
+
+def _tx_pos_table(ds) -> tuple[str, str]:
+    """``{map}_tx_pos.csv`` as the published ``Bowlus_tx_pos.csv``: header ``,x,y,z``, a 0-based
+    index column, positions [m]."""
+    pos = ds.tx_position.values
+    rows = [",x,y,z"] + [f"{t},{p[0]:.6g},{p[1]:.6g},{p[2]:.6g}" for t, p in enumerate(pos)]
+    return f"{ds.attrs['map_name']}_tx_pos.csv", "\n".join(rows) + "\n"
+
+
+def _prepare_dir(out: Path, targets: list[Path], overwrite: bool) -> None:
     existing = [p for p in targets if p.exists()]
     if existing and not overwrite:
         raise OutputError(
@@ -88,16 +106,107 @@ def export_nyu_csv(
         raise OutputError(f"cannot create the export directory {out}: {exc}") from exc
     if not os.access(out, os.W_OK | os.X_OK):
         raise OutputError(f"the export directory {out} is not writable")
-    for t, target in enumerate(targets):
-        cols, table, fmts = nyu_table(ds, t)
-        tmp = target.with_name(f".{target.name}.{uuid.uuid4().hex[:8]}.tmp")
-        try:
-            np.savetxt(tmp, table, fmt=fmts, delimiter=",", header=",".join(cols), comments="")
-            os.replace(tmp, target)
-        except OSError as exc:
-            tmp.unlink(missing_ok=True)
-            raise OutputError(f"cannot write {target}: {exc}") from exc
+
+
+def _atomic(target: Path, write) -> None:
+    """``write(tmp_path)`` then rename onto ``target``; nothing is left behind on failure."""
+    tmp = target.with_name(f".{target.stem}.{uuid.uuid4().hex[:8]}.tmp{target.suffix}")
+    try:
+        write(tmp)
+        os.replace(tmp, target)
+    except OSError as exc:
+        raise OutputError(f"cannot write {target}: {exc}") from exc
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def export_store(
+    store,
+    fmt: str,
+    out_dir,
+    overwrite: bool = False,
+    allow_incomplete: bool = False,
+    n_subcarriers: int = 64,
+    bandwidth_hz: float | None = None,
+) -> list[Path]:
+    """Export a store to ``out_dir`` in format ``fmt`` (see :data:`FORMATS`); returns the files.
+
+    The store is checked first (:func:`wdtgen.store.require_intact` on the variables the format
+    reads), so a damaged store exports nothing. Every file is written to a temporary name and
+    renamed; existing files are kept unless ``overwrite``. ``n_subcarriers`` / ``bandwidth_hz``
+    set the OFDM grid of ``cir`` (default: 64 subcarriers over the store's sample rate).
+    """
+    if fmt not in FORMATS:
+        raise ConfigError(f"--format must be one of {', '.join(FORMATS)}, got {fmt!r}")
+    from .verify import require_intact
+
+    ds = open_dataset(store, allow_incomplete=allow_incomplete)
+    if not Path(store).is_file():
+        require_intact(store, _FORMAT_VARS.get(fmt))
+    name = ds.attrs["map_name"]
+    out = Path(out_dir)
+    n_tx = ds.sizes["tx"]
+    if fmt == "nyu-csv":
+        targets = [out / f"{name}_Tx_{t + 1}_beam_search.csv" for t in range(n_tx)]
+        targets.append(out / _tx_pos_table(ds)[0])
+    elif fmt == "cir":
+        targets = [out / f"{name}_Tx_{t + 1}_cir.npz" for t in range(n_tx)]
+    else:
+        targets = [out / f"{name}.{ {'netcdf': 'nc', 'hdf5': 'h5', 'mat': 'mat'}[fmt] }"]
+    _prepare_dir(out, targets, overwrite)
+    if fmt == "nyu-csv":
+        for t, target in enumerate(targets[:-1]):
+            cols, table, fmts = nyu_table(ds, t)
+            _atomic(
+                target,
+                lambda tmp, table=table, fmts=fmts, cols=cols: np.savetxt(
+                    tmp, table, fmt=fmts, delimiter=",", header=",".join(cols), comments=""
+                ),
+            )
+        _atomic(targets[-1], lambda tmp: tmp.write_text(_tx_pos_table(ds)[1]))
+    elif fmt in ("netcdf", "hdf5"):
+        from .formats import to_netcdf
+
+        _atomic(targets[0], lambda tmp: to_netcdf(ds.load(), tmp))
+    elif fmt == "mat":
+        from .formats import to_mat
+
+        _atomic(targets[0], lambda tmp: to_mat(ds, tmp))
+    else:
+        _export_cir(ds, targets, n_subcarriers, bandwidth_hz)
     return targets
+
+
+def _export_cir(ds, targets: list[Path], n_subcarriers: int, bandwidth_hz) -> None:
+    from ..channel.response import cfr, cir, store_sample_rate_hz
+
+    bandwidth_hz = store_sample_rate_hz(ds) if bandwidth_hz is None else bandwidth_hz
+    for t, target in enumerate(targets):
+        resp = cir(ds, t)
+        h, f = cfr(resp, n_subcarriers=n_subcarriers, bandwidth_hz=bandwidth_hz)
+        arrays = {
+            "a": resp.a[:, 0, 0, :],
+            "tau_s": resp.tau_s,
+            "valid": resp.valid,
+            "h": h[:, 0, 0, :],
+            "frequencies_hz": f,
+            "rx_position": ds.rx_position.values,
+            "tx_position": ds.tx_position.values[t],
+        }
+        _atomic(target, lambda tmp, arrays=arrays: _savez(tmp, arrays))
+
+
+def _savez(path: Path, arrays: dict) -> None:
+    with open(path, "wb") as fh:
+        np.savez_compressed(fh, **arrays)
+
+
+def export_nyu_csv(
+    store, out_dir, overwrite: bool = False, allow_incomplete: bool = False
+) -> list[Path]:
+    """Write ``{map}_Tx_{n}_beam_search.csv`` (n = tx + 1) for every transmitter and
+    ``{map}_tx_pos.csv``; returns the files (``export_store(store, "nyu-csv", ...)``)."""
+    return export_store(store, "nyu-csv", out_dir, overwrite, allow_incomplete)
 
 
 # --- inspect ------------------------------------------------------------------------------------
@@ -115,6 +224,9 @@ def inspect_store(path) -> dict:
         ls = ds.link_state.values
         counts = link_state_counts(ls[ls >= 0])
     size, files = store_size_bytes(path)
+    from .verify import verify_store
+
+    quick = verify_store(path, quick=True)
     variables = []
     for var in schema.VARIABLES:
         if var.name in ds:
@@ -140,6 +252,11 @@ def inspect_store(path) -> dict:
         "link_state_counts": counts,
         "attributes": attrs,
         "variables": variables,
+        "quick_check": {
+            "ok": quick.ok,
+            "what": "chunk files present and shard indexes intact (--verify reads every chunk)",
+            "damages": [d.format() for d in quick.damages],
+        },
     }
 
 
@@ -155,6 +272,9 @@ def format_inspect(summary: dict) -> str:
     """The human-readable text of :func:`inspect_store`."""
     a = summary["attributes"]
     state = "complete" if summary["complete"] else "INCOMPLETE"
+    check = summary.get("quick_check", {"ok": True, "damages": []})
+    if not check["ok"]:
+        state += ", DAMAGED"
     lines = [
         f"{summary['path']}: wdtgen store (schema {a.get(schema.SCHEMA_ATTR)}), {state}, "
         f"{summary['units_done']}/{summary['units_total']} units, "
@@ -186,4 +306,10 @@ def format_inspect(summary: dict) -> str:
     lines.append(f"  config: {json.dumps(a.get('config'), sort_keys=True)}")
     if not summary["complete"]:
         lines += ["", "incomplete: run the same `wdtgen build` command again to finish it"]
+    if not check["ok"]:
+        lines += ["", f"DAMAGED ({len(check['damages'])} findings, quick check):"]
+        lines += [f"  {d}" for d in check["damages"][:20]]
+        lines.append("run `wdtgen inspect --verify` for the full check")
+    else:
+        lines += ["", "chunks: all present (quick check; `--verify` reads and checks every chunk)"]
     return "\n".join(lines)
