@@ -1,9 +1,12 @@
 """Scene export: one PLY and one OBJ mesh per material, a Mitsuba 3 XML scene that Sionna RT
-loads as is (``sionna.rt.load_scene(path/"scene.xml")``), and a top-view PNG.
+2.x loads as is (``sionna.rt.load_scene(path/"scene.xml")``), and a top-view PNG.
 
 Sionna RT reads ``radio-material`` BSDFs with ``relative_permittivity``, ``conductivity`` [S/m]
-and ``thickness`` [m]; the values are the ones wdtgen evaluated at the carrier frequency, so both
-tracers see the same materials. Files are written into a temporary folder and moved into place at
+and ``thickness`` [m]; the values are the ones wdtgen evaluated at the carrier frequency (written
+with full precision), so both tracers see the same materials. Ids follow Sionna's rules: a
+material id without ``mat-`` must be neither a built-in ITU name nor start with ``itu_``, and no
+object (mesh id without ``mesh-``) may share a material's name; see :func:`material_id`,
+:func:`mesh_id`. Files are written into a temporary folder and moved into place at
 the end, so a failed export leaves nothing half-written.
 """
 
@@ -25,8 +28,40 @@ def _safe(name: str) -> str:
     return "".join(ch if ch.isalnum() or ch in "-_" else "-" for ch in name)
 
 
+#: Material names Sionna RT 2.x reserves for its built-in ITU materials (a ``radio-material``
+#: BSDF whose id, without ``mat-``, is one of these is refused; one starting with ``itu_`` /
+#: ``itu-`` is replaced by Sionna's own ITU material, dropping our parameters).
+SIONNA_ITU_NAMES = frozenset({
+    "asphalt_concrete", "brick", "carpet_tile", "ceiling_board", "chipboard", "clear_acrylic",
+    "concrete", "floorboard", "glass", "marble", "medium_dry_ground", "metal", "plasterboard",
+    "plywood", "vacuum", "very_dry_ground", "vinyl_tile", "wet_ground", "wood",
+})  # fmt: skip
+
+#: Prefix of every exported radio material name: never an ITU name, never ``itu_``.
+MATERIAL_PREFIX = "wdtgen-"
+
+
+def material_id(name: str) -> str:
+    """XML id of a radio material: ``mat-wdtgen-<name>``; Sionna RT names it
+    ``wdtgen-<name>`` (it strips ``mat-``), which no built-in ITU material uses."""
+    return "mat-" + MATERIAL_PREFIX + _safe(name)
+
+
+def mesh_id(scene: Scene, material_index: int) -> str:
+    """XML id of the mesh of one material: ``mesh-<kinds>-<material>`` (e.g.
+    ``mesh-walls-layered-drywall``); Sionna RT names the object without ``mesh-``, distinct from
+    every material name (those start with ``wdtgen-``)."""
+    kinds = sorted({FACE_KIND_NAMES[k] for k in np.unique(
+        scene.face_kind[scene.face_material == material_index])})  # fmt: skip
+    label = "_".join("walls" if k == "wall" else k for k in kinds) or "surfaces"
+    return f"mesh-{label}-{_safe(scene.materials[material_index].name)}"
+
+
 def mitsuba_xml(scene: Scene, mesh_files: dict[int, str]) -> str:
-    """The Mitsuba 3 / Sionna RT scene XML referencing ``mesh_files`` (material index -> path)."""
+    """The Mitsuba 3 / Sionna RT 2.x scene XML referencing ``mesh_files`` (material index ->
+    path): one ``radio-material`` BSDF per used material (ids :func:`material_id`) with the
+    scene's relative permittivity, conductivity [S/m] and thickness [m], and one PLY shape per
+    material (ids :func:`mesh_id`)."""
     lines = [
         '<scene version="2.1.0">',
         f"    <!-- wdtgen scene {scene.name!s}, carrier {scene.frequency_hz / 1e9:g} GHz -->",
@@ -35,18 +70,18 @@ def mitsuba_xml(scene: Scene, mesh_files: dict[int, str]) -> str:
         if i not in mesh_files:
             continue
         lines += [
-            f'    <bsdf type="radio-material" id={quoteattr("mat-" + _safe(m.name))}>',
-            f'        <float name="relative_permittivity" value="{m.relative_permittivity:.9g}"/>',
-            f'        <float name="conductivity" value="{m.conductivity_s_per_m:.9g}"/>',
-            f'        <float name="thickness" value="{m.thickness_m:.9g}"/>',
+            f'    <bsdf type="radio-material" id={quoteattr(material_id(m.name))}>',
+            f'        <float name="relative_permittivity" value="{m.relative_permittivity!r}"/>',
+            f'        <float name="conductivity" value="{m.conductivity_s_per_m!r}"/>',
+            f'        <float name="thickness" value="{m.thickness_m!r}"/>',
             "    </bsdf>",
         ]
     for i, path in mesh_files.items():
         m = scene.materials[i]
         lines += [
-            f'    <shape type="ply" id={quoteattr("mesh-" + _safe(m.name))}>',
+            f'    <shape type="ply" id={quoteattr(mesh_id(scene, i))}>',
             f'        <string name="filename" value={quoteattr(path)}/>',
-            f'        <ref id={quoteattr("mat-" + _safe(m.name))} name="bsdf"/>',
+            f'        <ref id={quoteattr(material_id(m.name))} name="bsdf"/>',
             '        <boolean name="face_normals" value="true"/>',
             "    </shape>",
         ]
