@@ -174,7 +174,9 @@ def test_two_writers_are_refused(tmp_path, reference):
     build, _ = reference
     path = tmp_path / "lock.zarr"
     create_store(path, build.layout, build.config, build.attrs, build.static)
-    fd = os.open(path, os.O_RDONLY)
+    from wdtgen.store.lock import lock_path
+
+    fd = os.open(lock_path(path), os.O_RDWR | os.O_CREAT)
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)  # another build holds the store
         with pytest.raises(StoreError, match="another build is writing"):

@@ -10,6 +10,15 @@ from wdtgen.errors import ConfigError
 
 BOLTZMANN_DBM_HZ = -174.0
 
+#: Sane ranges (lo, hi, unit) of the numeric settings, checked before anything is computed.
+_RANGES = {
+    "carrier_hz": (1e8, 1e12, "Hz"),
+    "sample_rate_hz": (1e3, 1e11, "Hz"),
+    "tx_power_dbm": (-60.0, 60.0, "dBm"),
+    "noise_psd_dbm_hz": (-220.0, -100.0, "dBm/Hz"),
+    "noise_loss_db": (0.0, 60.0, "dB"),
+}
+
 
 @dataclass(frozen=True)
 class ChannelConfig:
@@ -43,14 +52,15 @@ class ChannelConfig:
     add_noise: bool = True
 
     def __post_init__(self) -> None:
-        for key in ("carrier_hz", "sample_rate_hz"):
+        for key, (lo, hi, unit) in _RANGES.items():
             v = getattr(self, key)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
-                raise ConfigError(f"ChannelConfig.{key} must be a positive number, got {v!r}")
-        for key in ("tx_power_dbm", "noise_psd_dbm_hz", "noise_loss_db"):
-            v = getattr(self, key)
-            if not (isinstance(v, int | float) and math.isfinite(v)):
-                raise ConfigError(f"ChannelConfig.{key} must be a finite number, got {v!r}")
+            if isinstance(v, bool) or not (isinstance(v, int | float) and math.isfinite(v)):
+                raise ConfigError(f"channel.{key} must be a finite number [{unit}], got {v!r}")
+            if not lo <= v <= hi:
+                raise ConfigError(
+                    f"channel.{key} must be within {lo:g}..{hi:g} {unit}, got {v:g}; "
+                    f"the default is {getattr(ChannelConfig, key):g} {unit}"
+                )
         if not (isinstance(self.max_paths, int) and 1 <= self.max_paths <= 1000):
             raise ConfigError(f"ChannelConfig.max_paths must be in [1, 1000], got {self.max_paths}")
         if not (isinstance(self.half_window, int) and 0 <= self.half_window <= 64):

@@ -1,7 +1,8 @@
 """The one place where library errors become messages and exit codes.
 
-0 ok, 2 bad input (:class:`wdtgen.errors.InputError`, click usage errors), 1 internal error.
-Set ``WDTGEN_DEBUG=1`` to see the traceback of an internal error.
+0 ok, 2 bad input (:class:`wdtgen.errors.InputError`, click usage errors), 1 internal error,
+141 (128 + SIGPIPE, as other Unix tools) quietly when the reader of the output went away
+(``wdtgen maps list | head``). Set ``WDTGEN_DEBUG=1`` to see the traceback of an internal error.
 """
 
 from __future__ import annotations
@@ -14,7 +15,16 @@ import click
 
 from ..errors import InputError
 
-EXIT_OK, EXIT_INTERNAL, EXIT_INPUT = 0, 1, 2
+EXIT_OK, EXIT_INTERNAL, EXIT_INPUT, EXIT_PIPE = 0, 1, 2, 141
+
+
+def quiet_broken_pipe() -> None:
+    """Point stdout at /dev/null so the interpreter's final flush does not fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # e.g. a test runner's captured stdout
+        pass
 
 
 class ErrorMappingGroup(click.Group):
@@ -25,6 +35,9 @@ class ErrorMappingGroup(click.Group):
             return super().invoke(ctx)
         except (click.exceptions.Exit, click.exceptions.Abort, click.ClickException):
             raise
+        except BrokenPipeError:
+            quiet_broken_pipe()
+            ctx.exit(EXIT_PIPE)
         except InputError as exc:
             click.secho(f"error: {exc}", fg="red", err=True)
             ctx.exit(EXIT_INPUT)

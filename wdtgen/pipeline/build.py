@@ -5,6 +5,8 @@ Steps per map:
 2. targets: explicit positions (validated on free floor) or auto targets relative to the start
    (:mod:`wdtgen.pipeline.targets`);
 3. the store is created (or reopened to resume: same configuration, same static arrays);
+   (after one link was computed as a preflight, so no setting fails only once the store
+   exists);
 4. work units (tx, rx block) run through :func:`wdtgen.pipeline.runner.run_units`: each traces
    its links, synthesises the beam-sweep measurement with per-link seeds from (run seed, map, tx,
    rx), extracts the top-5 paths and returns the store arrays;
@@ -60,6 +62,15 @@ class BuildCompute:
             _TRACERS.clear()
             tracer = _TRACERS[self.token] = Tracer(self.scene, self.config.trace)
         return tracer
+
+    def preflight(self) -> None:
+        """Run the whole computation for one link (TX 0, RX 0) and check its arrays against the
+        layout, so that a setting that fails only at compute time (an unknown antenna device, a
+        tracer or estimator limit) is reported before the store is created."""
+        from ..store.store import check_unit_arrays
+
+        out = self(Unit(0, 0, 0, 1, self.map_name, self.config.seed))
+        check_unit_arrays(self.layout, 1, out)
 
     def __call__(self, unit: Unit) -> dict[str, np.ndarray]:
         cfg = self.config
@@ -130,6 +141,7 @@ def build_store(
     }
     store_config = {"build": config.to_dict(), "map": floorplan.source or floorplan.name}
     compute = BuildCompute(scene, rx.positions, targets.positions, config, layout, floorplan.name)
+    compute.preflight()  # a setting that fails at compute time fails here, before any store
     return run_build(
         out,
         layout,

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import tomllib
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
@@ -63,9 +64,21 @@ class TargetsConfig:
             if len(s) != 2:
                 raise ConfigError(f"targets.start_xy_m must be (x, y) [m], got {self.start_xy_m!r}")
             object.__setattr__(self, "start_xy_m", s)
-        pos = tuple(tuple(float(v) for v in p) for p in self.positions)
+        try:
+            pos = tuple(tuple(float(v) for v in p) for p in self.positions)
+        except (TypeError, ValueError):
+            raise ConfigError(
+                f"targets.positions must be (x, y, z) triples of numbers [m], got "
+                f"{self.positions!r}"
+            ) from None
         if any(len(p) != 3 for p in pos):
             raise ConfigError("targets.positions must be (x, y, z) triples [m]")
+        for i, p in enumerate(pos):
+            if not all(math.isfinite(v) for v in p):
+                raise ConfigError(
+                    f"TX {i} position ({', '.join(f'{v:g}' for v in p)}) m is not finite; "
+                    "every x, y, z must be a number [m] (check the --tx value or --tx-file row)"
+                )
         object.__setattr__(self, "positions", pos)
         if self.mode == "explicit" and not pos:
             raise ConfigError(
@@ -132,6 +145,17 @@ class BuildConfig:
             raise ConfigError(
                 f"nav_resolution_m must be within 0.05..2 m, got {self.nav_resolution_m}"
             )
+        ceiling = self.scene.height_m
+        heights = [("rx.height_m", self.rx.height_m), ("targets.height_m", self.targets.height_m)]
+        heights += [(f"TX {i} z (targets.positions)", p[2])
+                    for i, p in enumerate(self.targets.positions)]  # fmt: skip
+        for name, z in heights:
+            if not 0.0 < z < ceiling:
+                raise ConfigError(
+                    f"{name} = {z:g} m is not inside the room: heights must lie strictly "
+                    f"between the floor (0 m) and the ceiling (scene.height_m = {ceiling:g} m); "
+                    "lower it or raise scene.height_m"
+                )
         if abs(self.channel.carrier_hz - self.scene.frequency_hz) > 1e-3 * self.scene.frequency_hz:
             raise ConfigError(
                 f"channel.carrier_hz ({self.channel.carrier_hz:g}) and scene.frequency_hz "

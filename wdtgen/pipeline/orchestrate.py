@@ -15,6 +15,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..store.lock import build_lock
 from ..store.schema import StoreLayout
 from ..store.store import (
     REQUIRED_ATTRS,
@@ -125,16 +126,30 @@ def run_build(
             files=files,
             already_complete=True,
         )
-    t0 = time.perf_counter()
-    create_store(path, layout, config, attrs, static, overwrite=overwrite)
-    t_create = time.perf_counter() - t0
-    if units is None:
-        units = make_units(
-            layout.n_tx, layout.n_rx, layout.rx_block, attrs["map_name"], attrs["seed"]
-        )
-    report = run_units(
-        path, units, compute_fn, workers=workers, scheduler=scheduler, progress=progress
-    )
+    client = None
+    if scheduler is not None:  # reachable before anything is written
+        from .runner import connect_scheduler
+
+        client = connect_scheduler(scheduler)
+    try:
+        with build_lock(path):
+            t0 = time.perf_counter()
+            create_store(path, layout, config, attrs, static, overwrite=overwrite)
+            t_create = time.perf_counter() - t0
+            if units is None:
+                units = make_units(
+                    layout.n_tx, layout.n_rx, layout.rx_block, attrs["map_name"], attrs["seed"]
+                )
+            report = run_units(
+                path, units, compute_fn, workers=workers, scheduler=client, progress=progress
+            )
+            return _finish(path, layout, attrs, report, timings_s, t_create, extra_attrs)
+    finally:
+        if client is not None and client is not scheduler:
+            client.close()
+
+
+def _finish(path, layout, attrs, report, timings_s, t_create, extra_attrs) -> BuildSummary:
     timings = {**dict(timings_s or {}), "store_create": t_create, **report.stage_seconds}
     timings["units_wall"] = report.seconds
     counts = mark_complete(path, timings, extra_attrs)

@@ -27,20 +27,17 @@ the map files; results travel back to this process, which alone writes the store
 
 from __future__ import annotations
 
-import contextlib
-import fcntl
 import multiprocessing as mp
-import os
 import time
 import uuid
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
 from ..errors import ConfigError, StoreError
+from ..store.lock import build_lock
 from ..store.store import UnitWriter, remove_partial_files, store_status
 from .units import Unit
 
@@ -159,25 +156,32 @@ def _process_pool(
                 fut.cancel()
 
 
-def _distributed(units: Sequence[Unit], fn: ComputeFn, scheduler) -> Iterator[tuple[Unit, dict]]:
+def connect_scheduler(scheduler):
+    """A ``distributed.Client`` for a scheduler address (or the Client given); ConfigError when
+    it cannot be reached within :data:`CONNECT_TIMEOUT_S` (checked before a store is made)."""
     try:
-        from distributed import Client, as_completed
+        from distributed import Client
     except ImportError as exc:  # pragma: no cover - optional extra
         raise ConfigError(
             "--scheduler needs dask.distributed: pip install 'wdtgen[distributed]'"
         ) from exc
+    if isinstance(scheduler, Client):
+        return scheduler
+    try:
+        return Client(scheduler, timeout=CONNECT_TIMEOUT_S)
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:
+        raise ConfigError(
+            f"cannot connect to the dask scheduler at {scheduler!r}: {exc}. Start one with "
+            "`dask scheduler` and workers with `dask worker ADDRESS`, then pass "
+            "--scheduler tcp://HOST:8786"
+        ) from exc
+
+
+def _distributed(units: Sequence[Unit], fn: ComputeFn, scheduler) -> Iterator[tuple[Unit, dict]]:
+    from distributed import Client, as_completed
+
     own = not isinstance(scheduler, Client)
-    if own:
-        try:
-            client = Client(scheduler, timeout=CONNECT_TIMEOUT_S)
-        except (OSError, TimeoutError, ValueError, TypeError) as exc:
-            raise ConfigError(
-                f"cannot connect to the dask scheduler at {scheduler!r}: {exc}. Start one with "
-                "`dask scheduler` and workers with `dask worker ADDRESS`, then pass "
-                "--scheduler tcp://HOST:8786"
-            ) from exc
-    else:
-        client = scheduler
+    client = connect_scheduler(scheduler)
     try:
         fn_future = client.scatter(fn, broadcast=True, hash=False)
         token = uuid.uuid4().hex[:8]
@@ -247,29 +251,8 @@ def run_units(
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ConfigError(f"--workers must be an integer >= 1, got {workers!r}")
-    with _exclusive_writer(store_path):
+    with build_lock(store_path):
         return _run_locked(store_path, units, compute_fn, workers, scheduler, progress, desc)
-
-
-@contextlib.contextmanager
-def _exclusive_writer(store_path) -> Iterator[None]:
-    """An advisory lock on the store directory (released by the OS even on kill -9), so two
-    builds never write one store at the same time. No-op for non-local stores."""
-    if not Path(store_path).is_dir():
-        yield
-        return
-    fd = os.open(store_path, os.O_RDONLY)
-    try:
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError as exc:
-            raise StoreError(
-                f"another build is writing {store_path} right now; wait for it to finish (it "
-                "completes the store) or stop it first"
-            ) from exc
-        yield
-    finally:
-        os.close(fd)  # releases the lock
 
 
 def _run_locked(store_path, units, compute_fn, workers, scheduler, progress, desc) -> RunReport:

@@ -182,6 +182,11 @@ def read_tx_csv(path) -> np.ndarray:
         rows = list(csv.reader(path.read_text().splitlines()))
     except OSError as exc:
         raise InputError(f"cannot read TX file {path}: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise InputError(
+            f"{path} is not a text CSV file (byte {exc.start} is not UTF-8); expected a header "
+            "x,y,z and one row of numbers [m] per TX"
+        ) from None
     if not rows:
         raise InputError(f"{path}: empty TX file; expected a header x,y,z and one row per TX")
     header = [h.strip().lower() for h in rows[0]]

@@ -431,6 +431,25 @@ def create_store(
 # --- writing units ----------------------------------------------------------------------------
 
 
+def check_unit_arrays(layout: StoreLayout, n_links: int, arrays: Mapping[str, np.ndarray]) -> dict:
+    """The unit variables of ``arrays`` as the store's dtypes, after checking that every one is
+    there with shape ``(n_links, ...)`` of ``layout`` (ValueError otherwise)."""
+    names = {k for k in arrays if not k.startswith(METADATA_PREFIXES)}
+    missing = sorted(set(schema.UNIT_VARIABLES) - names)
+    extra = sorted(names - set(schema.UNIT_VARIABLES))
+    if missing or extra:
+        raise ValueError(f"unit arrays: missing {missing}, unexpected {extra}")
+    out = {}
+    for name in schema.UNIT_VARIABLES:
+        var = VARIABLES_BY_NAME[name]
+        arr = np.asarray(arrays[name])
+        want = (n_links, *layout.shape(var)[2:])
+        if arr.shape != want:
+            raise ValueError(f"unit array {name} has shape {arr.shape}, expected {want}")
+        out[name] = arr.astype(var.np_dtype, casting="same_kind", copy=False)
+    return out
+
+
 class UnitWriter:
     """Writes unit results into an open store, caching the array handles.
 
@@ -455,21 +474,7 @@ class UnitWriter:
                 f"rx slice {rx_slice} is not one rx block ({start}:{expect_stop}, "
                 f"rx_block {lay.rx_block})"
             )
-        names = {k for k in arrays if not k.startswith(METADATA_PREFIXES)}
-        missing = sorted(set(schema.UNIT_VARIABLES) - names)
-        extra = sorted(names - set(schema.UNIT_VARIABLES))
-        if missing or extra:
-            raise ValueError(f"unit arrays: missing {missing}, unexpected {extra}")
-        out = {}
-        n = stop - start
-        for name in schema.UNIT_VARIABLES:
-            var = VARIABLES_BY_NAME[name]
-            arr = np.asarray(arrays[name])
-            want = (n, *lay.shape(var)[2:])
-            if arr.shape != want:
-                raise ValueError(f"unit array {name} has shape {arr.shape}, expected {want}")
-            out[name] = arr.astype(var.np_dtype, casting="same_kind", copy=False)
-        return out
+        return check_unit_arrays(lay, stop - start, arrays)
 
     def write(self, tx_index: int, rx_slice: slice, arrays: Mapping[str, np.ndarray]) -> None:
         data = self.check(tx_index, rx_slice, arrays)
