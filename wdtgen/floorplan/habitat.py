@@ -12,6 +12,7 @@ import numpy as np
 
 from ..errors import MalformedFileError
 from .model import BORDER, Floorplan, sha256_bytes
+from .sanity import MAX_CELLS, check_floorplan, check_grid_shape
 
 HABITAT_RESOLUTION_M = 0.05
 
@@ -90,36 +91,80 @@ def _png_to_codes(img: np.ndarray, path: Path) -> np.ndarray:
     return codes
 
 
+def _read_npy(data: bytes, path: Path) -> np.ndarray:
+    import io
+
+    buf = io.BytesIO(data)
+    try:  # the header first: a claimed huge shape is refused before any allocation
+        fmt = np.lib.format
+        version = fmt.read_magic(buf)
+        read = fmt.read_array_header_1_0 if version == (1, 0) else fmt.read_array_header_2_0
+        shape, _, dtype = read(buf, max_header_size=10_000)
+    except Exception as exc:  # noqa: BLE001 - any malformed header
+        raise MalformedFileError(f"{path}: not a readable .npy array ({exc})") from None
+    if len(shape) != 2:
+        raise MalformedFileError(f"{path}: expected a 2D array of 0/1/2, got shape {shape}")
+    check_grid_shape(shape, path)
+    if dtype.hasobject or dtype.kind not in "biuf":
+        raise MalformedFileError(f"{path}: expected a numeric array of 0/1/2, got dtype {dtype}")
+    try:
+        grid = np.load(io.BytesIO(data), allow_pickle=False)
+    except Exception as exc:  # noqa: BLE001 - truncated body and the like
+        raise MalformedFileError(f"{path}: not a readable .npy array ({exc})") from None
+    if np.issubdtype(grid.dtype, np.floating) and not np.all(np.isfinite(grid)):
+        raise MalformedFileError(f"{path}: the array holds NaN or infinite values")
+    return grid
+
+
+def _read_png(data: bytes, path: Path) -> np.ndarray:
+    import io
+    import warnings
+
+    from PIL import Image
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # PIL's DecompressionBombWarning: sized below
+            img = Image.open(io.BytesIO(data))
+            check_grid_shape((img.size[1], img.size[0]), path)
+            img.MAX_IMAGE_PIXELS = None
+            arr = np.asarray(img)
+    except MalformedFileError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - any undecodable or truncated image
+        raise MalformedFileError(
+            f"{path}: not a readable PNG image ({type(exc).__name__}: {exc})"
+        ) from None
+    if arr.ndim not in (2, 3) or arr.dtype.kind not in "biuf":
+        raise MalformedFileError(f"{path}: unsupported PNG pixel layout {arr.shape} {arr.dtype}")
+    return _png_to_codes(arr, path)
+
+
 def read_topdown(path: str | Path, resolution_m: float = HABITAT_RESOLUTION_M) -> Floorplan:
-    """Read a ``.glb_topdownmap.out``, ``.npy`` or ``.png`` grid as a :class:`Floorplan`."""
+    """Read a ``.glb_topdownmap.out``, ``.npy`` or ``.png`` grid as a :class:`Floorplan`.
+
+    Malformed, truncated or oversized files and pictures that are not floorplans
+    (:mod:`wdtgen.floorplan.sanity`) raise :class:`~wdtgen.errors.MalformedFileError`.
+    """
     path = Path(path)
-    data = path.read_bytes()
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise MalformedFileError(f"{path}: cannot read the file ({exc.strerror})") from None
     suffix = path.suffix.lower()
     if suffix == ".npy":
-        import io
-
-        try:
-            grid = np.load(io.BytesIO(data), allow_pickle=False)
-        except Exception as exc:
-            raise MalformedFileError(f"{path}: not a readable .npy array ({exc})") from None
-        if grid.ndim != 2:
-            raise MalformedFileError(
-                f"{path}: expected a 2D array of 0/1/2, got shape {grid.shape}"
-            )
-        grid = _check_codes(grid, path)
+        grid = _check_codes(_read_npy(data, path), path)
     elif suffix == ".png":
-        import io
-
-        from PIL import Image, UnidentifiedImageError
-
-        try:
-            grid = _png_to_codes(np.asarray(Image.open(io.BytesIO(data))), path)
-        except UnidentifiedImageError:
-            raise MalformedFileError(f"{path}: not a readable PNG image") from None
+        grid = _read_png(data, path)
     else:
+        if len(data) > 4 * MAX_CELLS:  # a text grid needs 2 bytes per cell
+            raise MalformedFileError(
+                f"{path}: {len(data) / 1e6:.0f} MB is too large for a top-down map text file"
+            )
         grid = parse_topdown_text(data, path)
+        check_grid_shape(grid.shape, path)
     name = path.name.split(".")[0]
-    return Floorplan(
+    fp = Floorplan(
         grid=grid,
         resolution_m=resolution_m,
         origin_xy_m=(0.0, 0.0),
@@ -127,6 +172,8 @@ def read_topdown(path: str | Path, resolution_m: float = HABITAT_RESOLUTION_M) -
         source=str(path),
         sha256=sha256_bytes(data),
     )
+    check_floorplan(fp.grid, path)
+    return fp
 
 
 def write_topdown(floorplan: Floorplan, path: str | Path) -> Path:

@@ -18,8 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigError, EmptyGridError, MalformedFileError
+from ..errors import ConfigError, EmptyGridError, InputError, MalformedFileError
 from .model import Floorplan, sha256_bytes, with_border
+from .sanity import check_grid_shape
 
 MESH_SUFFIXES = (".glb", ".gltf", ".obj", ".ply")
 
@@ -59,9 +60,13 @@ def load_mesh(path: Path):
 
     try:
         loaded = trimesh.load(path, force="scene", process=False)
-    except Exception as exc:
+        mesh = (
+            loaded.to_geometry()
+            if hasattr(loaded, "to_geometry")
+            else loaded.dump(concatenate=True)
+        )
+    except Exception as exc:  # noqa: BLE001 - any unreadable, truncated or hostile file
         raise MalformedFileError(f"{path}: trimesh could not read this mesh ({exc})") from None
-    mesh = loaded.to_geometry() if hasattr(loaded, "to_geometry") else loaded.dump(concatenate=True)
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise MalformedFileError(f"{path}: the file holds no triangles")
     if path.suffix.lower() in (".glb", ".gltf"):
@@ -97,6 +102,9 @@ def slice_mesh(
     floor_z = heights[np.argmax(weights)] if config.floor_z is None else float(config.floor_z)
     res = config.resolution_m
     lo, hi = mesh.bounds[0], mesh.bounds[1]
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+        raise MalformedFileError(f"{name}: the mesh has non-finite vertex coordinates")
+    check_grid_shape(np.ceil((hi[:2] - lo[:2]) / res)[::-1] + 1, source or name)
     # World origin at the grid's top-left cell so the Habitat convention x = col*res, y = -row*res
     # holds up to the origin offset recorded in the floorplan.
     ox = np.floor(lo[0] / res) * res
@@ -173,4 +181,12 @@ def read_mesh(path: str | Path, config: MeshSliceConfig = MeshSliceConfig()) -> 
     data = path.read_bytes()
     mesh = load_mesh(path)
     name = path.parent.name if path.stem == "mesh_z_up" else path.name.split(".")[0]
-    return slice_mesh(mesh, config, name=name, source=str(path), sha256=sha256_bytes(data))
+    try:
+        return slice_mesh(mesh, config, name=name, source=str(path), sha256=sha256_bytes(data))
+    except InputError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - degenerate geometry of a hostile or broken file
+        raise MalformedFileError(
+            f"{path}: the mesh could not be sliced into a floorplan ({type(exc).__name__}: "
+            f"{exc}); expected a closed indoor mesh with a walkable floor"
+        ) from None
