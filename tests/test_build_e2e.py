@@ -134,7 +134,10 @@ def test_config_show_round_trips(tmp_path):
     assert load_config_file(p)[0] == BuildConfig()
 
 
-@pytest.mark.parametrize("what", ["link-state", "snr", "aoa", "paths"])
+@pytest.mark.parametrize(
+    "what",
+    ["link-state", "snr", "aoa", "gain", "rss", "delay-spread", "angular-spread", "paths"],
+)
 def test_plot_each_view(built, tmp_path, what):
     path, _ = built
     out = tmp_path / f"{what}.png"
@@ -172,8 +175,66 @@ def test_inspect_and_export(built, tmp_path):
     assert r.exit_code == 0 and "complete" in r.output and "link_state" in r.output
     r = CliRunner().invoke(cli, ["export", str(path), "--format", "nyu-csv", "-o", str(tmp_path)])
     assert r.exit_code == 0, r.output
-    files = sorted(p.name for p in tmp_path.glob("*.csv"))
+    files = sorted(p.name for p in tmp_path.glob("*_beam_search.csv"))
     assert files == [f"synth-B_Tx_{i}_beam_search.csv" for i in (1, 2, 3)]
+    assert (tmp_path / "synth-B_tx_pos.csv").exists()
     header = (tmp_path / files[0]).read_text().splitlines()[0]
     assert header.startswith("lineIndex,rxPos_1,rxPos_2,rxPosInd_1,rxPosInd_2")
     assert "aoaAzResult_1" in header and "snrResult_5" in header
+
+
+def test_nyu_csv_columns_have_the_documented_meanings(built, tmp_path):
+    """Read an export as the public navigation code does, with docs/dataset.md's semantics."""
+    import pandas as pd
+
+    from wdtgen.pipeline.config import BuildConfig
+
+    path, _ = built
+    r = CliRunner().invoke(cli, ["export", str(path), "--format", "nyu-csv", "-o", str(tmp_path)])
+    assert r.exit_code == 0, r.output
+    import xarray as xr
+
+    ds = xr.open_zarr(path)
+    half = BuildConfig.from_dict(ds.attrs["config"]["build"]).channel.half_window
+    tx = pd.read_csv(tmp_path / "synth-B_tx_pos.csv", index_col=0)
+    np.testing.assert_allclose(tx[["x", "y", "z"]].to_numpy(), ds.tx_position.values, atol=1e-5)
+    for t in range(ds.sizes["tx"]):
+        df = pd.read_csv(tmp_path / f"synth-B_Tx_{t + 1}_beam_search.csv")
+        state = df["linkState"].to_numpy()
+        assert set(np.unique(state)) <= {0, 1, 2, 3}
+        np.testing.assert_array_equal(df["los"], state == 1)
+        np.testing.assert_array_equal(df["Nlos1st"], state == 2)
+        live = state != 0
+        pf = df[[f"peakFracResult_{i}" for i in range(1, 6)]].to_numpy()
+        snr = df[[f"snrResult_{i}" for i in range(1, 6)]].to_numpy()
+        valid = snr != 0
+        # peakFrac = max/mean of |correlation| over the 2h+1 taps: within [1, 2h+1] where valid
+        assert np.all((pf[valid] >= 1.0) & (pf[valid] <= 2 * half + 1 + 1e-4))
+        assert np.all(pf[~valid] == 0) and np.all(snr[~live] == 0)
+        # snrResult sorted strongest first among valid entries; angles in (-180, 180]
+        s = np.where(valid, snr, -1e9)
+        assert np.all(np.diff(s, axis=1) <= 1e-4)
+        for col in ("aoaAzResult", "aodAzResult"):
+            a = df[[f"{col}_{i}" for i in range(1, 6)]].to_numpy()[valid]
+            assert np.all((a > -180) & (a <= 180))
+        # a strong path stands out of its window: most LOS links have peakFrac above 3
+        assert np.median(pf[state == 1, 0]) > 3.0
+
+
+def test_stored_vertices_are_the_traced_interaction_points(built):
+    import xarray as xr
+
+    from wdtgen.pipeline.build import retrace_link
+
+    path, _ = built
+    ds = xr.open_zarr(path)
+    for rx in (0, 5, 17):
+        p = retrace_link(path, 1, rx)
+        v = ds.path_vertices.values[1, rx]
+        n = ds.path_interactions.values[1, rx]
+        k = int(np.sum(n >= 0))
+        d = v.shape[1]
+        want = np.where(np.isfinite(p.points[0, :k, :d]), p.points[0, :k, :d], np.nan)
+        np.testing.assert_allclose(v[:k], want, atol=1e-5)
+        hops = np.isfinite(v[:k]).all(axis=-1).sum(axis=-1)
+        np.testing.assert_array_equal(hops, np.maximum(n[:k], 0))

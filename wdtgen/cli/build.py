@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import click
@@ -209,7 +208,9 @@ def build_cmd(
         raise InputError(
             "no map given: use --map NAME (e.g. --map demo) or --maps synth-A..synth-U"
         )
-    workers = workers or os.cpu_count() or 1
+    from ..pipeline.build import default_workers
+
+    workers = workers or default_workers()
     out = Path(out_dir)
     floorplans = [load_floorplan(name, maps_dir) for name in names]  # every map checked first
     for floorplan in floorplans:

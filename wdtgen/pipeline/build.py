@@ -90,6 +90,13 @@ class BuildCompute:
         return out
 
 
+def default_workers() -> int:
+    """The default number of local worker processes: all cores (``os.cpu_count()``)."""
+    import os
+
+    return os.cpu_count() or 1
+
+
 def prepare(floorplan: Floorplan, config: BuildConfig) -> tuple[Scene, object, object, Targets]:
     """Scene, RX grid, nav grid and targets of a map (steps 1-2)."""
     region = free_region(floorplan, config.scene.walls)
@@ -108,15 +115,19 @@ def build_store(
     out: str | Path,
     config: BuildConfig = BuildConfig(),
     maps_dir=None,
-    workers: int = 1,
+    workers: int | None = None,
     scheduler=None,
     overwrite: bool = False,
     progress: bool = True,
 ) -> BuildSummary:
     """Build (or resume) the store of one map at ``out`` (see the module docstring).
 
-    A complete store of the same configuration is left as it is (``summary.already_complete``).
+    ``workers``: local worker processes, default all cores (as ``wdtgen build``); the store is
+    bitwise the same for any number. A complete store of the same configuration is left as it
+    is (``summary.already_complete``).
     """
+    if workers is None:
+        workers = default_workers()
     t0 = time.perf_counter()
     floorplan = map_spec if isinstance(map_spec, Floorplan) else load_floorplan(map_spec, maps_dir)
     t1 = time.perf_counter()
