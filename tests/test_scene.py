@@ -112,10 +112,9 @@ def test_export_round_trip(tmp_path, demo_scene):
     assert total == demo_scene.n_faces
     root = ET.parse(out / "scene.xml").getroot()
     bsdfs = {b.get("id"): b for b in root.iter("bsdf")}
-    assert bsdfs["mat-layered-drywall"].get("type") == "radio-material"
-    vals = {
-        f.get("name"): float(f.get("value")) for f in bsdfs["mat-layered-drywall"].iter("float")
-    }
+    drywall = bsdfs["mat-wdtgen-layered-drywall"]  # Sionna RT's rules: tests/test_scene_sionna.py
+    assert drywall.get("type") == "radio-material"
+    vals = {f.get("name"): float(f.get("value")) for f in drywall.iter("float")}
     assert vals == {"relative_permittivity": 2.94, "conductivity": 0.1226, "thickness": 0.1}
     for shape in root.iter("shape"):
         assert (out / shape.find("string").get("value")).is_file()

@@ -406,7 +406,10 @@ def _decode(root: Path, names: list[str], txs: np.ndarray, damages) -> dict[str,
             damages.append(Damage(name, "metadata", f"cannot open ({type(exc).__name__}: {exc})"))
             continue
         try:
-            out[name] = np.asarray(arr.oindex[txs] if var.group == "unit" else arr[...])
+            if var.group != "unit" or len(txs) == arr.shape[0]:
+                out[name] = np.asarray(arr[...])  # basic selection: much faster than oindex
+            else:
+                out[name] = np.stack([np.asarray(arr[int(t)]) for t in txs])
         except Exception as exc:  # noqa: BLE001 - localise below
             _localise(arr, var, txs, damages, exc)
     return out
