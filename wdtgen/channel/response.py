@@ -119,19 +119,25 @@ def cir(
         with np.errstate(invalid="ignore"):
             first = np.nanmin(np.where(valid, tau, np.inf), axis=1, keepdims=True)
         tau = np.where(valid, tau - np.where(np.isfinite(first), first, 0.0), np.nan)
-    a = a[:, None, None, :]
-    if rx_array is not None or tx_array is not None:
+    a = a.astype(np.complex64)
+    if rx_array is None and tx_array is None:
+        return ChannelResponse(a[:, None, None, :], tau, valid, int(tx), idx)
 
-        def angle(name):
-            return np.nan_to_num(ds[name].isel(sel).values.astype(np.float64))
+    def angle(name):
+        return np.nan_to_num(ds[name].isel(sel).values.astype(np.float64))
 
-        s_rx = _signatures(rx_array, angle("path_aoa_az_deg"), angle("path_aoa_el_deg"))
-        s_tx = _signatures(tx_array, angle("path_aod_az_deg"), angle("path_aod_el_deg"))
-        if s_rx is not None:
-            a = a * s_rx.transpose(0, 2, 1)[:, :, None, :]
-        if s_tx is not None:
-            a = a * s_tx.transpose(0, 2, 1)[:, None, :, :]
-    return ChannelResponse(a.astype(np.complex64), tau, valid, int(tx), idx)
+    n, k = a.shape
+    ones = np.ones((n, k, 1), np.complex64)
+    s_rx = _signatures(rx_array, angle("path_aoa_az_deg"), angle("path_aoa_el_deg"))
+    s_tx = _signatures(tx_array, angle("path_aod_az_deg"), angle("path_aod_el_deg"))
+    s_rx = ones if s_rx is None else s_rx.astype(np.complex64)  # (n, K, I)
+    s_tx = ones if s_tx is None else s_tx.astype(np.complex64)  # (n, K, J)
+    left = np.ascontiguousarray((a[:, :, None] * s_rx).transpose(0, 2, 1))  # (n, I, K)
+    right = np.ascontiguousarray(s_tx.transpose(0, 2, 1))  # (n, J, K)
+    out = np.empty((n, left.shape[1], right.shape[1], k), np.complex64)
+    for i in range(left.shape[1]):  # one RX antenna at a time: no (n, I, J, K) temporaries
+        np.multiply(left[:, i, None, :], right, out=out[:, i])
+    return ChannelResponse(out, tau, valid, int(tx), idx)
 
 
 def cfr(

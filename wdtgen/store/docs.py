@@ -192,14 +192,16 @@ def render_markdown() -> str:
         "TX codeword, at delay tap d; peakFrac = max_d |y(d)| / mean_d |y(d)|. wdtgen "
         "correlates over its 2 h + 1 = 11 measured taps, so the value lies in [1, 11] (11 "
         "for all energy in one tap, 3.1 for one noise-free path half a sample off a tap, lower "
-        "when noise or other paths fill the window); the published files correlate over a "
+        "when noise or other paths fill the window; Bowlus: 1.3-11.0, median 5.0 for the strongest "
+        "path); the published files correlate over a "
         "longer capture, hence their larger range (2.3-26.4). Compare values between the "
         "two only after accounting for the window length.",
-        "- **snrResult**: wdtgen's SNR is the beamformed SNR of one path, P_tx |a|^2 G_rx "
-        "G_tx / N, estimated from the fitted component energy with the best RX array and TX "
-        "codeword (N = kTB + noise figure over the 400 MHz sample rate); it is not capped, "
-        "and LOS links at 1-2 m reach 60-70 dB. The original's SNR is measured from the "
-        "correlation peak over the noise floor of a real capture and saturates near 52-55 "
+        "- **snrResult**: wdtgen's SNR is the beamformed SNR of one path, P_tx |a|^2 G_rx G_tx "
+        "/ N, estimated from the fitted component energy with the best RX array and TX codeword"
+        " (N = kTB + noise figure over the 400 MHz sample rate); it is not capped, and LOS "
+        "links at 1-2 m reach about 70 dB (Bowlus with the published transmitters: 5-95 % 68-74"
+        " dB; 59 % of all valid estimates exceed 55 dB). The original's SNR is measured from "
+        "the correlation peak over the noise floor of a real capture and saturates near 52-55 "
         "dB in the published files (the dynamic range of the measurement). To compare with "
         "them, cap wdtgen's values: `min(snrResult, 55)`.",
         "",
