@@ -34,7 +34,7 @@ def cli():
       wdtgen maps list                 built-in maps and those in $WDTGEN_MAPS_DIR
       wdtgen maps show demo -o demo.png
       wdtgen scene export --map demo -o out/demo
-    Exit codes: 0 ok, 2 bad input, 1 internal error.
+    Exit codes: 0 ok, 2 bad input (also a damaged store), 1 internal error, 141 closed pipe.
     """
 
 

@@ -140,18 +140,15 @@ def _continuous(fig, ax, ds, tx: int, values: np.ndarray, label: str, cmap="viri
     nodata = ~np.isfinite(values) & ~outage
     im, _ = _lattice_image(ax, ds, np.where(np.isfinite(values), values, np.nan), cmap=cmap)
     fig.colorbar(im, ax=ax, label=label, shrink=0.8, pad=0.02)
-    extra = []
     if outage.any():
         _mask_image(ax, ds, outage, OUTAGE_COLOUR)
-        extra.append(Patch(color=OUTAGE_COLOUR, label=f"outage, no path ({int(outage.sum())})"))
     if nodata.any():
         _mask_image(ax, ds, nodata, NO_DATA_COLOUR)
-        extra.append(
-            Patch(
-                color=NO_DATA_COLOUR, label=f"no data: link without a value ({int(nodata.sum())})"
-            )
-        )
-    return extra
+    no_data = f"no data: link without a value ({int(nodata.sum())})"
+    return [
+        Patch(color=OUTAGE_COLOUR, label=f"outage, no path ({int(outage.sum())})"),
+        Patch(color=NO_DATA_COLOUR, label=no_data),
+    ]
 
 
 def plot_store(ds, tx: int, what: str, out: str | Path, rx: int | None = None, scene=None) -> Path:
