@@ -118,3 +118,20 @@ def test_sionna_rt_path_solver_agrees_with_wdtgen(exported):
                 sionna_power[r] += abs(a[r, 0, 0, 0, k]) ** 2
     diff_db = 10 * np.log10(power) - 10 * np.log10(sionna_power)
     assert np.all(np.abs(diff_db) < 0.1), np.round(diff_db, 4)
+
+
+def test_layered_material_is_exported_as_its_face_layer_with_a_note(exported):
+    """A layer stack (the tracer's stud partition) has no Sionna equivalent: the XML says so."""
+    import dataclasses
+    import types
+
+    from wdtgen.scene.export import mitsuba_xml
+
+    scene, _ = exported
+    m = scene.materials[0]
+    stack = types.SimpleNamespace(**dataclasses.asdict(m), layers=(m, m, m))
+    layered = dataclasses.replace(scene, materials=(stack, *scene.materials[1:]))
+    xml = mitsuba_xml(layered, {0: "meshes/x.ply"})
+    assert "3-layer stack" in xml and "single slabs" in xml
+    root = ET.fromstring(xml)  # still well-formed, the BSDF unchanged
+    assert root.find("bsdf").get("id") == f"mat-wdtgen-{m.name}"

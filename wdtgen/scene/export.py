@@ -69,6 +69,12 @@ def mitsuba_xml(scene: Scene, mesh_files: dict[int, str]) -> str:
     for i, m in enumerate(scene.materials):
         if i not in mesh_files:
             continue
+        if getattr(m, "layers", ()):  # a stack (e.g. a stud partition): Sionna has one slab
+            lines.append(
+                f"    <!-- {m.name} is a {len(m.layers)}-layer stack; Sionna RT radio materials "
+                "are single slabs: exported as its face layer over the total thickness, so "
+                "Sionna's reflection and transmission of it differ from wdtgen's -->"
+            )
         lines += [
             f'    <bsdf type="radio-material" id={quoteattr(material_id(m.name))}>',
             f'        <float name="relative_permittivity" value="{m.relative_permittivity!r}"/>',
