@@ -3,14 +3,16 @@
 Algorithm (all randomness from ``numpy.random.default_rng(SeedSequence(sha256(name)))``):
 1. Footprint: a rectangle of 6-13 m x 5-10 m, sometimes with one corner cut out (L shape).
 2. Rooms: binary space partition of the footprint; every split becomes an interior wall
-   (12 cm thick) with one door (0.8-1.0 m); the first split of a large footprint may be a
-   corridor (two parallel walls 1.1-1.5 m apart, doors into it from both sides).
+   (12 cm thick) with one door (0.9-1.1 m, >= 0.8 m free once rasterised); the first split of a
+   large footprint may be a corridor (two parallel walls 1.1-1.5 m apart, doors into it from
+   both sides).
 3. Furniture: rectangular obstacles (0.4-1.6 m) inside rooms, clear of walls.
 4. The free polygon (footprint shrunk by half a wall, minus walls and furniture, plus doors) is
    rotated by a random global angle and rasterised onto a 5 cm Habitat-style grid with the world
    origin at cell (0, 0) (x right, y negative downwards, as the Gibson top-down maps).
-5. Accept when the free floor is one connected region of 30-110 m^2; otherwise redraw (the
-   retries are seeded too, so the map is still a pure function of its name).
+5. Accept when the free floor is one connected region of 30-110 m^2 and no door is clipped by
+   the footprint's cut-out corner; otherwise redraw (the retries are seeded too, so the map is
+   still a pure function of its name).
 """
 
 from __future__ import annotations
@@ -27,6 +29,9 @@ from ..errors import ConfigError
 from .model import Floorplan, with_border
 
 WALL_T = 0.12
+#: Nominal door width is MIN_DOOR_M..MIN_DOOR_M + 0.2 [m]: at least 0.8 m of free width survives
+#: the rotation and rasterisation onto the 5 cm grid (tests/test_floorplan_procedural.py).
+MIN_DOOR_M = 0.9
 RESOLUTION_M = 0.05
 MARGIN_M = 0.5
 AREA_RANGE_M2 = (30.0, 110.0)
@@ -48,18 +53,24 @@ def _split(rng, rect, depth, walls, doors, min_room):
     vertical = can_x and (not can_y or w / max(h, 1e-9) > rng.uniform(0.7, 1.4))
     lo, hi = (x0, x1) if vertical else (y0, y1)
     span_lo, span_hi = (y0, y1) if vertical else (x0, x1)
-    cut = rng.uniform(lo + min_room, hi - min_room)
-    for _ in range(8):  # keep the cut clear of doors already in the parent walls
-        if not any(
+
+    def crosses_a_door(cut: float) -> bool:
+        return any(
             (d.bounds[0] - 0.3 <= cut <= d.bounds[2] + 0.3)
             if vertical
             else (d.bounds[1] - 0.3 <= cut <= d.bounds[3] + 0.3)
             for d in doors
-        ):
+        )
+
+    cut = rng.uniform(lo + min_room, hi - min_room)
+    for _ in range(8):  # keep the cut clear of doors already in the parent walls
+        if not crosses_a_door(cut):
             break
         cut = rng.uniform(lo + min_room, hi - min_room)
-    door_w = min(rng.uniform(0.8, 1.0), span_hi - span_lo - 0.4)
-    if door_w < 0.6:  # too narrow for a door (a cut-out corner): leave the room whole
+    if crosses_a_door(cut):  # no cut leaves every door open: leave the room whole
+        return [rect]
+    door_w = rng.uniform(MIN_DOOR_M, MIN_DOOR_M + 0.2)
+    if door_w > span_hi - span_lo - 0.4:  # no room for a door of that width: leave it whole
         return [rect]
     d_at = rng.uniform(span_lo + 0.2, span_hi - 0.2 - door_w)
     if vertical:
@@ -109,7 +120,7 @@ def _draw_house(rng) -> tuple[Polygon, dict]:
                     ry0 if along_x else rx0, line
                 )
                 if touches and hi_ - lo_ > 1.3:
-                    dw = rng.uniform(0.8, 1.0)
+                    dw = rng.uniform(MIN_DOOR_M, MIN_DOOR_M + 0.2)
                     at = rng.uniform(lo_ + 0.2, hi_ - 0.2 - dw)
                     doors.append(
                         box(at, line - WALL_T, at + dw, line + WALL_T)
@@ -135,7 +146,15 @@ def _draw_house(rng) -> tuple[Polygon, dict]:
     free = inner.difference(blocked)
     if furniture:
         free = free.difference(shapely.union_all(furniture))
-    info.update(rooms=len(rects), furniture=len(furniture))
+    # a door the footprint's cut-out corner clips is narrower than a door: the house is redrawn;
+    # a door wholly outside the footprint leads nowhere and is dropped
+    share = [d.intersection(free).area / d.area for d in doors]
+    info.update(
+        rooms=len(rects),
+        furniture=len(furniture),
+        doors=[[round(v, 4) for v in d.bounds] for d, a in zip(doors, share) if a > 0],
+        clipped_doors=sum(1e-9 < a < 0.999 for a in share),
+    )
     return free, info
 
 
@@ -162,10 +181,22 @@ def procedural_floorplan(name: str, max_tries: int = 50) -> Floorplan:
         free = affinity.rotate(free, angle, origin=(0, 0))
         xmin, _, _, ymax = free.bounds
         free = affinity.translate(free, MARGIN_M - xmin, -MARGIN_M - ymax)
+        a = np.radians(angle)
+        centres = []
+        for x0, y0, x1, y1 in info.pop("doors"):
+            cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+            centres.append(
+                [
+                    round(cx * np.cos(a) - cy * np.sin(a) + MARGIN_M - xmin, 4),
+                    round(cx * np.sin(a) + cy * np.cos(a) - MARGIN_M - ymax, 4),
+                ]
+            )
+        info["door_centres_xy_m"] = centres
         mask = rasterise(free)
         labels, n = label(mask)
         area = mask.sum() * RESOLUTION_M**2
-        if n == 1 and AREA_RANGE_M2[0] <= area <= AREA_RANGE_M2[1]:
+        clipped = info.pop("clipped_doors")
+        if n == 1 and AREA_RANGE_M2[0] <= area <= AREA_RANGE_M2[1] and not clipped:
             info.update(rotation_deg=round(angle, 6), attempt=attempt)
             recipe = f"wdtgen-procedural-v1:{name}"
             return Floorplan(
