@@ -1,46 +1,101 @@
-"""Oracle, hierarchical interface, link-state classifier, WAN vs random."""
+"""Oracle, heading-oracle (the stack's diagnostic), global steps, link-state classifier, WAN vs
+random, V-SLAM with its detector."""
 
 from __future__ import annotations
+
+import os
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 pytest.importorskip("skfmm")
 
-from wdtgen.nav import NavConfig, PlannerConfig  # noqa: E402
-from wdtgen.nav.agents import (  # noqa: E402
-    GlobalPolicy,
-    HierarchicalAgent,
-    OracleAgent,
-    oracle_actions,
-    run_episodes,
-)
+from wdtgen.nav import HierarchicalNav, NavConfig, PlannerConfig  # noqa: E402
+from wdtgen.nav.agents import oracle_actions, run_oracle  # noqa: E402
 from wdtgen.nav.classifier import LinkStateMLP, confusion_matrix, encode, train_classifier  # noqa: E402
-from wdtgen.nav.evaluate import PolicySpec, evaluate_scene  # noqa: E402
-from wdtgen.nav.policies import RandomPolicy, VslamPolicy, WanPolicy  # noqa: E402
-from wdtgen.nav.testfield import geometric_scene  # noqa: E402
+from wdtgen.nav.hierarchy import GlobalPolicy, run_policy_episodes  # noqa: E402
+from wdtgen.nav.policies import (  # noqa: E402
+    HeadingOraclePolicy,
+    RandomPolicy,
+    VslamPolicy,
+    WanPolicy,
+)
+from wdtgen.nav.testfield import geometric_scene, geometry_only_scene  # noqa: E402
 
 
 @pytest.mark.parametrize("name", ["synth-A", "synth-P", "demo"])
-def test_oracle_reaches_every_target_with_npl_one(name):
+def test_oracle_reaches_every_target_and_drives_near_the_geodesic(name):
     scene = geometric_scene(name, n_tx=6)
-    rows, _ = evaluate_scene(scene, [PolicySpec("oracle", None)], [0, 1])
-    assert len(rows) == 12
-    assert all(r["success"] == 1 for r in rows)
-    assert all(r["npl"] == 1.0 for r in rows)
     recs = oracle_actions(scene)
-    again = run_episodes(
-        scene,
-        [OracleAgent() for _ in recs],
-        [r.target for r in recs],
-        np.zeros(len(recs), int),
-        NavConfig().noise_free(),
+    assert all(r.success for r in recs)
+    again = run_oracle(
+        scene, [r.target for r in recs], np.zeros(len(recs), int), NavConfig().noise_free()
     )
     for a, b in zip(recs, again, strict=True):
         assert a.n_actions == b.n_actions
         # the geodesic is a lower bound of the driven length, which stays close to it
         assert a.shortest_m - 1e-6 <= a.path_length_m <= 1.25 * a.shortest_m + 0.5
         assert a.n_actions * 0.25 >= a.shortest_m - 1e-6
+
+
+def _heading_oracle_reaches_all(scene, cfg=NavConfig()):
+    """(failures, skipped): targets heading-oracle misses; targets skipped because the noise-free
+    oracle cannot reach them at all, or only through a squeeze (a passage where the robot centre
+    has less than 0.10 m clearance, no room for any pose error)."""
+    from wdtgen.nav.grid import geodesic_distance
+
+    sim = HierarchicalNav(scene, cfg).sim
+    roomy = scene.clearance_m >= max(sim.required_clearance_m, 0.1) - 1e-9
+    xy = scene.cell_to_world(*np.indices(scene.shape))
+    r0, c0 = scene.world_to_cell(scene.start_pose[:2])
+    targets, skipped = [], []
+    for t, r in enumerate(oracle_actions(scene, cfg)):
+        near = np.hypot(*(xy - scene.tx_position[t, :2]).transpose(2, 0, 1)) <= 0.45
+        squeeze = not np.isfinite(geodesic_distance(roomy, near, scene.resolution_m)[r0, c0])
+        (skipped if (not r.success or squeeze) else targets).append(t)
+    recs = run_policy_episodes(
+        scene,
+        [HeadingOraclePolicy(0) for _ in targets],
+        targets,
+        np.zeros(len(targets), int),
+        cfg,
+        record_trajectory=False,
+    )
+    return [r.target for r in recs if not r.success], skipped
+
+
+def test_heading_oracle_reaches_every_target_of_every_procedural_map():
+    from wdtgen.floorplan.catalogue import CATALOGUE
+
+    missed = {}
+    for name in CATALOGUE:
+        fails, skipped = _heading_oracle_reaches_all(geometry_only_scene(name, n_tx=10))
+        assert not skipped, (name, skipped)  # procedural doors are at least 0.8 m wide
+        if fails:
+            missed[name] = fails
+    assert not missed
+
+
+_MAPS = os.environ.get("WDTGEN_MAPS_DIR")
+
+
+@pytest.mark.skipif(
+    not _MAPS,
+    reason="WDTGEN_MAPS_DIR is not set: the shared Gibson maps are absent on this machine",
+)
+def test_heading_oracle_reaches_every_target_of_the_shared_gibson_maps():
+    names = sorted(p.name.split(".")[0] for p in Path(_MAPS).glob("*.glb_topdownmap.out"))
+    assert len(names) >= 21
+    missed, n_skipped, n = {}, 0, 0
+    for name in names:
+        fails, skipped = _heading_oracle_reaches_all(geometry_only_scene(name, n_tx=3))
+        n_skipped += len(skipped)
+        n += 3
+        if fails:
+            missed[name] = fails
+    assert not missed
+    assert n_skipped < 0.15 * n
 
 
 class _Recorder:
@@ -52,19 +107,32 @@ class _Recorder:
 
     def act(self, obs):
         self.calls.append(obs.n_actions)
-        assert not hasattr(obs, "true_pose")
+        assert obs.truth is None and not hasattr(obs, "true_pose")
         return float(obs.pose[2] + 1.0), 2
 
 
-def test_global_policy_is_called_every_h_l_steps():
+def test_global_steps_last_h_l_actions_unless_their_goal_is_reached():
     scene = geometric_scene("synth-A", n_tx=4)
     rec = _Recorder()
     assert isinstance(rec, GlobalPolicy)
-    cfg = PlannerConfig(global_interval=20)
-    run_episodes(scene, [HierarchicalAgent(rec, cfg)], [0], [0], NavConfig(max_actions=200))
-    gaps = np.diff(rec.calls)
-    assert rec.calls[0] == 0 and len(rec.calls) >= 200 // 20
-    assert gaps.max() <= 20
+    planner = PlannerConfig(global_interval=20)
+    nav = HierarchicalNav(scene, NavConfig(max_actions=300), planner, batch=1)
+    pending = {0: nav.reset([0], [0])[0]}
+    records = []
+    while not nav.done.all():
+        decisions = {b: rec.act(o) for b, o in pending.items()}
+        out = nav.step(decisions)
+        records += out
+        pending = {r.robot: r.observation for r in out if not r.done}
+    assert rec.calls[0] == 0
+    for r in records:
+        assert 1 <= r.n_actions <= 20
+        assert r.reason in ("interval", "goal", "rescan", "success", "cap")
+        if r.reason == "interval":
+            assert r.n_actions == 20
+        # the observation after a step differs from the one before it: never re-called blind
+        assert r.path_xy.shape == (r.n_actions + 1, 2)
+    assert sum(r.n_actions for r in records) == 300 or records[-1].success
 
 
 def test_classifier_learns_link_states_and_round_trips(tmp_path):
@@ -90,15 +158,22 @@ def test_wan_beats_random_on_a_small_map():
     for name, make in (("wan", lambda s: WanPolicy(model, s)), ("random", RandomPolicy)):
         recs = []
         for t in range(scene.n_tx):
-            agents = [HierarchicalAgent(make(int(s))) for s in seeds]
-            recs += run_episodes(scene, agents, np.full(3, t), seeds, cfg, record_trajectory=False)
+            recs += run_policy_episodes(
+                scene,
+                [make(int(s)) for s in seeds],
+                np.full(3, t),
+                seeds,
+                cfg,
+                record_trajectory=False,
+            )
         out[name] = (np.mean([r.success for r in recs]), np.mean([r.n_actions for r in recs]))
     assert out["wan"][0] >= 0.9
     assert out["wan"][0] > out["random"][0]
     assert out["wan"][1] < 0.5 * out["random"][1]
 
 
-def test_vslam_finds_a_target_without_wireless():
+def test_vslam_finds_a_target_with_its_detector_only():
     scene = geometric_scene("synth-A", n_tx=4)
-    recs = run_episodes(scene, [HierarchicalAgent(VslamPolicy(0))], [1], [0], NavConfig())
+    cfg = NavConfig(target_detector=True)
+    recs = run_policy_episodes(scene, [VslamPolicy(0)], [1], [0], cfg)
     assert recs[0].success

@@ -1,24 +1,26 @@
 """nav stage: store -> wireless indoor navigation.
 
-:class:`WirelessScene` (the input contract, from a store or the geometric test field) ->
-:class:`NavSim` (batched physics, sensors, mapping) -> planning (:mod:`.planning`: fast marching,
-short-term goals, local controller) -> agents (:mod:`.agents`: the hierarchical
-:class:`GlobalPolicy` interface, the oracle, the episode runner) and baselines (:mod:`.policies`)
--> metrics (:mod:`.metrics`) and evaluation (:mod:`.evaluate`). The Gymnasium environment
-``wdtgen/WIN-v0`` is :class:`wdtgen.nav.env.WirelessNavEnv` (needs the ``nav`` extra).
+:class:`WirelessScene` (the store-to-navigation contract, :func:`load_scene`) -> :class:`NavSim`
+(batched physics, sensors, pose estimation, mapping) -> planning (:mod:`.planning`: goal
+placement, A* on the estimated map, short-term goals, local controller, recovery) -> the
+global-step environment :class:`HierarchicalNav` (batched; :class:`GlobalPolicy`,
+:class:`GlobalObservation`, :class:`StepRecord`) with the baselines of :mod:`.policies` and the
+oracle of :mod:`.agents`. The Gymnasium environment ``wdtgen/WIN-v0`` is
+:class:`wdtgen.nav.env.WirelessNavEnv` (needs the ``nav`` extra). The study protocol (evaluation,
+metrics, reports) lives in :mod:`wdtgen.study`.
 """
 
-from .agents import (
+from .agents import OracleAgent, oracle_actions, run_oracle
+from .hierarchy import (
     EpisodeRecord,
     GlobalObservation,
     GlobalPolicy,
-    HierarchicalAgent,
-    OracleAgent,
-    oracle_actions,
-    run_episodes,
+    HierarchicalNav,
+    StepRecord,
+    run_policy_episodes,
 )
 from .planning import Navigator, PlannerConfig
-from .scene import CATEGORY_NAMES, LOS, NLOS1, NLOS2, OUTAGE, WirelessScene, default_start_pose
+from .scene import CATEGORY_NAMES, LOS, NLOS1, NLOS2, OUTAGE, WirelessScene, load_scene
 from .sim import ACTION_NAMES, FORWARD, TURN_LEFT, TURN_RIGHT, NavConfig, NavSim
 
 ENV_ID = "wdtgen/WIN-v0"
@@ -30,7 +32,11 @@ def _register() -> None:
     except ImportError:  # the optional `nav` extra is missing
         return
     if ENV_ID not in gymnasium.registry:
-        gymnasium.register(id=ENV_ID, entry_point="wdtgen.nav.env:WirelessNavEnv")
+        gymnasium.register(
+            id=ENV_ID,
+            entry_point="wdtgen.nav.env:WirelessNavEnv",
+            max_episode_steps=NavConfig().max_actions,
+        )
 
 
 _register()
@@ -49,14 +55,16 @@ __all__ = [
     "EpisodeRecord",
     "GlobalObservation",
     "GlobalPolicy",
-    "HierarchicalAgent",
+    "HierarchicalNav",
     "NavConfig",
     "NavSim",
     "Navigator",
     "OracleAgent",
     "PlannerConfig",
+    "StepRecord",
     "WirelessScene",
-    "default_start_pose",
+    "load_scene",
     "oracle_actions",
-    "run_episodes",
+    "run_oracle",
+    "run_policy_episodes",
 ]

@@ -5,15 +5,17 @@ observation is a dict (the true pose, map and link state are hidden):
 
 * ``wireless`` (5, 3) float32 W(p): SNR [dB], AoA [deg], AoD [deg]; invalid paths are 0 with
   ``wireless_valid`` (5,) int8 = 0 (Gymnasium spaces cannot hold NaN);
-* ``pose`` (3,) float32 odometry estimate (x [m], y [m], heading [rad]);
+* ``pose`` (3,) float32 pose estimate (x [m], y [m], heading [rad]);
 * ``map`` (2, h, w) float32 estimated map (obstacle probability, explored);
 * ``ranges`` (n_rays,) float32 range scan [m];
-* ``target`` (3,) float32 (seen 0/1, range [m], bearing [rad]), zero unless the target is in the
-  range sensor's unobstructed view.
+* ``detection`` (3,) float32 (detected 0/1, range [m], bearing [rad]) -- only when the
+  configuration enables the camera-like ``target_detector``.
 
 Reward (for RL on the local level): the decrease of the true geodesic distance to the target's
 success disc [m], -0.01 per action, +10 on success. An episode terminates on success and is
-truncated at ``max_actions``. :class:`HierarchicalNav` is the same task one global step at a time.
+truncated at ``max_actions`` (also registered as the spec's ``max_episode_steps``).
+``render_mode="rgb_array"`` draws the floorplan, the estimated map, the robot and the target.
+The global-step environment is :class:`wdtgen.nav.hierarchy.HierarchicalNav`.
 """
 
 from __future__ import annotations
@@ -25,9 +27,8 @@ import numpy as np
 from gymnasium import spaces
 
 from ..errors import ConfigError
-from .agents import GlobalObservation, HierarchicalAgent, global_observation, oracle_planner
-from .planning import PlannerConfig
-from .scene import WirelessScene
+from .agents import oracle_planner
+from .scene import WirelessScene, load_scene
 from .sim import NavConfig, NavSim
 
 
@@ -39,9 +40,7 @@ def load_scenes(scenes) -> list[WirelessScene]:
         if isinstance(s, WirelessScene):
             out.append(s)
         elif isinstance(s, str | Path):
-            from ..store import open_dataset
-
-            out.append(WirelessScene.from_dataset(open_dataset(s)))
+            out.append(load_scene(s))
         else:
             raise ConfigError(f"expected a WirelessScene or a store path, got {type(s).__name__}")
     if not out:
@@ -57,13 +56,16 @@ class WirelessNavEnv(gym.Env):
     """Gymnasium environment over one or more scenes; each episode picks a scene and a target
     (``reset(options={"scene": i, "target": t})`` fixes them, otherwise drawn from the seed)."""
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
-    def __init__(self, scenes, config: NavConfig | None = None):
+    def __init__(self, scenes, config: NavConfig | None = None, render_mode: str | None = None):
+        if render_mode not in (None, "rgb_array"):
+            raise ConfigError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.render_mode = render_mode
         self.scenes = load_scenes(scenes)
         self.config = config or NavConfig()
         self.sims = [NavSim(s, self.config, batch=1) for s in self.scenes]
-        shapes = {sim.geom.shape for sim in self.sims}
+        shapes = {sim.lattice.shape for sim in self.sims}
         h = max(s[0] for s in shapes)
         w = max(s[1] for s in shapes)
         self.map_shape = (h, w)
@@ -71,21 +73,22 @@ class WirelessNavEnv(gym.Env):
         big = np.float32(1e4)
         wlo = np.tile(np.array([-WIRELESS_BOUND[0], -180, -180], np.float32), (5, 1))
         self.action_space = spaces.Discrete(3)
-        self.observation_space = spaces.Dict(
-            {
-                "wireless": spaces.Box(wlo, -wlo, dtype=np.float32),
-                "wireless_valid": spaces.MultiBinary(5),
-                "pose": spaces.Box(
-                    np.array([-big, -big, -np.pi], np.float32),
-                    np.array([big, big, np.pi], np.float32),
-                ),
-                "map": spaces.Box(0.0, 1.0, (2, h, w), np.float32),
-                "ranges": spaces.Box(0.0, rmax, (n,), np.float32),
-                "target": spaces.Box(
-                    np.array([0, 0, -np.pi], np.float32), np.array([1, rmax, np.pi], np.float32)
-                ),
-            }
-        )
+        obs = {
+            "wireless": spaces.Box(wlo, -wlo, dtype=np.float32),
+            "wireless_valid": spaces.MultiBinary(5),
+            "pose": spaces.Box(
+                np.array([-big, -big, -np.pi], np.float32),
+                np.array([big, big, np.pi], np.float32),
+            ),
+            "map": spaces.Box(0.0, 1.0, (2, h, w), np.float32),
+            "ranges": spaces.Box(0.0, rmax, (n,), np.float32),
+        }
+        if self.config.target_detector:
+            dmax = float(self.config.detector_range_m)
+            obs["detection"] = spaces.Box(
+                np.array([0, 0, -np.pi], np.float32), np.array([1, dmax, np.pi], np.float32)
+            )
+        self.observation_space = spaces.Dict(obs)
         self.sim: NavSim = self.sims[0]
         self.scene_index = 0
         self._geo = None
@@ -95,16 +98,12 @@ class WirelessNavEnv(gym.Env):
         w = sim.wireless(np.array([0]))[0]
         valid = np.isfinite(w).all(axis=1)
         m = np.zeros((2, *self.map_shape), np.float32)
-        h, wd = sim.geom.shape
+        h, wd = sim.lattice.shape
         m[0, :h, :wd] = sim.obstacle_prob(0)
         m[1, :h, :wd] = sim.explored[0]
         m[0, h:, :] = 0.5
         m[0, :, wd:] = 0.5
-        seen = bool(sim.target_seen[0])
-        tgt = np.zeros(3, np.float32)
-        if seen:
-            tgt[:] = (1.0, min(sim.target_polar[0, 0], self.config.range_m), sim.target_polar[0, 1])
-        return {
+        out = {
             "wireless": np.clip(
                 np.where(valid[:, None], w, 0.0),
                 self.observation_space["wireless"].low,
@@ -114,10 +113,14 @@ class WirelessNavEnv(gym.Env):
             "pose": sim.est_pose[0].astype(np.float32),
             "map": m,
             "ranges": sim.ranges[0].astype(np.float32),
-            "target": np.clip(tgt, [0, 0, -np.pi], [1, self.config.range_m, np.pi]).astype(
-                np.float32
-            ),
         }
+        if self.config.target_detector:
+            d = np.zeros(3, np.float32)
+            if sim.detected[0]:
+                d[:] = (1.0, sim.detection[0, 0], sim.detection[0, 1])
+            space = self.observation_space["detection"]
+            out["detection"] = np.clip(d, space.low, space.high).astype(np.float32)
+        return out
 
     def _geodesic(self) -> float:
         return self._geo.distance(self.sim.true_pose[0, :2])
@@ -159,64 +162,35 @@ class WirelessNavEnv(gym.Env):
         truncated = not success and int(self.sim.n_actions[0]) >= self.config.max_actions
         return self._obs(), reward, success, truncated, self._info()
 
+    def render(self):
+        """(H, W, 3) uint8 top view: floorplan (grey walls), mapped obstacles (dark red), explored
+        floor (light blue), the robot's true position (blue), its estimate (cyan) and the target
+        (red), at the floorplan's resolution."""
+        if self.render_mode is None:
+            return None
+        sim, sc = self.sim, self.sim.scene
+        img = np.where(sc.free[..., None], 255, 150).astype(np.uint8).repeat(3, axis=2)
+        # the estimated map, resampled onto the floorplan lattice
+        rows, cols = np.indices(sc.shape)
+        xy = sc.cell_to_world(rows, cols)
+        r, c = sim.lattice.cell(xy)
+        ok = sim.lattice.inside(r, c)
+        lo = np.zeros(sc.shape, np.float32)
+        ex = np.zeros(sc.shape, bool)
+        lo[ok] = sim.logodds[0][r[ok], c[ok]]
+        ex[ok] = sim.explored[0][r[ok], c[ok]]
+        img[ex & sc.free] = (215, 232, 250)
+        img[lo > 0] = (140, 20, 20)
 
-class HierarchicalNav:
-    """The task one global step at a time, for global policies trained by RL (e.g. PIRL).
+        def dot(p, colour, radius_m=0.15):
+            pr, pc = sc.world_to_cell(np.asarray(p)[:2])
+            k = max(1, int(round(radius_m / sc.resolution_m)))
+            r0, r1 = max(pr - k, 0), min(pr + k + 1, sc.shape[0])
+            c0, c1 = max(pc - k, 0), min(pc + k + 1, sc.shape[1])
+            if r0 < r1 and c0 < c1:
+                img[r0:r1, c0:c1] = colour
 
-    ``reset(target, seed, scene)`` -> :class:`GlobalObservation`; ``step(heading, link)`` places
-    the long-term goal and runs local actions until ``H_l`` actions, the goal is reached, or the
-    episode ends -> (observation, n_actions, terminated, truncated, info).
-    """
-
-    def __init__(
-        self, scenes, config: NavConfig | None = None, planner: PlannerConfig | None = None
-    ):
-        self.scenes = load_scenes(scenes)
-        self.config = config or NavConfig()
-        self.planner = planner or PlannerConfig()
-        self.sims = [NavSim(s, self.config, batch=1) for s in self.scenes]
-        self.sim = self.sims[0]
-        self._agent = HierarchicalAgent(_Fixed(), self.planner)
-
-    def reset(
-        self, target: int = 0, seed: int = 0, scene: int = 0, start_pose=None
-    ) -> GlobalObservation:
-        """Start an episode (at ``start_pose`` (3,) x, y [m], heading [rad] if given, else at the
-        scene's start pose)."""
-        self.sim = self.sims[int(scene)]
-        poses = None if start_pose is None else np.asarray(start_pose, np.float64)[None]
-        self.sim.reset(np.array([int(target)]), np.array([int(seed)]), start_poses=poses)
-        self._agent.reset(self.sim, 0)
-        return global_observation(self.sim, 0)
-
-    def step(self, heading_rad: float, link_state: int):
-        sim, agent = self.sim, self._agent
-        agent.policy.value = (float(heading_rad), int(link_state))
-        agent._call_global(sim, 0)
-        n = 0
-        while True:
-            a = agent.navigator.act(sim.est_pose[0], sim.logodds[0], bool(sim.collided[0]))
-            if a is None and n > 0:
-                break
-            sim.step(np.array([1 if a is None else a]), np.array([0]))
-            n += 1
-            success = bool(sim.success(np.array([0]))[0])
-            truncated = int(sim.n_actions[0]) >= self.config.max_actions
-            if success or truncated or n >= self.planner.global_interval:
-                break
-        success = bool(sim.success(np.array([0]))[0])
-        truncated = not success and int(sim.n_actions[0]) >= self.config.max_actions
-        info = {"n_actions": int(sim.n_actions[0]), "success": success}
-        return global_observation(sim, 0), n, success, truncated, info
-
-
-class _Fixed:
-    """A global policy returning a preset action (used by :class:`HierarchicalNav`)."""
-
-    value = (0.0, 0)
-
-    def reset(self) -> None:
-        pass
-
-    def act(self, observation) -> tuple[float, int]:
-        return self.value
+        dot(sc.tx_position[sim.target[0], :2], (220, 30, 30), 0.2)
+        dot(sim.est_pose[0, :2], (0, 200, 220), 0.1)
+        dot(sim.true_pose[0, :2], (30, 60, 220), 0.12)
+        return img

@@ -1,18 +1,37 @@
-"""Planning on the estimated map: fast marching, short-term goals, local controller, frontiers.
+"""Planning on the estimated map: long-term goal placement, A* paths, short-term goals, the local
+controller and recovery (after Active Neural SLAM's planner).
 
-The planner (after Active Neural SLAM) works on a 2D passability grid:
+:class:`Navigator` turns a long-term goal into local actions on one robot's estimated map:
 
-1. obstacles = estimated obstacle probability > ``obstacle_threshold`` (unexplored cells count as
-   free) plus cells where the robot collided, inflated by the robot radius;
-2. fast marching (scikit-fmm) gives the geodesic distance to the long-term goal; a descent table
-   (8-neighbour steepest descent) turns it into a cell path from any cell;
-3. the path is string-pulled (the farthest path cell in straight-line view on the passability
-   grid within ``lookahead_m``), and the short-term goal lies ``stg_distance_m`` (0.25 m) along it;
-4. the local controller turns (10 deg actions) until the short-term goal is within
-   ``turn_tolerance_deg`` (15 deg) of the heading, then steps forward.
-
-The plan is kept while it stays valid and recomputed when the goal changes, when a newly mapped
-obstacle blocks the remaining path, or after a collision.
+1. passability: mapped obstacles (obstacle probability > ``obstacle_threshold``) plus bump cells
+   (where the robot collided), inflated by the planner's inflation radius; **unexplored cells are
+   free**; the robot's own cell is always passable;
+2. goal placement (:meth:`Navigator.set_goal`, the goal requested at the full distance along
+   the policy's heading): the goal is the farthest point of the heading ray, at least
+   ``min_progress_m`` out, that a path of at most ``detour_factor`` x its distance +
+   ``detour_slack_m`` reaches (the robot goes as far as it can in the chosen direction without a
+   long detour; a target on the ray is passed through, not driven around); beyond the first
+   mapped obstacle on the ray only cells already seen free qualify (no detour toward a point
+   that may lie inside the wall just mapped). When no such point
+   exists (a mapped wall right ahead), the goal stays at the full distance and the path routes
+   around what is mapped through unknown space: a goal on a blocked cell moves to the nearest
+   passable cell; a goal in an enclosed pocket the robot is not in, or in another connected
+   component, moves to the nearest cell the robot can reach (:mod:`wdtgen.nav.search`). The goal
+   therefore never collapses onto an obstacle in front of the robot;
+3. an A* path (8-connected) to the placed goal; the **short-term goal** is ``stg_distance_m``
+   toward the farthest path cell in straight view within ``lookahead_m`` (string pulling);
+4. the **local controller** turns (10 deg actions) until the short-term goal is within
+   ``turn_tolerance_deg`` of the heading, then steps forward;
+5. the plan is kept while valid and recomputed when a newly mapped obstacle comes within the
+   inflation radius of the remaining path, when the robot strays more than
+   ``replan_deviation_m`` from it, or after a collision;
+6. **recovery**: a forward action that did not move the robot (pushing into a wall) marks the
+   cell ahead as a bump cell (kept for the episode, so replanning avoids it); the robot then backs
+   out: it turns away from the mapped obstacles within ``escape_radius_m`` (the obstacle gradient
+   of the estimated map) and steps forward ``escape_steps`` times before replanning. When the
+   robot is still wedged at the same spot, the next back-out turns toward where it came from
+   (its estimated position ``escape_radius_m`` back along its own track: that way was free a
+   moment ago, whatever the map error), then to headings 90, 180, 270 deg from the wedged one.
 """
 
 from __future__ import annotations
@@ -20,10 +39,11 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from scipy.ndimage import binary_dilation, distance_transform_edt
 
 from ..errors import ConfigError
+from ..lattice import Lattice
 from .grid import descent_table, geodesic_distance, line_of_sight
+from .search import AStar, enclosed_region, inflate, nearest_passable, soft_penalty
 from .sim import FORWARD, TURN_LEFT, TURN_RIGHT, wrap_angle
 
 
@@ -31,15 +51,31 @@ from .sim import FORWARD, TURN_LEFT, TURN_RIGHT, wrap_angle
 class PlannerConfig:
     """Hierarchical planning settings (lengths [m], angles [deg]).
 
-    global_interval        H_l: local steps between global-policy calls (50)
+    global_interval        H_l: local actions of a global step unless its goal is reached (50)
     ltg_near_m / ltg_far_m long-term goal distance along the global heading when the link-state
-                           estimate is LOS / first-order NLOS (2.5 m) or higher-order NLOS (7.5 m)
+                           estimate is LOS / first-order NLOS (2.5 m) or higher-order NLOS or
+                           outage (7.5 m); the goal is placed at the full distance
     stg_distance_m         short-term goal distance along the path (0.25 m)
     turn_tolerance_deg     local controller dead band (15 deg)
     obstacle_threshold     obstacle probability above which a mapped cell blocks (0.5)
-    inflation_m            obstacle inflation (0.2 m, about the robot radius)
+    inflation_m            obstacle inflation [m]; None: the robot radius minus the floorplan's
+                           navigable margin (what the map is already eroded by), plus safety_m
+    safety_m               extra hard inflation beyond the robot's footprint (0.05 m, a cell)
+    soft_zone_m / soft_weight  optional soft zone within soft_zone_m of a mapped obstacle
+                           (beyond the inflation): entering a cell there costs up to
+                           1 + soft_weight times its length (0.3 m; weight 0 = off: on the
+                           Gibson test maps weight 1-3 halved the collisions but did not lower
+                           NPL)
     goal_tolerance_m       the long-term goal counts as reached within this distance (0.3 m)
     lookahead_m            string-pulling horizon along the path (3 m)
+    replan_deviation_m     replan when the robot is farther than this from its path (0.3 m)
+    escape_radius_m        obstacles within this distance define the back-out direction (0.5 m)
+    escape_steps           forward actions of a back-out (2)
+    narrow_penalty         the inflation zone is passable at this extra cost per cell (12), so
+                           passages narrower than the inflation (common in the Gibson navigable
+                           maps) are used when the way round is much longer; 0: blocked
+    detour_factor / detour_slack_m / min_progress_m  goal placement along the heading ray
+                           (1.5, 0.5 m, 1.0 m; module docstring, step 2)
     """
 
     global_interval: int = 50
@@ -48,15 +84,25 @@ class PlannerConfig:
     stg_distance_m: float = 0.25
     turn_tolerance_deg: float = 15.0
     obstacle_threshold: float = 0.5
-    inflation_m: float = 0.2
+    inflation_m: float | None = None
+    safety_m: float = 0.05
+    soft_zone_m: float = 0.3
+    soft_weight: float = 0.0
+    narrow_penalty: float = 12.0
     goal_tolerance_m: float = 0.3
     lookahead_m: float = 3.0
+    replan_deviation_m: float = 0.3
+    escape_radius_m: float = 0.5
+    escape_steps: int = 2
+    detour_factor: float = 1.5
+    detour_slack_m: float = 0.5
+    min_progress_m: float = 1.0
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.global_interval, int) and self.global_interval >= 1):
-            raise ConfigError(
-                f"global_interval must be an integer >= 1, got {self.global_interval!r}"
-            )
+        for name in ("global_interval", "escape_steps"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ConfigError(f"planner config: {name} must be an integer >= 1, got {v!r}")
         for name in (
             "ltg_near_m",
             "ltg_far_m",
@@ -64,19 +110,43 @@ class PlannerConfig:
             "turn_tolerance_deg",
             "goal_tolerance_m",
             "lookahead_m",
+            "replan_deviation_m",
+            "escape_radius_m",
+            "detour_factor",
+            "min_progress_m",
         ):
             v = getattr(self, name)
-            if not (isinstance(v, int | float) and v > 0):
-                raise ConfigError(f"planner config: {name} must be > 0, got {v!r}")
+            if not (isinstance(v, int | float) and np.isfinite(v) and v > 0):
+                raise ConfigError(f"planner config: {name} must be a number > 0, got {v!r}")
         if not 0.0 < self.obstacle_threshold < 1.0:
             raise ConfigError(
-                f"obstacle_threshold must be in (0, 1), got {self.obstacle_threshold}"
+                f"planner config: obstacle_threshold must be in (0, 1), got "
+                f"{self.obstacle_threshold}"
             )
-        if self.inflation_m < 0:
-            raise ConfigError(f"inflation_m must be >= 0, got {self.inflation_m}")
+        for name in (
+            "inflation_m",
+            "safety_m",
+            "detour_slack_m",
+            "soft_zone_m",
+            "soft_weight",
+            "narrow_penalty",
+        ):
+            v = getattr(self, name)
+            if v is not None and not (isinstance(v, int | float) and np.isfinite(v) and v >= 0):
+                raise ConfigError(f"planner config: {name} must be a number >= 0, got {v!r}")
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+    def inflation_for(self, robot_radius_m: float, navigable_margin_m: float) -> float:
+        """Obstacle inflation [m] for a robot on a floorplan already eroded by the margin."""
+        if self.inflation_m is not None:
+            return float(self.inflation_m)
+        return max(float(robot_radius_m) - float(navigable_margin_m), 0.0) + self.safety_m
+
+    def goal_distance(self, link_state: int) -> float:
+        """The long-term goal distance [m] for a link-state estimate (0..3)."""
+        return self.ltg_far_m if int(link_state) >= 2 else self.ltg_near_m
 
 
 #: The documented defaults.
@@ -92,44 +162,31 @@ def local_action(pose: np.ndarray, stg_xy: np.ndarray, tolerance_deg: float = 15
     return TURN_LEFT if delta > 0 else TURN_RIGHT
 
 
-def disk(radius_cells: int) -> np.ndarray:
-    r = int(radius_cells)
-    y, x = np.mgrid[-r : r + 1, -r : r + 1]
-    return x * x + y * y <= r * r + 1e-9
-
-
 class GridPlanner:
-    """Fast-marching planner on a grid with the floorplan cell convention.
+    """Fast-marching planner on a *fixed* grid (the oracle's true floorplan).
 
     ``plan(passable, goal)`` computes the distance field and descent table; ``short_term_goal``
     walks the descent path from a position and string-pulls it.
     """
 
-    def __init__(
-        self, shape: tuple[int, int], resolution_m: float, origin_xy_m: tuple[float, float]
-    ):
-        self.shape, self.res, self.origin = tuple(shape), float(resolution_m), tuple(origin_xy_m)
+    def __init__(self, lattice: Lattice):
+        self.lattice = lattice
+        self.shape, self.res = lattice.shape, lattice.resolution_m
         self.dist: np.ndarray | None = None
         self.next: np.ndarray | None = None
         self.passable: np.ndarray | None = None
-        self.goal_mask: np.ndarray | None = None
 
     def cell(self, xy: np.ndarray) -> tuple[int, int]:
-        c = int(np.rint((xy[0] - self.origin[0]) / self.res))
-        r = int(np.rint((self.origin[1] - xy[1]) / self.res))
-        return min(max(r, 0), self.shape[0] - 1), min(max(c, 0), self.shape[1] - 1)
-
-    def centre(self, flat: np.ndarray) -> np.ndarray:
-        r, c = np.divmod(np.asarray(flat), self.shape[1])
-        return np.stack([self.origin[0] + c * self.res, self.origin[1] - r * self.res], axis=-1)
+        r, c = self.lattice.clipped_cell(np.asarray(xy, np.float64)[:2])
+        return int(r), int(c)
 
     def plan(self, passable: np.ndarray, goal_mask: np.ndarray, hard: np.ndarray | None = None):
         """Distance field to ``goal_mask`` through ``passable``; ``hard`` (default passable) is
-        the un-inflated free space within which short-term goals may cut corners."""
+        the wider free space within which short-term goals may cut corners."""
         self.passable = np.asarray(passable, bool)
         self.hard = self.passable if hard is None else np.asarray(hard, bool) | self.passable
-        self.goal_mask = np.asarray(goal_mask, bool) & self.passable
-        self.dist = geodesic_distance(self.passable, self.goal_mask, self.res)
+        goal = np.asarray(goal_mask, bool) & self.passable
+        self.dist = geodesic_distance(self.passable, goal, self.res)
         self.next = descent_table(self.dist).ravel()
 
     def distance(self, xy: np.ndarray) -> float:
@@ -140,24 +197,22 @@ class GridPlanner:
         return np.inf if cell is None else float(self.dist.flat[cell])
 
     def entry_cell(self, xy: np.ndarray, radius_cells: int = 3) -> int | None:
-        """Flat index of the cell of ``xy``, or when that cell is unreachable (the robot drifted
-        into the inflated margin) the nearest reachable cell within ``radius_cells``."""
+        """Flat index of the cell of ``xy``, or when that cell is unreachable the nearest
+        reachable cell within ``radius_cells``."""
         r, c = self.cell(xy)
         if np.isfinite(self.dist[r, c]):
             return r * self.shape[1] + c
         H, W = self.shape
         r0, r1 = max(r - radius_cells, 0), min(r + radius_cells + 1, H)
         c0, c1 = max(c - radius_cells, 0), min(c + radius_cells + 1, W)
-        win = self.dist[r0:r1, c0:c1]
-        rr, cc = np.nonzero(np.isfinite(win))
+        rr, cc = np.nonzero(np.isfinite(self.dist[r0:r1, c0:c1]))
         if rr.size == 0:
             return None
         k = int(np.argmin((rr + r0 - r) ** 2 + (cc + c0 - c) ** 2))
-        return (rr[k] + r0) * W + (cc[k] + c0)
+        return int((rr[k] + r0) * W + (cc[k] + c0))
 
     def path(self, xy: np.ndarray, max_cells: int) -> np.ndarray:
-        """Flat cell indices of the descent path from the cell of ``xy`` (excluding it, unless
-        the robot is off the reachable set, see :meth:`entry_cell`)."""
+        """Flat cell indices of the descent path from the cell of ``xy``."""
         r, c = self.cell(xy)
         cur = self.entry_cell(xy)
         if cur is None:
@@ -177,134 +232,334 @@ class GridPlanner:
         path = self.path(xy, max(2, int(np.ceil(lookahead_m / self.res * 1.5))))
         if path.size == 0:
             return None, path
-        pts = self.centre(path)
-        vis = line_of_sight(self.passable, self.res, self.origin, np.asarray(xy)[:2], pts)
-        j = len(vis) if vis.all() else int(np.argmin(vis))
-        aim = pts[max(j - 1, 0)]
-        if np.hypot(*(aim - xy[:2])) < stg_m:
-            # the visible part is shorter than one step (a corner right ahead): aim at the first
-            # path cell a step away, so the robot cannot orbit a goal it keeps overshooting
-            # (cutting the corner only within the inflation margin: straight view on ``hard``)
-            far = np.flatnonzero(np.hypot(pts[:, 0] - xy[0], pts[:, 1] - xy[1]) >= stg_m)[:8]
-            ok = line_of_sight(self.hard, self.res, self.origin, np.asarray(xy)[:2], pts[far])
-            if ok.any():
-                aim = pts[far[int(np.argmax(ok))]]
-            elif j == 0:
-                aim = pts[0]
-        v = aim - xy[:2]
-        d = float(np.hypot(*v))
-        if d <= stg_m or d < 1e-9:
-            return aim, path
-        return xy[:2] + v * (stg_m / d), path
+        return string_pull(
+            self.lattice, self.passable, self.hard, xy, self.lattice.flat_centre(path), stg_m
+        ), path
+
+
+def string_pull(
+    lattice: Lattice,
+    passable: np.ndarray,
+    hard: np.ndarray,
+    xy: np.ndarray,
+    pts: np.ndarray,
+    stg_m: float,
+) -> np.ndarray:
+    """The short-term goal (2,) [m]: ``stg_m`` from ``xy`` toward the farthest of the path
+    points ``pts (n, 2)`` in straight view on ``passable``. When the visible part is shorter than
+    one step (a corner right ahead) it aims at the first path point a step away that is in view
+    on ``hard`` (cutting the corner only within the inflation margin), so the robot cannot orbit
+    a goal it keeps overshooting."""
+    res, origin = lattice.resolution_m, lattice.origin_xy_m
+    xy = np.asarray(xy, np.float64)[:2]
+    vis = line_of_sight(passable, res, origin, xy, pts)
+    j = len(vis) if vis.all() else int(np.argmin(vis))
+    aim = pts[max(j - 1, 0)]
+    if np.hypot(*(aim - xy)) < stg_m:
+        far = np.flatnonzero(np.hypot(pts[:, 0] - xy[0], pts[:, 1] - xy[1]) >= stg_m)[:8]
+        ok = line_of_sight(hard, res, origin, xy, pts[far])
+        if ok.any():
+            aim = pts[far[int(np.argmax(ok))]]
+        elif far.size:
+            aim = pts[far[0]]
+    v = aim - xy
+    d = float(np.hypot(*v))
+    if d <= stg_m or d < 1e-9:
+        return aim
+    return xy + v * (stg_m / d)
 
 
 class Navigator:
-    """Long-term goal -> local actions on one robot's estimated map (see the module docstring).
+    """Long-term goal -> local actions on one robot's estimated map (module docstring).
 
-    ``set_goal(xy)`` takes a long-term goal [m]; ``act(est_pose, logodds, collided)`` returns the
-    next action, or ``None`` when the goal is reached or unreachable (the caller then asks the
-    global policy again).
+    ``set_goal(goal_xy, est_pose, logodds)`` places and plans; ``act(est_pose, logodds, collided,
+    moved_m)`` returns the next action, or ``None`` when the goal is reached.
     """
 
-    def __init__(self, shape, resolution_m, origin_xy_m, config: PlannerConfig = DEFAULT_PLANNER):
-        self.config = config
-        self.planner = GridPlanner(shape, resolution_m, origin_xy_m)
-        self.collision_map = np.zeros(shape, bool)
-        self.goal: np.ndarray | None = None
-        self._obstacles: np.ndarray | None = None
-        self._need_plan = True
-        self._kernel = disk(int(np.ceil(config.inflation_m / resolution_m)))
-        self.last_stg: np.ndarray | None = None
-        self.last_path = np.zeros(0, np.int64)
-        self.n_plans = 0
+    def __init__(self, lattice: Lattice, config: PlannerConfig, inflation_m: float):
+        self.lattice, self.config = lattice, config
+        self.res = lattice.resolution_m
+        self.inflation_cells = float(inflation_m) / self.res
+        self.search = AStar(lattice.shape)
+        self.collision_map = np.zeros(lattice.shape, bool)
+        self._inflated = np.zeros(lattice.shape, bool)
+        self._logit = float(np.log(config.obstacle_threshold / (1 - config.obstacle_threshold)))
+        self.reset()
 
     def reset(self) -> None:
         self.collision_map[:] = False
-        self.goal, self._obstacles, self._need_plan = None, None, True
-        self.last_stg, self.last_path, self.n_plans = None, np.zeros(0, np.int64), 0
-
-    def obstacles(self, logodds: np.ndarray) -> np.ndarray:
-        """(h, w) bool mapped obstacles (probability > threshold) or collision cells."""
-        p = self.config.obstacle_threshold
-        return (logodds > np.log(p / (1 - p))) | self.collision_map
-
-    def set_goal(self, goal_xy: np.ndarray) -> None:
-        self.goal = np.asarray(goal_xy, np.float64)[:2]
+        self.requested: np.ndarray | None = None
+        self.goal: np.ndarray | None = None
+        self.path_xy = np.zeros((0, 2))
+        self.path = np.zeros(0, np.int64)
+        self.progress = 0
+        self._obstacles: np.ndarray | None = None
         self._need_plan = True
+        self.escape: list[int] = []
+        self.track: list[np.ndarray] = []
+        self._wedged_at: np.ndarray | None = None
+        self._attempt = 0
+        self.last_stg: np.ndarray | None = None
+        self.n_plans = 0
+        self.n_escapes = 0
 
+    # --- maps ---------------------------------------------------------------------------------
+    def obstacles(self, logodds: np.ndarray) -> np.ndarray:
+        """(h, w) bool mapped obstacles (probability > threshold) or bump cells."""
+        return (logodds > self._logit) | self.collision_map
+
+    def _passable(self, obstacles: np.ndarray, xy: np.ndarray, inflated: bool) -> np.ndarray:
+        """Passable cells for a plan from ``xy`` (and the search's per-cell penalty). With
+        ``narrow_penalty`` the inflation zone is not blocked but costs that much extra per cell,
+        so a passage narrower than the inflation is still used when every other way is much
+        longer; :attr:`_inflated_passable` keeps the hard-inflated cells for string pulling."""
+        cfg = self.config
+        inflated_map = inflate(obstacles, self.inflation_cells, self._inflated)
+        soft = cfg.narrow_penalty > 0 and inflated
+        blocked = (obstacles if (soft or not inflated) else inflated_map).copy()
+        penalty = soft_penalty(
+            inflated_map if inflated else obstacles,
+            cfg.soft_zone_m / self.res + 1.0,
+            cfg.soft_weight,
+        )
+        if soft:
+            penalty[inflated_map & ~obstacles] += cfg.narrow_penalty
+        r, c = self.lattice.clipped_cell(xy)
+        r, c = int(r), int(c)
+        # the robot stands where it stands: its 3 x 3 neighbourhood is passable unless mapped
+        sl = (slice(max(r - 1, 0), r + 2), slice(max(c - 1, 0), c + 2))
+        blocked[sl] &= obstacles[sl]
+        blocked[r, c] = False
+        penalty[sl] = 0.0
+        self.search.set_penalty(penalty)
+        hard_inflated = inflated_map.copy()
+        hard_inflated[sl] &= obstacles[sl]
+        hard_inflated[r, c] = False
+        self._inflated_passable = ~hard_inflated
+        return ~blocked
+
+    # --- goals and plans ----------------------------------------------------------------------
+    def set_goal(
+        self, goal_xy: np.ndarray, est_pose: np.ndarray, logodds: np.ndarray
+    ) -> np.ndarray:
+        """Place a long-term goal requested at ``goal_xy`` (module docstring, step 2), plan to it
+        and return the placed goal (2,) [m]."""
+        xy = np.asarray(est_pose, np.float64)[:2]
+        obstacles = self.obstacles(logodds)
+        self.n_plans += 1
+        self.escape = []
+        on_ray, path, passable = self._along_ray(goal_xy, xy, obstacles, logodds)
+        if on_ray is not None:
+            self.requested = on_ray
+            self._install(path, passable, obstacles)
+            return self.goal
+        self.requested = np.asarray(goal_xy, np.float64)[:2].copy()
+        self._replan(obstacles, xy)
+        return self.goal
+
+    def _along_ray(self, goal_xy, xy, obstacles, logodds, plan: bool = True):
+        """(goal (2,) or None, path, passable): the farthest qualifying point of the heading ray
+        (module docstring, step 2) and the path to it."""
+        cfg, lat = self.config, self.lattice
+        goal = np.asarray(goal_xy, np.float64)[:2]
+        passable = self._passable(obstacles, xy, True)
+        length = float(np.hypot(*(goal - xy)))
+        t = np.arange(0.5 * self.res, length + 1e-9, 0.5 * self.res)
+        if t.size == 0:
+            return None, None, passable
+        cells = lat.flat(xy[None] + t[:, None] * ((goal - xy) / length)[None])
+        # the first mapped obstacle itself on the ray (grazing an inflated corner is not one)
+        on_ray = ~obstacles.ravel()[cells]
+        first_block = len(t) if on_ray.all() else int(np.argmin(on_ray))
+        ok = np.arange(len(t)) < first_block
+        ok |= logodds.ravel()[cells] < -0.1  # seen free
+        penalty = self.search.penalty
+        self.search.set_penalty(None)  # the detour test measures length, not cost
+        k, path = self.search.along_ray(
+            passable,
+            int(lat.flat(xy)),
+            cells,
+            t / self.res,
+            cfg.detour_factor,
+            cfg.detour_slack_m / self.res,
+            cfg.min_progress_m / self.res,
+            ok,
+        )
+        self.search.set_penalty(penalty)
+        if k < 0 or path.size <= 1:
+            return None, None, passable
+        if plan:
+            path, _ = self.search.search(passable, int(lat.flat(xy)), int(cells[k]))
+        return lat.flat_centre(cells[k]), path, passable
+
+    def _place(self, passable: np.ndarray, start: int, requested: np.ndarray) -> int:
+        lat = self.lattice
+        goal = int(lat.flat(requested))
+        max_r = int(np.ceil(max(lat.shape) / 2))
+        g = nearest_passable(passable, goal, max_r)
+        if g < 0:
+            return start
+        pocket = enclosed_region(passable, g, limit=max(64, lat.size // 8))
+        if pocket is not None and not pocket.flat[start]:
+            # the goal lies in an enclosed pocket of mapped obstacles the robot is not in
+            g2 = nearest_passable(passable & ~pocket, g, max_r)
+            g = g2 if g2 >= 0 else g
+        return g
+
+    def _replan(self, obstacles: np.ndarray, xy: np.ndarray) -> None:
+        self.n_plans += 1
+        lat = self.lattice
+        start = int(lat.flat(xy))
+        path = np.zeros(0, np.int64)
+        for inflated in (True, False):
+            passable = self._passable(obstacles, xy, inflated)
+            goal = self._place(passable, start, self.requested)
+            path, _ = self.search.search(passable, start, goal)
+            if path.size > 1 or goal == start:
+                break
+        if path.size == 0:
+            path = np.array([start], np.int64)
+        self._install(path, passable, obstacles)
+
+    def _install(self, path: np.ndarray, passable: np.ndarray, obstacles: np.ndarray) -> None:
+        self.path = path
+        self.path_xy = self.lattice.flat_centre(path)
+        self.goal = self.path_xy[-1].copy()
+        self.progress = 0
+        self._passable_map = self._inflated_passable
+        self._hard = ~obstacles
+        self._obstacles = obstacles
+        self._need_plan = False
+
+    def _path_blocked(self, obstacles: np.ndarray) -> bool:
+        """A newly mapped obstacle lies within the inflation radius of the remaining path."""
+        changed = obstacles & ~self._obstacles
+        if not changed.any():
+            return False
+        rest = self.path_xy[self.progress :]
+        if rest.size == 0:
+            return False
+        r, c = np.nonzero(changed)
+        pts = self.lattice.centre(r, c)
+        lim = (self.inflation_cells + 0.5) * self.res
+        lo, hi = rest.min(axis=0) - lim, rest.max(axis=0) + lim
+        near = np.all((pts >= lo) & (pts <= hi), axis=1)
+        if not near.any():
+            self._obstacles = self._obstacles | changed
+            return False
+        d = np.hypot(pts[near, None, 0] - rest[None, :, 0], pts[near, None, 1] - rest[None, :, 1])
+        return bool((d <= lim).any())
+
+    # --- recovery -----------------------------------------------------------------------------
     def note_collision(self, est_pose: np.ndarray) -> None:
-        """Mark the cell just ahead of the robot as an obstacle (the bump sensor) and replan."""
-        ahead = est_pose[:2] + 0.3 * np.array([np.cos(est_pose[2]), np.sin(est_pose[2])])
-        r, c = self.planner.cell(ahead)
-        if (r, c) != self.planner.cell(est_pose[:2]):
+        """Mark the cell just ahead of the robot as a bump cell and replan."""
+        ahead = est_pose[:2] + (0.5 * self.res + 0.1) * np.array(
+            [np.cos(est_pose[2]), np.sin(est_pose[2])]
+        )
+        r, c = self.lattice.clipped_cell(ahead)
+        if (int(r), int(c)) != tuple(int(v) for v in self.lattice.clipped_cell(est_pose[:2])):
             self.collision_map[r, c] = True
         self._need_plan = True
 
-    def _blocks_path(self, changed: np.ndarray) -> bool:
-        """A newly mapped obstacle lies within the inflation radius of the remaining path."""
-        w = self.planner.shape[1]
-        r, c = np.divmod(self.last_path, w)
-        kr, kc = np.nonzero(self._kernel)
-        k = self._kernel.shape[0] // 2
-        rr = np.clip(r[:, None] + (kr - k)[None, :], 0, changed.shape[0] - 1)
-        cc = np.clip(c[:, None] + (kc - k)[None, :], 0, w - 1)
-        return bool(changed[rr, cc].any())
+    def escape_heading(
+        self, est_pose: np.ndarray, obstacles: np.ndarray, attempt: int = 0
+    ) -> float:
+        """World heading [rad] of back-out number ``attempt`` at the same spot (module
+        docstring, step 6): 0 away from the mapped obstacles (and bump cells) within
+        ``escape_radius_m`` (inverse-square weighted; backwards when none is mapped), 1 toward
+        the estimated position ``escape_radius_m`` back along the track, then the wedged
+        heading + 90, 180, 270 deg."""
+        lat, R = self.lattice, self.config.escape_radius_m
+        if attempt == 1:
+            for p in reversed(self.track):
+                d = p - est_pose[:2]
+                if np.hypot(*d) >= R:
+                    return float(np.arctan2(d[1], d[0]))
+        if attempt >= 1:
+            return float(wrap_angle(est_pose[2] + np.radians(90.0) * max(attempt - 1, 1)))
+        k = int(np.ceil(R / self.res))
+        r0, c0 = (int(v) for v in lat.clipped_cell(est_pose[:2]))
+        sl = (slice(max(r0 - k, 0), r0 + k + 1), slice(max(c0 - k, 0), c0 + k + 1))
+        rr, cc = np.nonzero(obstacles[sl])
+        if rr.size:
+            pts = lat.centre(rr + sl[0].start, cc + sl[1].start)
+            v = est_pose[:2] - pts
+            d2 = np.maximum((v * v).sum(axis=1), (0.5 * self.res) ** 2)
+            keep = d2 <= R * R
+            if keep.any():
+                push = (v[keep] / d2[keep, None]).sum(axis=0)
+                if np.hypot(*push) > 1e-9:
+                    return float(np.arctan2(push[1], push[0]))
+        return float(wrap_angle(est_pose[2] + np.pi))
 
-    def _passable(self, obstacles: np.ndarray, xy: np.ndarray, inflate: bool) -> np.ndarray:
-        blocked = binary_dilation(obstacles, self._kernel) if inflate else obstacles.copy()
-        r, c = self.planner.cell(xy)
-        blocked[max(r - 1, 0) : r + 2, max(c - 1, 0) : c + 2] &= obstacles[
-            max(r - 1, 0) : r + 2, max(c - 1, 0) : c + 2
-        ]
-        blocked[r, c] = False
-        return ~blocked
+    def _escape_actions(self, est_pose: np.ndarray, obstacles: np.ndarray) -> list[int]:
+        if self._wedged_at is not None and np.hypot(*(self._wedged_at - est_pose[:2])) < 0.15:
+            self._attempt += 1
+        else:
+            self._wedged_at, self._attempt = np.array(est_pose[:2], np.float64), 0
+        heading = self.escape_heading(est_pose, obstacles, self._attempt % 5)
+        delta = float(wrap_angle(heading - est_pose[2]))
+        n_turn = int(round(abs(delta) / np.radians(10.0)))
+        turn = TURN_LEFT if delta > 0 else TURN_RIGHT
+        return [turn] * n_turn + [FORWARD] * self.config.escape_steps
 
-    def _goal_mask(self, passable: np.ndarray) -> np.ndarray:
-        r, c = self.planner.cell(self.goal)
-        if not passable[r, c]:  # move the goal to the nearest passable cell
-            _, (ir, ic) = distance_transform_edt(~passable, return_indices=True)
-            r, c = int(ir[r, c]), int(ic[r, c])
-        mask = np.zeros(passable.shape, bool)
-        mask[r, c] = True
-        return mask
+    # --- acting -------------------------------------------------------------------------------
+    def reached(self, xy: np.ndarray) -> bool:
+        return (
+            self.goal is not None
+            and np.hypot(*(self.goal - xy[:2])) <= self.config.goal_tolerance_m
+        )
 
-    def _replan(self, obstacles: np.ndarray, xy: np.ndarray) -> bool:
-        self.n_plans += 1
-        for inflate in (True, False):
-            passable = self._passable(obstacles, xy, inflate)
-            self.planner.plan(passable, self._goal_mask(passable), hard=~obstacles)
-            if np.isfinite(self.planner.distance(xy)):
-                self._obstacles = obstacles
-                self._need_plan = False
-                return True
-        self._obstacles = obstacles
-        self._need_plan = False
-        return False
-
-    def act(self, est_pose: np.ndarray, logodds: np.ndarray, collided: bool = False) -> int | None:
-        if self.goal is None:
+    def act(
+        self,
+        est_pose: np.ndarray,
+        logodds: np.ndarray,
+        collided: bool = False,
+        moved_m: float = 1.0,
+    ) -> int | None:
+        """The next local action, or None when the goal is reached (or there is none)."""
+        if self.requested is None:
             return None
-        cfg = self.config
         xy = est_pose[:2]
-        if np.hypot(*(self.goal - xy)) <= cfg.goal_tolerance_m:
-            return None
+        if not self.track or np.hypot(*(self.track[-1] - xy)) >= 0.05:
+            self.track.append(np.array(xy, np.float64))
+            del self.track[:-40]
         if collided:
             self.note_collision(est_pose)
-        obstacles = self.obstacles(logodds)
-        if not self._need_plan and self.last_path.size:
-            changed = obstacles & ~self._obstacles
-            if changed.any() and self._blocks_path(changed):
+            if moved_m < 1e-3 and not self.escape:
+                self.n_escapes += 1
+                self.escape = self._escape_actions(est_pose, self.obstacles(logodds))
+        if self.escape:
+            a = self.escape.pop(0)
+            if not self.escape:
                 self._need_plan = True
-        if self._need_plan and not self._replan(obstacles, xy):
+            return a
+        if self.reached(xy):
             return None
-        stg, path = self.planner.short_term_goal(est_pose, cfg.stg_distance_m, cfg.lookahead_m)
-        if stg is None:  # the plan ran out (e.g. map changed under us): replan once
-            if not self._replan(obstacles, xy):
+        obstacles = self.obstacles(logodds)
+        if not self._need_plan and self._path_blocked(obstacles):
+            self._need_plan = True
+        if not self._need_plan and self.path_xy.shape[0]:
+            k0 = self.progress
+            win = self.path_xy[k0 : k0 + 40]
+            d = np.hypot(win[:, 0] - xy[0], win[:, 1] - xy[1])
+            j = int(np.argmin(d))
+            self.progress = k0 + j
+            if d[j] > self.config.replan_deviation_m:
+                self._need_plan = True
+        if self._need_plan:
+            self._replan(obstacles, xy)
+            if self.reached(xy):
                 return None
-            stg, path = self.planner.short_term_goal(est_pose, cfg.stg_distance_m, cfg.lookahead_m)
-            if stg is None:
-                return None
-        self.last_stg, self.last_path = stg, path
+        cfg = self.config
+        n_look = int(np.ceil(cfg.lookahead_m / self.res))
+        pts = self.path_xy[self.progress + 1 : self.progress + 1 + n_look]
+        if pts.shape[0] == 0:
+            pts = self.goal[None]
+        stg = string_pull(
+            self.lattice, self._passable_map, self._hard, est_pose, pts, cfg.stg_distance_m
+        )
+        self.last_stg = stg
         return local_action(est_pose, stg, cfg.turn_tolerance_deg)
 
 
@@ -319,25 +574,21 @@ def frontier_cells(explored: np.ndarray, free_known: np.ndarray) -> np.ndarray:
     return free_known & nb
 
 
-def long_term_goal(
-    passable: np.ndarray,
-    res: float,
-    origin: tuple[float, float],
-    xy: np.ndarray,
-    heading_rad: float,
-    distance_m: float,
+def heading_goal(
+    lattice: Lattice, xy: np.ndarray, heading_rad: float, distance_m: float
 ) -> np.ndarray:
-    """The point ``distance_m`` along ``heading_rad`` from ``xy``, cut short before the first
-    non-passable cell (and the map edge) on the way. (2,) [m]."""
-    step = 0.5 * res
-    t = np.arange(step, distance_m + 1e-9, step)
-    pts = xy[None, :2] + t[:, None] * np.array([np.cos(heading_rad), np.sin(heading_rad)])
-    r = np.rint((origin[1] - pts[:, 1]) / res).astype(np.int64)
-    c = np.rint((pts[:, 0] - origin[0]) / res).astype(np.int64)
-    H, W = passable.shape
-    ok = (r >= 0) & (r < H) & (c >= 0) & (c < W)
-    ok[ok] = passable[r[ok], c[ok]]
-    if ok.all():
-        return pts[-1]
-    j = int(np.argmin(ok))
-    return pts[j - 1] if j > 0 else np.asarray(xy[:2], np.float64)
+    """The long-term goal (2,) [m]: ``distance_m`` along ``heading_rad`` from ``xy``, shortened
+    along the ray to stay on the map (the :class:`Navigator` then moves it off obstacles and into
+    reach)."""
+    u = np.array([np.cos(heading_rad), np.sin(heading_rad)])
+    xy = np.asarray(xy, np.float64)[:2]
+    h = 0.5 * lattice.resolution_m
+    x0, x1, y0, y1 = lattice.extent_xy_m()
+    lo, hi = np.array([x0 + h, y0 + h]), np.array([x1 - h, y1 - h])
+    t = float(distance_m)
+    for k in range(2):
+        if u[k] > 1e-12:
+            t = min(t, (hi[k] - xy[k]) / u[k])
+        elif u[k] < -1e-12:
+            t = min(t, (lo[k] - xy[k]) / u[k])
+    return np.clip(xy + max(t, 0.0) * u, lo, hi)

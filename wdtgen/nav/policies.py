@@ -1,27 +1,46 @@
-"""Global policies that need no RL training: ``wan``, ``vslam`` and ``random``.
+"""Global policies that need no RL training: ``wan``, ``vslam``, ``random`` and the diagnostic
+``heading-oracle``.
 
 * :class:`WanPolicy` (wireless-assisted navigation): the link-state classifier labels W(p); in LOS
   or first-order NLOS the robot heads along the AoA of the strongest estimated path (2.5 m goal),
   otherwise it explores the nearest frontier, biased toward that AoA (7.5 m goal). When it has
-  not moved 0.5 m since the last call it is stuck and takes a random heading once.
-* :class:`VslamPolicy` (vision only): frontier exploration, no wireless input.
-* Both go straight for the target once it is in the range sensor's unobstructed view (the
-  stand-in for recognising the target in the camera image of the original study).
+  not moved 0.5 m since the last call it is stuck and takes a random heading once. It sees the
+  wireless measurement, the map and the pose estimate only.
+* :class:`VslamPolicy` (vision only): frontier exploration, no wireless input; it has the
+  camera-like target detector (``sensors = ("target_detector",)``) and heads straight for the
+  target once the detector sees it.
 * :class:`RandomPolicy`: uniform random heading and link-state estimate (a sanity floor).
+* :class:`HeadingOraclePolicy` (``heading-oracle``): **a diagnostic of the navigation stack, not
+  a baseline**: every global step it returns the true link state and the heading whose long-term
+  goal (at the goal distance of that link state, 2.5 m / 7.5 m) lies nearest the target along
+  the true shortest path (true geodesic distance): the perfect heading a global policy could give
+  this stack (``privileged = True``). It must reach every target; if it does not, the stack is
+  at fault.
+  ``BearingOraclePolicy`` (``bearing-oracle``) returns the straight-line bearing instead (through
+  walls): a harder diagnostic of how the stack copes with a heading that ignores the walls.
 
-The oracle is :class:`wdtgen.nav.agents.OracleAgent` (it needs no global policy).
+The oracle that drives on the true map is :class:`wdtgen.nav.agents.OracleAgent`.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from scipy.ndimage import binary_dilation
 
-from .agents import GlobalObservation
+from ..constants import LOS, NLOS1, NLOS2
 from .classifier import LinkStateMLP
-from .grid import descent_table, geodesic_distance, line_of_sight
-from .planning import frontier_cells
-from .scene import LOS, NLOS1, NLOS2
+from .grid import line_of_sight
+from .hierarchy import GlobalObservation
+from .planning import DEFAULT_PLANNER, PlannerConfig, frontier_cells
+from .search import AStar, inflate
+
+_SEARCH: dict[tuple[int, int], AStar] = {}
+
+
+def _search(shape: tuple[int, int]) -> AStar:
+    if shape not in _SEARCH:
+        _SEARCH.clear()  # one map shape at a time keeps memory bounded
+        _SEARCH[shape] = AStar(shape)
+    return _SEARCH[shape]
 
 
 def frontier_heading(
@@ -29,56 +48,37 @@ def frontier_heading(
     prefer_rad: float | None = None,
     prefer_weight_m: float = 2.0,
     min_dist_m: float = 1.0,
+    inflation_m: float = 0.1,
 ) -> float | None:
     """Heading [rad] toward the best frontier of the estimated map, or None if there is none.
 
-    Frontiers are known-free cells next to unexplored ones; the cost of a frontier is its geodesic
-    distance on the map (unknown = free, obstacles inflated by one cell) plus ``prefer_weight_m``
-    x (1 - cos(angle to ``prefer_rad``)) / 2 when a preferred direction is given; frontiers
-    closer than ``min_dist_m`` are skipped unless no other is left. The heading points at the
-    farthest cell of the geodesic path to it that is in straight view.
+    Frontiers are known-free cells next to unexplored ones; the cost of a frontier is its path
+    length on the map (unknown = free, obstacles inflated by ``inflation_m``) plus
+    ``prefer_weight_m`` x (1 - cos(angle to ``prefer_rad``)) / 2 when a preferred direction is
+    given; frontiers closer than ``min_dist_m`` are skipped unless no other is left. The heading
+    points at the farthest cell of the path to it that is in straight view.
     """
-    prob, explored = obs.map[0], obs.map[1] > 0.5
+    lo, explored = obs.logodds, obs.explored
     res, origin = obs.map_resolution_m, obs.map_origin_xy_m
-    obstacles = explored & (prob > 0.5)
-    free_known = explored & ~obstacles
-    front = frontier_cells(explored, free_known)
-    passable = ~binary_dilation(obstacles, np.ones((3, 3), bool))
+    obstacles = explored & (lo > 0.0)
+    front = frontier_cells(explored, explored & ~obstacles)
+    passable = ~inflate(obstacles, inflation_m / res)
     h, w = passable.shape
     xy = obs.pose[:2]
     r = min(max(int(np.rint((origin[1] - xy[1]) / res)), 0), h - 1)
     c = min(max(int(np.rint((xy[0] - origin[0]) / res)), 0), w - 1)
-    passable[max(r - 1, 0) : r + 2, max(c - 1, 0) : c + 2] |= ~obstacles[
-        max(r - 1, 0) : r + 2, max(c - 1, 0) : c + 2
-    ]
+    sl = (slice(max(r - 1, 0), r + 2), slice(max(c - 1, 0), c + 2))
+    passable[sl] |= ~obstacles[sl]
+    passable[r, c] = True
     front &= passable
     if not front.any():
         return None
-    goal = np.zeros_like(passable)
-    goal[r, c] = True
-    dist = geodesic_distance(passable, goal, res)
-    fr, fc = np.nonzero(front & np.isfinite(dist))
-    if fr.size == 0:
+    path = _search((h, w)).nearest_frontier(
+        passable, r * w + c, front, res, prefer_rad, prefer_weight_m, min_dist_m
+    )
+    if path.size < 2:
         return None
-    cost = dist[fr, fc].copy()
-    far = cost >= min_dist_m
-    if far.any():
-        fr, fc, cost = fr[far], fc[far], cost[far]
-    if prefer_rad is not None:
-        ang = np.arctan2(origin[1] - fr * res - xy[1], origin[0] + fc * res - xy[0])
-        cost = cost + prefer_weight_m * 0.5 * (1.0 - np.cos(ang - prefer_rad))
-    k = int(np.argmin(cost))
-    # walk the geodesic from the frontier back to the robot
-    nxt = descent_table(dist).ravel()
-    cur = int(fr[k] * w + fc[k])
-    path = [cur]
-    for _ in range(h * w):
-        n = int(nxt[cur])
-        if n == cur:
-            break
-        path.append(n)
-        cur = n
-    pr, pc = np.divmod(np.asarray(path[::-1]), w)  # robot -> frontier
+    pr, pc = np.divmod(path, w)
     pts = np.stack([origin[0] + pc * res, origin[1] - pr * res], axis=1)
     vis = line_of_sight(passable, res, origin, xy, pts)
     j = len(vis) - 1 if vis.all() else max(int(np.argmin(vis)) - 1, 0)
@@ -86,17 +86,18 @@ def frontier_heading(
     return float(np.arctan2(aim[1] - xy[1], aim[0] - xy[0]))
 
 
-def heading_to_target(obs: GlobalObservation) -> float:
-    """World-frame heading [rad] at the target when it is in view (``obs.target_seen``): the
-    odometry heading plus the sensed bearing. Every hierarchical policy goes this way once it
-    sees the target (the stand-in for recognising it in the camera image)."""
-    return float(obs.pose[2] + obs.target_polar[1])
+def heading_to_detection(obs: GlobalObservation) -> float:
+    """World-frame heading [rad] at a detected target: the estimated heading plus the
+    detector's bearing."""
+    return float(obs.pose[2] + obs.detection[1])
 
 
 class _Base:
-    """Shared seeded randomness, stuck detection and target-in-view behaviour."""
+    """Shared seeded randomness and stuck detection."""
 
     stuck_m = 0.5
+    sensors: tuple[str, ...] = ()
+    privileged = False
 
     def __init__(self, seed: int = 0):
         self.seed = int(seed)
@@ -113,12 +114,14 @@ class _Base:
 
 
 class VslamPolicy(_Base):
-    """Frontier exploration of the estimated map; straight for the target once seen."""
+    """Frontier exploration of the estimated map; straight for the target once detected."""
+
+    sensors = ("target_detector",)
 
     def act(self, obs: GlobalObservation) -> tuple[float, int]:
         stuck = self._stuck(obs)
-        if obs.target_seen:
-            return heading_to_target(obs), LOS
+        if obs.detected:
+            return heading_to_detection(obs), LOS
         heading = None if stuck else frontier_heading(obs)
         if heading is None:
             heading = float(self.rng.uniform(-np.pi, np.pi))
@@ -135,8 +138,6 @@ class WanPolicy(_Base):
 
     def act(self, obs: GlobalObservation) -> tuple[float, int]:
         stuck = self._stuck(obs)
-        if obs.target_seen:
-            return heading_to_target(obs), LOS
         w = np.asarray(obs.wireless)
         link = int(self.classifier.predict(w[None])[0])
         aoa = np.radians(w[0, 1]) if np.isfinite(w[0, 1]) else None
@@ -155,3 +156,50 @@ class RandomPolicy(_Base):
 
     def act(self, obs: GlobalObservation) -> tuple[float, int]:
         return float(self.rng.uniform(-np.pi, np.pi)), int(self.rng.integers(0, 3))
+
+
+class HeadingOraclePolicy(_Base):
+    """DIAGNOSTIC, not a baseline: the bearing of the target's true shortest path and the true
+    link state (from :attr:`GlobalObservation.truth`) every global step."""
+
+    privileged = True
+    name = "heading-oracle"
+
+    def __init__(self, seed: int = 0, planner: PlannerConfig = DEFAULT_PLANNER):
+        self.planner = planner
+        super().__init__(seed)
+
+    def _truth(self, obs: GlobalObservation):
+        if obs.truth is None:
+            raise RuntimeError(f"{self.name} needs a privileged HierarchicalNav (truth)")
+        return obs.truth
+
+    def act(self, obs: GlobalObservation) -> tuple[float, int]:
+        t = self._truth(obs)
+        link = int(t.link_state)
+        dist = self.planner.goal_distance(link)
+        ang = np.radians(np.arange(0.0, 360.0, 5.0))
+        u = np.stack([np.cos(ang), np.sin(ang)], axis=1)
+        # every heading by the true remaining distance to the target from its long-term goal
+        # (placed from the estimated position, as the stack places it); 0 when the straight
+        # drive along it passes the target (the episode ends there); ties: the straightest
+        cost = t.distance_to_target(obs.pose[None, :2] + dist * u)
+        run = np.minimum(t.free_run(ang, dist), dist)
+        frac = np.linspace(0.0, 1.0, int(np.ceil(dist / 0.1)) + 1)[1:]
+        pts = t.pose[None, None, :2] + (run[:, None, None] * frac[None, :, None]) * u[:, None, :]
+        passing = t.distance_to_target(pts.reshape(-1, 2)).reshape(len(ang), -1).min(axis=1)
+        cost = np.where(passing <= 0.45, 0.0, cost)
+        straight = np.abs(np.angle(np.exp(1j * (ang - t.bearing_rad))))
+        k = int(np.lexsort((straight, np.round(cost, 2)))[0])
+        return float(ang[k]), link
+
+
+class BearingOraclePolicy(HeadingOraclePolicy):
+    """DIAGNOSTIC, not a baseline: the straight-line bearing to the target (through walls) and
+    the true link state every global step."""
+
+    name = "bearing-oracle"
+
+    def act(self, obs: GlobalObservation) -> tuple[float, int]:
+        t = self._truth(obs)
+        return t.bearing_rad, int(t.link_state)

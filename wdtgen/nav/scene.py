@@ -1,9 +1,20 @@
-"""The navigation input contract: :class:`WirelessScene`, a frozen struct of plain arrays.
+"""The store-to-navigation contract: :class:`WirelessScene`, a frozen struct of plain arrays.
 
 A scene is one map with its transmitters (targets) and the store's estimated paths at every
-receiver-grid point. :meth:`WirelessScene.from_dataset` builds it from a wdtgen Zarr store opened by
-:func:`wdtgen.store.open_dataset`, using exactly the schema's variable names; tests build scenes
-from procedural floorplans with :func:`wdtgen.nav.testfield.geometric_scene`.
+receiver-grid point. It is loaded from a store in exactly one place, :func:`load_scene` /
+:meth:`WirelessScene.from_dataset`, with the schema's variable names:
+
+* the start pose is the store's ``targets.start_xy_m`` attribute (the start the build chose the
+  targets from), heading 0 rad (+x);
+* each target's category is the store's ``targets.category`` (the link state seen from that
+  start when the targets were chosen); explicit targets (category -1) take the link state of the
+  stored field at the start; evaluation uses the study's three categories, a target in outage
+  counting as higher-order NLOS (:func:`wdtgen.constants.category_of`);
+* ``navigable_margin_m``: by how much the floorplan's free cells are already eroded for an agent
+  (Habitat top-down maps mark the navigable area of an agent of radius 0.1 m; procedural and mesh
+  floorplans mark the true floor, margin 0), so the robot's radius is not counted twice.
+
+Tests build scenes from procedural floorplans with :func:`wdtgen.nav.testfield.geometric_scene`.
 """
 
 from __future__ import annotations
@@ -14,11 +25,15 @@ from functools import cached_property
 import numpy as np
 from scipy.ndimage import distance_transform_edt
 
+from ..constants import CATEGORY_NAMES, LOS, NLOS1, NLOS2, OUTAGE, category_of
 from ..errors import ConfigError, StoreError
+from ..lattice import Lattice
 
-#: Link-state codes of the store (``wdtgen.store.schema.LINK_STATE_CODES``).
-LOS, NLOS1, NLOS2, OUTAGE = 0, 1, 2, 3
-CATEGORY_NAMES = {LOS: "LOS", NLOS1: "NLOS1", NLOS2: "NLOS2", OUTAGE: "outage"}
+__all__ = ["CATEGORY_NAMES", "LOS", "NLOS1", "NLOS2", "OUTAGE", "WirelessScene", "load_scene"]
+
+#: Radius [m] of the agent the Habitat navigation meshes (and so the Gibson top-down maps' free
+#: cells) are eroded for.
+HABITAT_AGENT_RADIUS_M = 0.1
 
 
 @dataclass(frozen=True, eq=False)
@@ -39,6 +54,9 @@ class WirelessScene:
     link_state      (T, R) int8 true link state (0 LOS, 1 NLOS1, 2 NLOS2, 3 outage); used only for
                     the target category and for training the link-state classifier, never observed
     start_pose      (3,) float64 (x [m], y [m], heading [rad]) fixed start of every episode
+    category        (T,) int8 evaluation category of each target: 0 LOS, 1 NLOS1, 2 NLOS2
+                    (outage counted as NLOS2); default: the link state at the start
+    navigable_margin_m  erosion [m] the free mask already has for an agent (module docstring)
     """
 
     name: str
@@ -53,6 +71,8 @@ class WirelessScene:
     est_aod_az_deg: np.ndarray
     link_state: np.ndarray
     start_pose: np.ndarray
+    category: np.ndarray | None = None
+    navigable_margin_m: float = 0.0
     source: str = ""
     metadata: dict = field(default_factory=dict)
 
@@ -86,6 +106,20 @@ class WirelessScene:
         object.__setattr__(self, "link_state", ls)
         pose = np.asarray(self.start_pose, np.float64).reshape(3)
         object.__setattr__(self, "start_pose", pose)
+        if not self.is_free(pose[:2]):
+            raise StoreError(
+                f"{self.name}: the start ({pose[0]:.2f}, {pose[1]:.2f}) m is not on free floor; "
+                "rebuild the store with `wdtgen build --start X,Y` on a free cell"
+            )
+        if self.category is None:
+            cat = category_of(ls[:, self.nearest_rx(pose[:2])])
+        else:
+            cat = np.asarray(self.category, np.int64).reshape(-1)
+            if cat.shape != (T,):
+                raise ConfigError(f"{self.name}: category has {cat.size} entries for {T} targets")
+            cat = np.where(cat < 0, ls[:, self.nearest_rx(pose[:2])], cat)
+        object.__setattr__(self, "category", category_of(cat).astype(np.int8))
+        object.__setattr__(self, "navigable_margin_m", float(self.navigable_margin_m))
 
     # --- geometry -----------------------------------------------------------------------------
     @property
@@ -96,34 +130,26 @@ class WirelessScene:
     def shape(self) -> tuple[int, int]:
         return self.free.shape  # type: ignore[return-value]
 
+    @cached_property
+    def lattice(self) -> Lattice:
+        """The floorplan lattice (world <-> cell)."""
+        return Lattice(self.shape, self.resolution_m, self.origin_xy_m)
+
     def world_to_cell(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Nearest floorplan cell (rows, cols) int64 of world points ``xy (..., 2)`` [m]."""
-        xy = np.asarray(xy, np.float64)
-        cols = np.rint((xy[..., 0] - self.origin_xy_m[0]) / self.resolution_m).astype(np.int64)
-        rows = np.rint((self.origin_xy_m[1] - xy[..., 1]) / self.resolution_m).astype(np.int64)
-        return rows, cols
+        return self.lattice.cell(xy)
 
     def cell_to_world(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
         """(..., 2) world (x, y) [m] of cell centres."""
-        x = self.origin_xy_m[0] + np.asarray(cols, np.float64) * self.resolution_m
-        y = self.origin_xy_m[1] - np.asarray(rows, np.float64) * self.resolution_m
-        return np.stack([x, y], axis=-1)
+        return self.lattice.centre(rows, cols)
 
     def is_free(self, xy: np.ndarray) -> np.ndarray:
         """(...,) bool: points on free floor (False outside the grid)."""
-        r, c = self.world_to_cell(xy)
-        H, W = self.shape
-        inside = (r >= 0) & (r < H) & (c >= 0) & (c < W)
-        out = np.zeros(r.shape, bool)
-        out[inside] = self.free[r[inside], c[inside]]
-        return out
+        return self.lattice.lookup(self.free, xy, outside=False)
 
     def extent_xy_m(self) -> tuple[float, float, float, float]:
         """(x_min, x_max, y_min, y_max) [m] of the grid's outer cell edges."""
-        h = 0.5 * self.resolution_m
-        x0, y1 = self.origin_xy_m[0] - h, self.origin_xy_m[1] + h
-        H, W = self.shape
-        return (x0, x0 + W * self.resolution_m, y1 - H * self.resolution_m, y1)
+        return self.lattice.extent_xy_m()
 
     @cached_property
     def clearance_m(self) -> np.ndarray:
@@ -179,20 +205,21 @@ class WirelessScene:
             axis=-1,
         )
 
-    def category(self, tx: int) -> int:
-        """Link state of target ``tx`` seen from the start position (the target category)."""
-        return int(self.link_state[tx, self.nearest_rx(self.start_pose[:2])])
+    def category_of(self, tx: int) -> int:
+        """Evaluation category of target ``tx`` (0 LOS, 1 NLOS1, 2 NLOS2)."""
+        return int(self.category[tx])
 
     # --- construction -------------------------------------------------------------------------
     @classmethod
-    def from_dataset(cls, ds, start_pose: np.ndarray | None = None, name: str | None = None):
+    def from_dataset(cls, ds, name: str | None = None) -> WirelessScene:
         """From an ``xarray.Dataset`` of a wdtgen store (``wdtgen.store.open_dataset(path)``).
 
         Reads ``tx_position (tx, xyz)``, ``rx_position (rx, xyz)``, ``rx_grid_index (rx, 2)``,
         ``link_state (tx, rx)``, ``est_snr_db`` / ``est_aoa_az_deg`` / ``est_aod_az_deg``
-        ``(tx, rx, est)`` and ``floor_map`` with its ``resolution_m`` / ``origin_xy_m`` attributes.
-        ``start_pose`` defaults to :func:`default_start_pose` of the floorplan.
+        ``(tx, rx, est)``, ``floor_map`` with its ``resolution_m`` / ``origin_xy_m`` attributes,
+        and the root attribute ``targets`` (``start_xy_m``, ``category``).
         """
+        map_name = name or str(ds.attrs.get("map_name", "map"))
         need = (
             "tx_position",
             "rx_position",
@@ -205,39 +232,91 @@ class WirelessScene:
         )
         missing = [v for v in need if v not in ds.variables]
         if missing:
-            raise StoreError(f"the dataset lacks the variables {missing} a navigation scene needs")
+            raise StoreError(
+                f"{map_name}: the store lacks the variables {missing} a navigation scene needs"
+            )
+        start_xy, category = targets_attrs(ds.attrs, map_name, int(ds.sizes["tx"]))
         fm = ds["floor_map"]
         try:
             res = float(fm.attrs["resolution_m"])
             origin = tuple(float(v) for v in fm.attrs["origin_xy_m"])
         except KeyError as exc:
-            raise StoreError(f"floor_map lacks the attribute {exc}; not a wdtgen store?") from exc
+            raise StoreError(
+                f"{map_name}: floor_map lacks the attribute {exc}; not a wdtgen store?"
+            ) from exc
         free = np.asarray(fm.values) == 1
         values = {v: np.asarray(ds[v].values) for v in need if v != "floor_map"}
         if np.any(values["link_state"] < 0):
             raise StoreError(
-                "link_state holds -1 (links not computed yet): the store is incomplete"
+                f"{map_name}: link_state holds -1 (links not computed yet): the store is "
+                "incomplete; finish it with the same `wdtgen build` command"
             )
-        if start_pose is None:
-            start_pose = default_start_pose(free, res, origin)
-        map_name = name or str(ds.attrs.get("map_name", "map"))
+        source = str(ds.attrs.get("map_source", ""))
+        margin = ds.attrs.get("navigable_margin_m")
+        margin = navigable_margin_of(source) if margin is None else float(margin)
         return cls(
             name=map_name,
             free=free,
             resolution_m=res,
             origin_xy_m=origin,
-            start_pose=start_pose,
-            source=str(ds.attrs.get("map_source", "")),
+            start_pose=np.array([start_xy[0], start_xy[1], 0.0]),
+            category=category,
+            navigable_margin_m=margin,
+            source=source,
             **values,
         )
 
 
-def default_start_pose(
-    free: np.ndarray, resolution_m: float, origin_xy_m: tuple[float, float]
-) -> np.ndarray:
-    """The fixed start pose of a map: the free cell farthest from any obstacle (the first in
-    row-major order on ties), heading 0 rad (+x). (3,) float64 (x [m], y [m], heading [rad])."""
-    padded = np.pad(np.asarray(free, bool), 1, constant_values=False)
-    edt = distance_transform_edt(padded)[1:-1, 1:-1]
-    r, c = np.unravel_index(int(np.argmax(edt)), edt.shape)
-    return np.array([origin_xy_m[0] + c * resolution_m, origin_xy_m[1] - r * resolution_m, 0.0])
+def targets_attrs(attrs, map_name: str, n_tx: int) -> tuple[np.ndarray, np.ndarray]:
+    """(start_xy_m (2,), category (T,) int64, -1 unknown) from a store's ``targets`` attribute;
+    :class:`StoreError` naming what is missing otherwise."""
+    t = attrs.get("targets")
+    if isinstance(t, str):  # JSON-encoded attributes (flat formats such as netCDF)
+        import json
+
+        t = json.loads(t)
+    if not isinstance(t, dict) or "start_xy_m" not in t:
+        raise StoreError(
+            f"{map_name}: the store has no `targets` attribute with the start position "
+            "(`targets.start_xy_m`) the navigation task starts from; rebuild it with a current "
+            "`wdtgen build`"
+        )
+    start = np.asarray(t["start_xy_m"], np.float64).reshape(-1)
+    if start.shape != (2,) or not np.all(np.isfinite(start)):
+        raise StoreError(
+            f"{map_name}: targets.start_xy_m must be (x, y) [m], got {t['start_xy_m']}"
+        )
+    cat = np.asarray(t.get("category", [-1] * n_tx), np.int64).reshape(-1)
+    if cat.shape != (n_tx,):
+        raise StoreError(
+            f"{map_name}: targets.category has {cat.size} entries for {n_tx} transmitters"
+        )
+    return start, cat
+
+
+def navigable_margin_of(source: str) -> float:
+    """Erosion [m] of the free cells of a floorplan source: Habitat top-down maps
+    (``*.glb_topdownmap.out`` and their ``.npy`` / ``.png`` forms) mark where an agent of radius
+    :data:`HABITAT_AGENT_RADIUS_M` may stand; anything else (procedural houses, sliced meshes)
+    marks the floor itself."""
+    s = str(source).lower()
+    if s.startswith("procedural:") or s.endswith((".glb", ".gltf", ".obj", ".ply")):
+        return 0.0
+    if "topdownmap" in s or s.endswith((".out", ".npy", ".png")):
+        return HABITAT_AGENT_RADIUS_M
+    return 0.0
+
+
+def load_scene(path, name: str | None = None) -> WirelessScene:
+    """The :class:`WirelessScene` of the store at ``path`` (``DIR/<map>.zarr``); the one loader
+    of the navigation code. :class:`StoreError` (exit 2) when it is missing or unusable."""
+    from pathlib import Path
+
+    from ..store import open_dataset
+
+    path = Path(path)
+    if not path.exists():
+        raise StoreError(
+            f"no store at {path}; build it with `wdtgen build --map {path.stem} -o {path.parent}`"
+        )
+    return WirelessScene.from_dataset(open_dataset(path), name=name or path.stem)

@@ -1,20 +1,26 @@
-"""The batched navigation simulator: motion with collision, odometry, range sensor, mapping.
+"""The batched navigation simulator: motion with collision, odometry, pose estimation, range
+sensor, mapping and the optional target detector.
 
 :class:`NavSim` steps ``B`` robots in one :class:`~wdtgen.nav.scene.WirelessScene` at once (each
 with its own target and seeded noise), all in numpy over the batch: the Gymnasium environment is
-``B = 1``, the evaluation and the benchmark batch seeds. The true pose is physics; the agent
-sees only the noisy odometry pose, the range scan, the wireless measurement and the map built
-from the scan at the *estimated* pose (so pose drift shows up as map error, as with a real SLAM).
+``B = 1``, evaluation and training batch seeds. The true pose is physics; the agent sees only its
+pose estimate (odometry corrected by scan matching, :mod:`wdtgen.nav.localization`), the range
+scan, the wireless measurement and the map built from the scans at the *estimated* pose (so pose
+error shows up as map error, as with a real SLAM). The target detector (a camera-like sensor for
+the vision baseline) is off unless ``NavConfig.target_detector`` is set.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
+from ..constants import wrap_rad
 from ..errors import ConfigError
-from .grid import DenseRayCaster, cells
+from ..lattice import Lattice
+from .grid import DenseRayCaster, line_of_sight
+from .localization import match_scans
 from .scene import WirelessScene
 
 FORWARD, TURN_LEFT, TURN_RIGHT = 0, 1, 2
@@ -26,7 +32,11 @@ class NavConfig:
     """Robot, sensors, mapping and episode settings (lengths [m], angles [deg]).
 
     forward_m / turn_deg           action sizes (0.25 m, 10 deg)
-    robot_radius_m                 collision disc radius (0.18 m, a LoCoBot-sized base)
+    robot_radius_m                 collision disc radius (0.10 m, Habitat's default agent)
+    navigable_margin_m             erosion the floorplan's free cells already have for an agent;
+                                   None: the scene's (0.1 m for Habitat top-down maps, else 0).
+                                   The robot centre may stand where the clearance to non-free
+                                   cell centres is at least max(radius - margin + res / 2, res)
     slide                          a blocked forward step slides along the wall (True, as
                                    Habitat's allow_sliding)
     actuation_noise                add Gaussian actuation noise (default True):
@@ -36,15 +46,25 @@ class NavConfig:
     odometry_noise                 add Gaussian odometry noise to the measured motion (True):
       odom_sigma_m                 per forward action (0.01 m, along and across)
       odom_heading_sigma_deg       per action (0.5 deg)
-    fov_deg / range_m / n_rays     range sensor (90 deg, 4 m, 25 rays); range_sigma_m its noise (0)
-    map_resolution_m / map_margin_m  estimated map cell (0.25 m) and margin around the floorplan
+    scan_matching                  correct the odometry by matching each scan to the map (True)
+    fov_deg / range_m / n_rays     range sensor (90 deg, 4 m, 37 rays); range_sigma_m its noise (0)
+    map_resolution_m / map_margin_m  estimated map cell (0.05 m) and margin around the floorplan
     logodds_hit / logodds_free / logodds_clamp  occupancy update (0.85, 0.4, 4)
+    surface_gap_m                  neighbouring rays' end points closer than this are joined by
+                                   an obstacle segment (0.3 m; 0 = off), as a depth image's
+                                   surface: walls map without gaps between the rays
+    target_detector                the camera-like target detector (off; the vision baseline's
+                                   sensor): the target is detected when it is within
+      detector_fov_deg             the field of view (90 deg) and
+      detector_range_m             the range limit (5 m) with an unobstructed line of sight on
+                                   the floorplan; it reports range and bearing
     success_radius_m / max_actions episode end (0.5 m, 2000 actions)
     """
 
     forward_m: float = 0.25
     turn_deg: float = 10.0
-    robot_radius_m: float = 0.18
+    robot_radius_m: float = 0.10
+    navigable_margin_m: float | None = None
     slide: bool = True
     actuation_noise: bool = True
     forward_sigma_m: float = 0.02
@@ -53,15 +73,20 @@ class NavConfig:
     odometry_noise: bool = True
     odom_sigma_m: float = 0.01
     odom_heading_sigma_deg: float = 0.5
+    scan_matching: bool = True
     fov_deg: float = 90.0
     range_m: float = 4.0
-    n_rays: int = 25
+    n_rays: int = 37
     range_sigma_m: float = 0.0
-    map_resolution_m: float = 0.25
+    map_resolution_m: float = 0.05
     map_margin_m: float = 1.0
     logodds_hit: float = 0.85
     logodds_free: float = 0.4
     logodds_clamp: float = 4.0
+    surface_gap_m: float = 0.3
+    target_detector: bool = False
+    detector_fov_deg: float = 90.0
+    detector_range_m: float = 5.0
     success_radius_m: float = 0.5
     max_actions: int = 2000
 
@@ -76,11 +101,13 @@ class NavConfig:
             "logodds_hit",
             "logodds_free",
             "logodds_clamp",
+            "detector_fov_deg",
+            "detector_range_m",
             "success_radius_m",
         )
         for name in positive:
             v = getattr(self, name)
-            if not (isinstance(v, int | float) and np.isfinite(v) and v > 0):
+            if isinstance(v, bool) or not (isinstance(v, int | float) and np.isfinite(v) and v > 0):
                 raise ConfigError(f"nav config: {name} must be a number > 0, got {v!r}")
         for name in (
             "forward_sigma_m",
@@ -90,25 +117,44 @@ class NavConfig:
             "odom_heading_sigma_deg",
             "range_sigma_m",
             "map_margin_m",
+            "surface_gap_m",
         ):
             v = getattr(self, name)
-            if not (isinstance(v, int | float) and np.isfinite(v) and v >= 0):
+            if isinstance(v, bool) or not (
+                isinstance(v, int | float) and np.isfinite(v) and v >= 0
+            ):
                 raise ConfigError(f"nav config: {name} must be a number >= 0, got {v!r}")
-        if not (isinstance(self.n_rays, int) and self.n_rays >= 1):
+        m = self.navigable_margin_m
+        if m is not None and not (isinstance(m, int | float) and np.isfinite(m) and m >= 0):
+            raise ConfigError(f"nav config: navigable_margin_m must be None or >= 0, got {m!r}")
+        if isinstance(self.n_rays, bool) or not (isinstance(self.n_rays, int) and self.n_rays >= 1):
             raise ConfigError(f"nav config: n_rays must be an integer >= 1, got {self.n_rays!r}")
         if not (isinstance(self.max_actions, int) and self.max_actions >= 1):
             raise ConfigError(f"nav config: max_actions must be >= 1, got {self.max_actions!r}")
-        if self.fov_deg > 360:
-            raise ConfigError(f"nav config: fov_deg must be <= 360, got {self.fov_deg}")
+        if self.fov_deg > 360 or self.detector_fov_deg > 360:
+            raise ConfigError("nav config: fov_deg and detector_fov_deg must be <= 360")
+        if self.map_resolution_m > 0.10 + 1e-12:
+            raise ConfigError(
+                f"nav config: map_resolution_m must be <= 0.10 m (narrow doors close on coarser "
+                f"maps), got {self.map_resolution_m}"
+            )
 
     def to_dict(self) -> dict:
         return asdict(self)
 
     def noise_free(self) -> NavConfig:
         """The same configuration without actuation, odometry and range noise."""
-        from dataclasses import replace
-
         return replace(self, actuation_noise=False, odometry_noise=False, range_sigma_m=0.0)
+
+    def margin_for(self, scene: WirelessScene) -> float:
+        """The navigable margin [m] in force on ``scene``."""
+        m = self.navigable_margin_m
+        return scene.navigable_margin_m if m is None else float(m)
+
+    def required_clearance_m(self, scene: WirelessScene) -> float:
+        """Clearance [m] from non-free cell centres the robot centre needs on ``scene``."""
+        res = scene.resolution_m
+        return max(self.robot_radius_m - self.margin_for(scene) + 0.5 * res, res)
 
 
 #: The documented defaults.
@@ -116,31 +162,14 @@ DEFAULT_NAV = NavConfig()
 
 
 def wrap_angle(a: np.ndarray) -> np.ndarray:
-    """Angles [rad] wrapped into [-pi, pi)."""
-    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+    """Angles [rad] wrapped into (-pi, pi] (:func:`wdtgen.constants.wrap_rad`)."""
+    return wrap_rad(a)
 
 
-class MapGeometry:
-    """The estimated map's lattice: ``(rows, cols)`` cells of ``resolution_m`` covering the
-    floorplan plus a margin; cell (r, c) centre at x = ox + c * res, y = oy - r * res."""
-
-    def __init__(self, scene: WirelessScene, resolution_m: float, margin_m: float):
-        x0, x1, y0, y1 = scene.extent_xy_m()
-        res = float(resolution_m)
-        c0 = int(np.floor((x0 - margin_m) / res))
-        c1 = int(np.ceil((x1 + margin_m) / res))
-        r0 = int(np.floor((-y1 - margin_m) / res))
-        r1 = int(np.ceil((-y0 + margin_m) / res))
-        self.resolution_m = res
-        self.origin_xy_m = (c0 * res, -r0 * res)
-        self.shape = (r1 - r0 + 1, c1 - c0 + 1)
-
-    def cells(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return cells(xy, self.resolution_m, self.origin_xy_m)
-
-    def centre(self, r, c) -> np.ndarray:
-        res, (ox, oy) = self.resolution_m, self.origin_xy_m
-        return np.stack([ox + np.asarray(c) * res, oy - np.asarray(r) * res], axis=-1)
+def map_lattice(scene: WirelessScene, config: NavConfig) -> Lattice:
+    """The estimated map's lattice: ``map_resolution_m`` cells aligned to multiples of the
+    resolution, covering the floorplan plus ``map_margin_m``."""
+    return Lattice.covering(scene.extent_xy_m(), config.map_resolution_m, config.map_margin_m)
 
 
 class NavSim:
@@ -151,6 +180,8 @@ class NavSim:
     logodds (B, h, w) float32 occupancy log-odds; explored (B, h, w) bool
     ranges (B, n_rays) last range scan [m]; collided (B,) last action hit an obstacle;
     last_step_m (B,) distance the last action moved the robot [m]
+    detected (B,) bool / detection (B, 2) (range [m], bearing [rad] robot frame): the target
+    detector's last output (always False without ``config.target_detector``)
     """
 
     def __init__(
@@ -162,24 +193,26 @@ class NavSim:
     ):
         self.scene, self.config, self.B, self.mapping = scene, config, int(batch), mapping
         res = scene.resolution_m
-        margin = config.robot_radius_m + 0.5 * res
-        if margin <= np.sqrt(2.0) * res:
-            raise ConfigError(
-                f"robot radius {config.robot_radius_m} m is too small for the {res} m floorplan "
-                f"grid: it must exceed {np.sqrt(2.0) * res - 0.5 * res:.3f} m so that collision "
-                "checks cannot step through a wall"
-            )
+        self.required_clearance_m = config.required_clearance_m(scene)
         #: (H+2, W+2) bool cells where the robot centre may be (padded by one blocked cell)
-        self.allowed = np.pad(scene.clearance_m >= margin, 1, constant_values=False)
+        self.allowed = np.pad(
+            scene.clearance_m >= self.required_clearance_m - 1e-9, 1, constant_values=False
+        )
         gr, gc = np.gradient(scene.clearance_m)
         self._grad_x, self._grad_y = gc, -gr  # world-frame gradient of the clearance
-        self.geom = MapGeometry(scene, config.map_resolution_m, config.map_margin_m)
-        h, w = self.geom.shape
+        self.lattice = map_lattice(scene, config)
+        h, w = self.lattice.shape
         half = np.radians(config.fov_deg) / 2
         n = config.n_rays
         self.ray_offsets = np.linspace(-half, half, n) if n > 1 else np.zeros(1)
-        self.caster = DenseRayCaster(scene.free, res, scene.origin_xy_m, config.range_m)
+        self.caster = DenseRayCaster(
+            scene.free, res, scene.origin_xy_m, config.range_m, step_m=0.5 * res
+        )
+        #: a ray's end point lies this far past the measured range: on the first blocked sample
+        self.hit_offset_m = 0.5 * self.caster.step_m
         step = 0.5 * config.map_resolution_m
+        n_seg = max(2, int(np.ceil(config.surface_gap_m / step)) + 1)
+        self._seg_t = np.linspace(0.0, 1.0, n_seg)[1:-1]  # interior points of a surface segment
         self._free_t = np.arange(0.0, config.range_m + 1e-9, step)
         self._free_t32 = self._free_t.astype(np.float32)
         inv = 1.0 / config.map_resolution_m
@@ -195,10 +228,15 @@ class NavSim:
         self.logodds = np.zeros((self.B, h, w), np.float32)
         self.explored = np.zeros((self.B, h, w), bool)
         self.ranges = np.zeros((self.B, n))
-        self.target_seen = np.zeros(self.B, bool)
-        self.target_polar = np.zeros((self.B, 2))
+        self.detected = np.zeros(self.B, bool)
+        self.detection = np.zeros((self.B, 2))
         self._noise = np.zeros((self.B, config.max_actions + 1, 4))
         self._range_noise = np.zeros((self.B, config.max_actions + 1, n))
+
+    @property
+    def geom(self) -> Lattice:
+        """The estimated map's lattice (alias of :attr:`lattice`)."""
+        return self.lattice
 
     # --- episode --------------------------------------------------------------------------
     def reset(
@@ -223,6 +261,13 @@ class NavSim:
             if cfg.range_sigma_m > 0:
                 self._range_noise[b] = rng.standard_normal(self._range_noise.shape[1:])
         start = self.scene.start_pose if start_poses is None else np.asarray(start_poses)
+        start = np.broadcast_to(start, (len(which), 3))
+        if not self._allowed(start[:, :2]).all():
+            raise ConfigError(
+                f"{self.scene.name}: a start pose lies where a robot of radius "
+                f"{cfg.robot_radius_m} m cannot stand (clearance "
+                f"{self.required_clearance_m:.3f} m needed)"
+            )
         self.true_pose[which] = start
         self.est_pose[which] = start
         self.target[which] = targets
@@ -239,6 +284,10 @@ class NavSim:
         r, c = self.scene.world_to_cell(xy)
         H, W = self.scene.shape
         return self.allowed[np.clip(r + 1, 0, H + 1), np.clip(c + 1, 0, W + 1)]
+
+    def allowed_at(self, xy: np.ndarray) -> np.ndarray:
+        """(...,) bool: the robot centre may stand at world points ``xy (..., 2)``."""
+        return self._allowed(np.asarray(xy, np.float64))
 
     def _slide(self, xy: np.ndarray, u: np.ndarray, remaining: np.ndarray) -> np.ndarray:
         """Continue a blocked forward step along the wall: the remaining distance times the
@@ -263,7 +312,7 @@ class NavSim:
 
     def step(self, actions: np.ndarray, which: np.ndarray | None = None) -> None:
         """Apply ``actions (k,)`` (0 forward, 1 turn left, 2 turn right) to robots ``which``,
-        then sense (and map)."""
+        then sense, localise and map."""
         which = np.arange(self.B) if which is None else np.asarray(which, np.int64)
         a = np.asarray(actions, np.int64).reshape(which.shape)
         cfg = self.config
@@ -314,41 +363,72 @@ class NavSim:
         self.est_pose[which, 1] = est[:, 1] + m_along * se + m_across * ce
         self.est_pose[which, 2] = wrap_angle(est[:, 2] + m_dth)
         self.n_actions[which] += 1
-        self.sense(which)
+        self.sense(which, localise=cfg.scan_matching and self.mapping)
 
-    # --- sensing and mapping --------------------------------------------------------------
-    def sense(self, which: np.ndarray) -> None:
-        """Range scan from the true pose (plus one ray toward the target), then the map update
-        at the estimated pose."""
-        cfg, sc = self.config, self.scene
+    # --- sensing, localisation and mapping ------------------------------------------------
+    def sense(self, which: np.ndarray, localise: bool = False) -> None:
+        """Range scan from the true pose, the pose estimate corrected against the map
+        (``localise``), the map update at the estimated pose, and the target detector."""
+        cfg = self.config
         pose = self.true_pose[which]
         k, n = len(which), cfg.n_rays
-        tgt = sc.tx_position[self.target[which], :2]
-        rel = tgt - pose[:, :2]
-        t_dist = np.hypot(rel[:, 0], rel[:, 1])
-        t_bearing = wrap_angle(np.arctan2(rel[:, 1], rel[:, 0]) - pose[:, 2])
-        angles = np.concatenate(
-            [pose[:, 2:3] + self.ray_offsets[None, :], (pose[:, 2] + t_bearing)[:, None]], axis=1
-        )
-        xy = np.repeat(pose[:, None, :2], n + 1, axis=1)
-        d = self.caster(xy.reshape(-1, 2), angles.ravel()).reshape(k, n + 1)
-        scan = d[:, :n]
+        angles = pose[:, 2:3] + self.ray_offsets[None, :]
+        xy = np.repeat(pose[:, None, :2], n, axis=1)
+        scan = self.caster(xy.reshape(-1, 2), angles.ravel()).reshape(k, n)
         if cfg.range_sigma_m > 0:
             kk = np.minimum(self.n_actions[which], cfg.max_actions)
             scan = np.clip(scan + cfg.range_sigma_m * self._range_noise[which, kk], 0, cfg.range_m)
         self.ranges[which] = scan
-        in_fov = np.abs(t_bearing) <= np.radians(cfg.fov_deg) / 2 + 1e-9
-        self.target_seen[which] = in_fov & (t_dist <= cfg.range_m) & (d[:, n] >= t_dist - 0.05)
-        self.target_polar[which] = np.stack([t_dist, t_bearing], axis=1)
+        hit = scan < cfg.range_m - 1e-6
+        if localise:
+            self.est_pose[which] = match_scans(
+                self.logodds,
+                which,
+                self.est_pose[which],
+                scan + self.hit_offset_m,
+                hit,
+                self.ray_offsets,
+                self.lattice.origin_xy_m,
+                self.lattice.resolution_m,
+                cfg.logodds_clamp,
+            )
+            self.est_pose[which, 2] = wrap_angle(self.est_pose[which, 2])
+        if cfg.target_detector:
+            self._detect(which)
         if self.mapping:
-            self._update_map(which, scan)
+            self._update_map(which, scan, hit)
 
-    def _update_map(self, which: np.ndarray, scan: np.ndarray) -> None:
+    def _detect(self, which: np.ndarray) -> None:
+        """Camera-like target detection: within the detector's field of view and range, with an
+        unobstructed line of sight on the floorplan (true geometry: what the camera sees)."""
+        cfg, sc = self.config, self.scene
+        pose = self.true_pose[which]
+        tgt = sc.tx_position[self.target[which], :2]
+        rel = tgt - pose[:, :2]
+        dist = np.hypot(rel[:, 0], rel[:, 1])
+        bearing = wrap_angle(np.arctan2(rel[:, 1], rel[:, 0]) - pose[:, 2])
+        cand = (np.abs(bearing) <= np.radians(cfg.detector_fov_deg) / 2 + 1e-9) & (
+            dist <= cfg.detector_range_m
+        )
+        seen = np.zeros(len(which), bool)
+        if cand.any():
+            seen[cand] = line_of_sight(
+                sc.free,
+                sc.resolution_m,
+                sc.origin_xy_m,
+                pose[cand, :2],
+                tgt[cand],
+                step_m=0.5 * sc.resolution_m,
+            )
+        self.detected[which] = seen
+        self.detection[which] = np.where(seen[:, None], np.stack([dist, bearing], axis=1), 0.0)
+
+    def _update_map(self, which: np.ndarray, scan: np.ndarray, hit: np.ndarray) -> None:
         """Log-odds update at the estimated pose: cells along each ray up to half a cell short of
         the measured range get ``-logodds_free`` (once per scan), the end cell of a ray that hit
         something gets ``+logodds_hit``; both are marked explored. Vectorised over robots x rays
         x samples with float32 temporaries (the samples are fixed in the robot frame)."""
-        cfg, g = self.config, self.geom
+        cfg, g = self.config, self.lattice
         h, w = g.shape
         inv = 1.0 / g.resolution_m
         est = self.est_pose[which]
@@ -359,7 +439,6 @@ class NavSim:
         u, v = self._ray_u, self._ray_v  # (n, S) sample offsets / res in the robot frame
         colf = cx0 + ch * u - sh * v
         rowf = cy0 - (sh * u + ch * v)
-        hit = scan < cfg.range_m - 1e-6
         limit = np.where(hit, scan - 0.5 * g.resolution_m, scan).astype(np.float32)
         keep = self._free_t32[None, None, :] <= limit[..., None]
         keep &= (colf >= 0) & (colf < w) & (rowf >= 0) & (rowf < h)
@@ -371,10 +450,30 @@ class NavSim:
         ex[flat_free] = True
         lo[flat_free] = np.maximum(lo[flat_free] - cfg.logodds_free, -cfg.logodds_clamp)
         ang = est[:, 2:3] + self.ray_offsets[None, :]
-        hc = (est[:, 0, None] + np.cos(ang) * scan - g.origin_xy_m[0]) * inv + 0.5
-        hr = (g.origin_xy_m[1] - est[:, 1, None] - np.sin(ang) * scan) * inv + 0.5
+        end = scan + self.hit_offset_m
+        hc = (est[:, 0, None] + np.cos(ang) * end - g.origin_xy_m[0]) * inv + 0.5
+        hr = (g.origin_xy_m[1] - est[:, 1, None] - np.sin(ang) * end) * inv + 0.5
         hk = hit & (hr >= 0) & (hr < h) & (hc >= 0) & (hc < w)
         flat_hit = (which[:, None] * (h * w) + hr.astype(np.int64) * w + hc.astype(np.int64))[hk]
+        # the surface between the end points of neighbouring rays that hit the same object
+        # (end points closer than surface_gap_m) is an obstacle too, as in a depth image
+        if cfg.surface_gap_m > 0 and hc.shape[1] > 1:
+            dc, dr = hc[:, 1:] - hc[:, :-1], hr[:, 1:] - hr[:, :-1]
+            seg = (
+                hit[:, 1:] & hit[:, :-1] & (np.hypot(dc, dr) * g.resolution_m <= cfg.surface_gap_m)
+            )
+            if seg.any():
+                bi, ri = np.nonzero(seg)
+                f = self._seg_t[None, :]
+                sc_ = hc[bi, ri, None] + dc[bi, ri, None] * f
+                sr_ = hr[bi, ri, None] + dr[bi, ri, None] * f
+                ok = (sr_ >= 0) & (sr_ < h) & (sc_ >= 0) & (sc_ < w)
+                flat_seg = (
+                    which[bi, None] * (h * w) + sr_.astype(np.int64) * w + sc_.astype(np.int64)
+                )[ok]
+                flat_seg = np.setdiff1d(np.unique(flat_seg), flat_hit)
+                ex[flat_seg] = True
+                lo[flat_seg] = np.minimum(lo[flat_seg] + cfg.logodds_hit, cfg.logodds_clamp)
         ex[flat_hit] = True
         lo[flat_hit] = np.minimum(lo[flat_hit] + cfg.logodds_hit, cfg.logodds_clamp)
 
@@ -391,6 +490,12 @@ class NavSim:
     def distance_to_target(self, which: np.ndarray | None = None) -> np.ndarray:
         which = np.arange(self.B) if which is None else np.asarray(which, np.int64)
         d = self.scene.tx_position[self.target[which], :2] - self.true_pose[which, :2]
+        return np.hypot(d[:, 0], d[:, 1])
+
+    def pose_error(self, which: np.ndarray | None = None) -> np.ndarray:
+        """(k,) distance [m] between the estimated and the true position."""
+        which = np.arange(self.B) if which is None else np.asarray(which, np.int64)
+        d = self.est_pose[which, :2] - self.true_pose[which, :2]
         return np.hypot(d[:, 0], d[:, 1])
 
     def success(self, which: np.ndarray | None = None) -> np.ndarray:

@@ -1,0 +1,514 @@
+"""The global-step environment: :class:`HierarchicalNav`, batched over robots.
+
+A global policy (:class:`GlobalPolicy`) chooses, for one robot, a world-frame heading and a
+link-state estimate from a :class:`GlobalObservation`. :class:`HierarchicalNav` turns that into a
+*global step* of local actions on every robot of a batch (one :class:`~wdtgen.nav.sim.NavSim`):
+
+1. the long-term goal is placed at the full distance along the heading: ``ltg_far_m`` (7.5 m)
+   when the estimate is higher-order NLOS or outage, else ``ltg_near_m`` (2.5 m), shortened only
+   to stay on the map; the :class:`~wdtgen.nav.planning.Navigator` moves a goal on a mapped
+   obstacle or out of reach to the nearest reachable cell;
+2. the navigator drives toward it (A* on the estimated map, unknown = free, short-term goals,
+   local controller, recovery) until one of the step's ends (:attr:`StepRecord.reason`):
+   ``interval`` after ``H_l = global_interval`` (50) actions, ``goal`` when the long-term goal
+   is reached, ``detected`` when the target detector (if the sim has one) first sees the target,
+   ``success`` when the true position is within the success radius, ``cap`` at ``max_actions``;
+3. when the placed goal leaves the robot nothing to do (it stands on the only reachable cell),
+   the robot turns on the spot (``rescan_turns`` actions: a fresh scan changes the map) before the
+   step ends, so a policy is never called twice on an unchanged observation.
+
+Robots finish their global steps at different times; :meth:`HierarchicalNav.step` advances the
+batch in lockstep until at least one robot's step has ended and returns the :class:`StepRecord`
+of those. The loop of an evaluation or a PPO rollout is therefore::
+
+    obs = nav.reset(targets, seeds)                       # every robot awaits a decision
+    pending = dict(enumerate(obs))
+    while not nav.done.all():
+        decisions = {b: policies[b].act(o) for b, o in pending.items()}
+        pending = {r.robot: r.observation for r in nav.step(decisions) if not r.done}
+"""
+
+from __future__ import annotations
+
+import weakref
+from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from ..constants import category_of
+from ..errors import ConfigError
+from .planning import DEFAULT_PLANNER, Navigator, PlannerConfig, heading_goal
+from .scene import WirelessScene
+from .sim import DEFAULT_NAV, TURN_LEFT, NavConfig, NavSim
+
+
+@dataclass(frozen=True, eq=False)
+class Truth:
+    """Privileged ground truth, only for diagnostic policies (``heading-oracle``): never given to
+    a policy that is compared with the study's baselines.
+
+    pose (3,) true pose; target_xy (2,) [m]; link_state true link state at the RX point nearest
+    the true position (0..3); ``distance_to_target(xy (..., 2)) -> (...,)`` the true geodesic
+    distance [m] from world points to the target's success disc through the robot's
+    configuration space (points off it: from the nearest cell on it, plus the offset);
+    ``free_run(angles (k,) [rad], max_m) -> (k,)`` how far [m] the robot could drive straight
+    from its true position in each direction on the true floorplan."""
+
+    pose: np.ndarray
+    target_xy: np.ndarray
+    link_state: int
+    distance_to_target: object
+    free_run: object
+
+    @property
+    def bearing_rad(self) -> float:
+        """The straight-line bearing to the target (through walls)."""
+        d = self.target_xy - self.pose[:2]
+        return float(np.arctan2(d[1], d[0]))
+
+
+class _TrueDistance:
+    """The oracle's configuration-space distance field of one target, evaluated anywhere."""
+
+    def __init__(self, sim: NavSim, target: int):
+        from scipy.ndimage import distance_transform_edt
+
+        from .agents import oracle_planner
+
+        planner = oracle_planner(sim, target)[1]
+        self.lattice = planner.lattice
+        self.dist = planner.dist
+        finite = np.isfinite(self.dist)
+        _, (self.ir, self.ic) = distance_transform_edt(~finite, return_indices=True)
+
+    def __call__(self, xy) -> np.ndarray:
+        xy = np.asarray(xy, np.float64)
+        r, c = self.lattice.clipped_cell(xy)
+        r2, c2 = self.ir[r, c], self.ic[r, c]
+        snap = self.lattice.centre(r2, c2)
+        off = np.hypot(*(snap - xy).T) if xy.ndim > 1 else float(np.hypot(*(snap - xy)))
+        return self.dist[r2, c2] + off
+
+
+_TRUE_DISTANCE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+_RUN_CASTER: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def free_run(sim: NavSim, xy: np.ndarray, angles: np.ndarray, max_m: float) -> np.ndarray:
+    """(k,) distance [m] the robot centre can move from ``xy`` along world ``angles`` on the
+    true configuration space (privileged: diagnostics only)."""
+    from .grid import DenseRayCaster
+
+    key = (round(sim.required_clearance_m, 9), float(max_m))
+    cache = _RUN_CASTER.setdefault(sim.scene, {})
+    if key not in cache:
+        sc = sim.scene
+        cache[key] = DenseRayCaster(
+            sim.allowed[1:-1, 1:-1],
+            sc.resolution_m,
+            sc.origin_xy_m,
+            max_m,
+            step_m=0.5 * sc.resolution_m,
+        )
+    angles = np.asarray(angles, np.float64)
+    return cache[key](np.broadcast_to(np.asarray(xy, np.float64), (len(angles), 2)), angles)
+
+
+def true_distance(sim: NavSim, target: int) -> _TrueDistance:
+    """The cached :class:`_TrueDistance` of a target of ``sim``'s scene."""
+    cache = _TRUE_DISTANCE.setdefault(sim.scene, {})
+    key = (int(target), round(sim.required_clearance_m, 9), sim.config.success_radius_m)
+    if key not in cache:
+        cache[key] = _TrueDistance(sim, target)
+    return cache[key]
+
+
+@dataclass(frozen=True, eq=False)
+class GlobalObservation:
+    """What a global policy sees (never the true pose, map or link state).
+
+    wireless        (5, 3) float32 W(p): SNR [dB], AoA [deg], AoD [deg] of the estimated paths at
+                    the RX point nearest the robot (world frame azimuths), NaN invalid
+    pose            (3,) float64 pose estimate (x [m], y [m], heading [rad])
+    logodds         (h, w) float32 estimated map (occupancy log-odds; see :attr:`map`)
+    explored        (h, w) bool cells the range sensor has seen
+    map_resolution_m, map_origin_xy_m  the map lattice (cell (r, c) at ox + c res, oy - r res)
+    ranges          (n_rays,) float64 last range scan [m]; ray_angles (n_rays,) [rad] robot frame
+    detected        the target detector sees the target (always False without the detector)
+    detection       (2,) (range [m], bearing [rad] robot frame) of a detected target, else 0
+    n_actions       local actions taken so far; collided: the last action hit an obstacle
+    truth           :class:`Truth` for privileged diagnostic policies only, else None
+    """
+
+    wireless: np.ndarray
+    pose: np.ndarray
+    logodds: np.ndarray
+    explored: np.ndarray
+    map_resolution_m: float
+    map_origin_xy_m: tuple[float, float]
+    ranges: np.ndarray
+    ray_angles: np.ndarray
+    detected: bool
+    detection: np.ndarray
+    n_actions: int
+    collided: bool
+    truth: Truth | None = None
+
+    @property
+    def map(self) -> np.ndarray:
+        """(2, h, w) float32: obstacle probability (0.5 where unexplored) and explored (0/1)."""
+        prob = 1.0 / (1.0 + np.exp(-self.logodds.astype(np.float32)))
+        return np.stack([prob, self.explored.astype(np.float32)])
+
+
+@runtime_checkable
+class GlobalPolicy(Protocol):
+    """A global policy: ``reset()`` at each episode start, ``act(obs) -> (heading [rad] world
+    frame, link state estimate 0 LOS / 1 first-order NLOS / 2 higher-order NLOS / 3 outage)``.
+
+    Optional class attributes: ``sensors`` (tuple of sensor names it needs, e.g.
+    ``("target_detector",)``) and ``privileged`` (True: it reads :attr:`GlobalObservation.truth`;
+    such a policy is a diagnostic of the stack, not a baseline)."""
+
+    def reset(self) -> None: ...
+
+    def act(self, observation: GlobalObservation) -> tuple[float, int]: ...
+
+
+def observe(sim: NavSim, b: int, privileged: bool = False) -> GlobalObservation:
+    """The :class:`GlobalObservation` of robot ``b`` of ``sim``."""
+    truth = None
+    if privileged:
+        t = int(sim.target[b])
+        xy = sim.true_pose[b, :2]
+        ls = int(sim.scene.link_state[t, int(sim.scene.nearest_rx(xy))])
+        pose = sim.true_pose[b].copy()
+        truth = Truth(
+            pose,
+            sim.scene.tx_position[t, :2].copy(),
+            ls,
+            true_distance(sim, t),
+            lambda ang, max_m, _p=pose: free_run(sim, _p[:2], ang, max_m),
+        )
+    return GlobalObservation(
+        wireless=sim.wireless(np.array([b]))[0],
+        pose=sim.est_pose[b].copy(),
+        logodds=sim.logodds[b].copy(),
+        explored=sim.explored[b].copy(),
+        map_resolution_m=sim.lattice.resolution_m,
+        map_origin_xy_m=sim.lattice.origin_xy_m,
+        ranges=sim.ranges[b].copy(),
+        ray_angles=sim.ray_offsets.copy(),
+        detected=bool(sim.detected[b]),
+        detection=sim.detection[b].copy(),
+        n_actions=int(sim.n_actions[b]),
+        collided=bool(sim.collided[b]),
+        truth=truth,
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class StepRecord:
+    """One finished global step of one robot.
+
+    robot           index in the batch
+    heading_rad / link_state  the decision that started the step
+    requested_goal_xy (2,) goal along the heading [m]; goal_xy (2,) the goal as placed [m]
+    n_actions       local actions of this step
+    path_xy         (K + 1, 2) true positions q_0 = p_t .. q_K = p_{t+1} [m]
+    collisions      actions of this step that hit an obstacle
+    reason          why it ended: interval | goal | detected | rescan | success | cap
+    success         the target was reached; truncated: the action cap was reached first
+    done            the episode is over (success or truncated)
+    observation     the :class:`GlobalObservation` at p_{t+1}
+    """
+
+    robot: int
+    heading_rad: float
+    link_state: int
+    requested_goal_xy: np.ndarray
+    goal_xy: np.ndarray
+    n_actions: int
+    path_xy: np.ndarray
+    collisions: int
+    reason: str
+    success: bool
+    truncated: bool
+    done: bool
+    observation: GlobalObservation
+
+
+@dataclass
+class EpisodeRecord:
+    """One finished episode: true trajectory (n + 1, 2) [m], actions, success, lengths [m],
+    the final pose error [m] and the number of global steps."""
+
+    map_name: str
+    target: int
+    seed: int
+    category: int
+    success: bool
+    n_actions: int
+    path_length_m: float
+    shortest_m: float
+    pose_error_m: float = 0.0
+    n_global: int = 0
+    collisions: int = 0
+    trajectory: np.ndarray = field(default=None, repr=False)
+
+
+class _Robot:
+    """Per-robot bookkeeping of the current global step."""
+
+    def __init__(self, navigator: Navigator):
+        self.navigator = navigator
+        self.reset()
+
+    def reset(self) -> None:
+        self.navigator.reset()
+        self.executing = False
+        self.done = False
+        self.n_global = 0
+        self.collisions = 0
+        self.trajectory: list[np.ndarray] = []
+        self.rescan = 0
+        self.rescan_step = False
+        self.was_detected = False
+
+    def start(self, heading: float, link: int, requested: np.ndarray, goal: np.ndarray, xy):
+        self.executing = True
+        self.heading, self.link = float(heading), int(link)
+        self.requested, self.goal = requested, goal
+        self.n_step, self.step_collisions = 0, 0
+        self.path = [np.asarray(xy, np.float64).copy()]
+        self.n_global += 1
+
+
+class HierarchicalNav:
+    """``B`` robots in one scene, one global step at a time (module docstring).
+
+    ``privileged``: observations carry :class:`Truth` (for ``heading-oracle`` only).
+    """
+
+    def __init__(
+        self,
+        scene: WirelessScene,
+        config: NavConfig = DEFAULT_NAV,
+        planner: PlannerConfig = DEFAULT_PLANNER,
+        batch: int = 1,
+        privileged: bool = False,
+        record_trajectory: bool = True,
+        rescan_turns: int = 9,
+    ):
+        if batch < 1:
+            raise ConfigError(f"batch must be >= 1, got {batch}")
+        self.scene, self.config, self.planner = scene, config, planner
+        self.privileged, self.record_trajectory = bool(privileged), bool(record_trajectory)
+        self.rescan_turns = int(rescan_turns)
+        self.sim = NavSim(scene, config, batch=batch)
+        self.B = int(batch)
+        inflation = planner.inflation_for(config.robot_radius_m, config.margin_for(scene))
+        self.inflation_m = inflation
+        self.robots = [
+            _Robot(Navigator(self.sim.lattice, planner, inflation)) for _ in range(batch)
+        ]
+        self.seeds = np.zeros(self.B, np.int64)
+        self.start_xy = np.zeros((self.B, 2))
+
+    # --- episodes -------------------------------------------------------------------------
+    def reset(
+        self,
+        targets,
+        seeds,
+        start_poses: np.ndarray | None = None,
+        which: np.ndarray | None = None,
+    ) -> list[GlobalObservation]:
+        """Start episodes for robots ``which`` (default all) toward ``targets`` with integer
+        ``seeds`` (and ``start_poses (k, 3)``, default the scene's start); returns their first
+        observations (each robot then awaits a decision)."""
+        which = np.arange(self.B) if which is None else np.asarray(which, np.int64)
+        self.sim.reset(targets, seeds, which=which, start_poses=start_poses)
+        self.seeds[which] = np.broadcast_to(np.asarray(seeds, np.int64), which.shape)
+        self.start_xy[which] = self.sim.true_pose[which, :2]
+        out = []
+        for b in which:
+            rb = self.robots[b]
+            rb.reset()
+            if self.record_trajectory:
+                rb.trajectory = [self.sim.true_pose[b, :2].copy()]
+            out.append(self.observe(int(b)))
+        return out
+
+    def observe(self, b: int) -> GlobalObservation:
+        return observe(self.sim, b, self.privileged)
+
+    @property
+    def done(self) -> np.ndarray:
+        """(B,) bool: the robot's episode is over."""
+        return np.array([r.done for r in self.robots])
+
+    def _end(self, b: int) -> tuple[bool, bool]:
+        sim = self.sim
+        success = bool(sim.success(np.array([b]))[0])
+        truncated = not success and int(sim.n_actions[b]) >= self.config.max_actions
+        return success, truncated
+
+    # --- global steps ---------------------------------------------------------------------
+    def step(self, decisions: dict[int, tuple[float, int]]) -> list[StepRecord]:
+        """Start a global step for each ``{robot: (heading_rad, link_state)}`` (robots awaiting
+        a decision), then run local actions on every executing robot until at least one step
+        has ended; returns the records of the steps that ended."""
+        sim = self.sim
+        for b, (heading, link) in decisions.items():
+            rb = self.robots[b]
+            if rb.done:
+                raise ConfigError(f"robot {b}'s episode is over; reset it first")
+            if rb.executing:
+                raise ConfigError(f"robot {b} is in the middle of a global step")
+            est = sim.est_pose[b]
+            dist = self.planner.goal_distance(int(link))
+            requested = heading_goal(sim.lattice, est[:2], float(heading), dist)
+            goal = rb.navigator.set_goal(requested, est, sim.logodds[b])
+            rb.start(heading, link, requested, goal, sim.true_pose[b, :2])
+            rb.was_detected = bool(sim.detected[b])
+            # nothing to drive to (the robot stands on the only reachable cell): turn and rescan
+            rb.rescan_step = bool(rb.navigator.reached(est[:2]))
+            rb.rescan = self.rescan_turns if rb.rescan_step else 0
+        if not any(r.executing for r in self.robots):
+            return []
+        records: list[StepRecord] = []
+        while not records:
+            idx = [b for b, r in enumerate(self.robots) if r.executing]
+            acts = np.empty(len(idx), np.int64)
+            ended = []
+            for j, b in enumerate(idx):
+                rb = self.robots[b]
+                a = None
+                if rb.rescan > 0:
+                    rb.rescan -= 1
+                    a = TURN_LEFT
+                else:
+                    a = rb.navigator.act(
+                        sim.est_pose[b],
+                        sim.logodds[b],
+                        bool(sim.collided[b]),
+                        float(sim.last_step_m[b]),
+                    )
+                if a is None:  # the goal is reached: the step ends before another action
+                    ended.append((b, "goal"))
+                    acts[j] = -1
+                else:
+                    acts[j] = a
+            move = np.array([b for j, b in enumerate(idx) if acts[j] >= 0], np.int64)
+            if move.size:
+                sim.step(acts[acts >= 0], move)
+            for b in move:
+                rb = self.robots[b]
+                rb.n_step += 1
+                hit = bool(sim.collided[b])
+                rb.step_collisions += hit
+                rb.collisions += hit
+                xy = sim.true_pose[b, :2].copy()
+                rb.path.append(xy)
+                if self.record_trajectory:
+                    rb.trajectory.append(xy)
+                success, truncated = self._end(b)
+                newly_seen = bool(sim.detected[b]) and not rb.was_detected
+                rb.was_detected = bool(sim.detected[b])
+                if success:
+                    ended.append((b, "success"))
+                elif truncated:
+                    ended.append((b, "cap"))
+                elif newly_seen:
+                    ended.append((b, "detected"))
+                elif rb.rescan_step and rb.rescan == 0:
+                    ended.append((b, "rescan"))
+                elif rb.n_step >= self.planner.global_interval:
+                    ended.append((b, "interval"))
+            for b, reason in ended:
+                records.append(self._finish(b, reason))
+        return records
+
+    def _finish(self, b: int, reason: str) -> StepRecord:
+        rb = self.robots[b]
+        rb.executing = False
+        success, truncated = self._end(b)
+        rb.done = success or truncated
+        return StepRecord(
+            robot=b,
+            heading_rad=rb.heading,
+            link_state=rb.link,
+            requested_goal_xy=rb.requested,
+            goal_xy=rb.goal,
+            n_actions=rb.n_step,
+            path_xy=np.asarray(rb.path),
+            collisions=rb.step_collisions,
+            reason=reason,
+            success=success,
+            truncated=truncated,
+            done=rb.done,
+            observation=self.observe(b),
+        )
+
+    # --- results --------------------------------------------------------------------------
+    def episode_record(self, b: int, shortest_m: float = np.nan) -> EpisodeRecord:
+        """The :class:`EpisodeRecord` of robot ``b``'s (finished) episode."""
+        sim, rb = self.sim, self.robots[b]
+        t = int(sim.target[b])
+        return EpisodeRecord(
+            map_name=self.scene.name,
+            target=t,
+            seed=int(self.seeds[b]),
+            category=int(category_of(self.scene.category[t])),
+            success=bool(sim.success(np.array([b]))[0]),
+            n_actions=int(sim.n_actions[b]),
+            path_length_m=float(sim.path_length_m[b]),
+            shortest_m=float(shortest_m),
+            pose_error_m=float(sim.pose_error(np.array([b]))[0]),
+            n_global=rb.n_global,
+            collisions=rb.collisions,
+            trajectory=np.asarray(rb.trajectory) if self.record_trajectory else None,
+        )
+
+
+def run_policy_episodes(
+    scene: WirelessScene,
+    policies: list,
+    targets,
+    seeds,
+    config: NavConfig = DEFAULT_NAV,
+    planner: PlannerConfig = DEFAULT_PLANNER,
+    start_poses: np.ndarray | None = None,
+    record_trajectory: bool = True,
+) -> list[EpisodeRecord]:
+    """One episode per policy, all in one batched :class:`HierarchicalNav` (policy ``i`` drives
+    robot ``i`` toward ``targets[i]`` with seed ``seeds[i]``) until success or the action cap."""
+    B = len(policies)
+    if B == 0:
+        return []
+    targets = np.broadcast_to(np.asarray(targets, np.int64), (B,))
+    seeds = np.broadcast_to(np.asarray(seeds, np.int64), (B,))
+    privileged = any(getattr(p, "privileged", False) for p in policies)
+    nav = HierarchicalNav(
+        scene, config, planner, batch=B, privileged=privileged, record_trajectory=record_trajectory
+    )
+    obs = nav.reset(targets, seeds, start_poses=start_poses)
+    for p in policies:
+        p.reset()
+    pending = {b: o for b, o in enumerate(obs) if not nav.sim.success(np.array([b]))[0]}
+    for b in range(B):
+        if b not in pending:
+            nav.robots[b].done = True
+    while not nav.done.all():
+        decisions = {b: policies[b].act(o) for b, o in pending.items()}
+        pending = {r.robot: r.observation for r in nav.step(decisions) if not r.done}
+    from .agents import oracle_planner
+
+    out = []
+    for b in range(B):
+        shortest = oracle_planner(nav.sim, int(targets[b]))[1].distance(nav.start_xy[b])
+        out.append(nav.episode_record(b, shortest))
+    return out
