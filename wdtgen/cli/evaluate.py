@@ -1,4 +1,4 @@
-"""``wdtgen evaluate``: navigation baselines and checkpoints on the study protocol."""
+"""``wdtgen evaluate``: navigation policies on the study protocol."""
 
 from __future__ import annotations
 
@@ -16,97 +16,141 @@ def _maps(spec: str, maps_dir) -> list[str]:
     "--policy",
     "policies",
     multiple=True,
-    required=True,
     metavar="NAME|CHECKPOINT",
-    help="oracle, wan, vslam, random, or a checkpoint file (a .npz link-state "
-    "classifier for wan, or a PIRL checkpoint). Repeat to compare policies.",
+    help="oracle, heading-oracle / bearing-oracle (diagnostics of the stack), wan, vslam, "
+    "random, or a checkpoint (a .npz link-state classifier for wan, a PIRL .pt). Repeat to "
+    "compare policies.",
 )
 @click.option(
     "--stores",
     "stores_dir",
-    type=click.Path(file_okay=False, exists=True),
+    type=click.Path(file_okay=False),
     default=None,
-    help="Folder of <map>.zarr stores. Without it the geometric TEST "
-    "field (not ray-traced data) is used on the floorplans.",
+    help="Folder of <map>.zarr stores (built by `wdtgen build`).",
+)
+@click.option(
+    "--test-field",
+    is_flag=True,
+    default=None,
+    help="Use the geometric TEST field on the floorplans instead of stores (not ray-traced "
+    "data; for tests and demos).",
 )
 @click.option(
     "--maps",
     "maps_spec",
-    default="P..U",
-    show_default=True,
-    help="Test maps: study labels (P..U -> Gibson name when present, else synth-P..U), "
-    "ranges like synth-P..synth-U, or comma lists.",
+    default=None,
+    help="Test maps: study labels (P..U -> the Gibson maps when --maps-dir has them, else "
+    "synth-P..synth-U), ranges like synth-P..synth-U, or comma lists.  [default: P..U]",
 )
 @click.option(
     "--train-maps",
     "train_spec",
-    default="A..O",
-    show_default=True,
-    help="Maps whose stores train the wan link-state classifier.",
+    default=None,
+    help="Maps whose stores train the wan link-state classifier.  [default: A..O]",
 )
-@click.option("--seeds", type=int, default=20, show_default=True, help="Seeds per target.")
-@click.option(
-    "--targets",
-    "n_targets",
-    type=int,
-    default=10,
-    show_default=True,
-    help="Targets per map for the geometric test field (stores bring their own).",
-)
+@click.option("--seeds", type=int, default=None, help="Seeds (episodes) per target.  [default: 20]")
 @click.option(
     "--maps-dir",
     type=click.Path(file_okay=False),
     default=None,
     envvar="WDTGEN_MAPS_DIR",
-    help="Folder of Gibson maps (for study labels).",
+    show_envvar=True,
+    help="Folder of Gibson maps (resolves study labels to their names).",
 )
 @click.option(
-    "--max-actions", type=int, default=2000, show_default=True, help="Action cap per episode."
+    "--config",
+    "config_file",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="A TOML file of evaluation settings (e.g. the config.toml of an earlier run).",
 )
+@click.option(
+    "--set",
+    "sets",
+    multiple=True,
+    metavar="KEY=VALUE",
+    help="Override one setting, e.g. --set nav.robot_radius_m=0.12 or "
+    "--set planner.global_interval=25 (repeatable).",
+)
+@click.option("--workers", type=int, default=None, help="Processes evaluating maps in parallel.")
+@click.option(
+    "--sample",
+    is_flag=True,
+    default=None,
+    help="Learned policies sample their headings instead of taking the most likely one.",
+)
+@click.option("--max-actions", type=int, default=None, help="Action cap per episode [2000].")
 @click.option("--no-noise", is_flag=True, help="Disable actuation and odometry noise.")
+@click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
 @click.option(
     "-o",
     "--output",
     "out_dir",
     required=True,
     type=click.Path(file_okay=False),
-    help="Folder for episodes.csv, summary.csv, results.md, npl_spl.png and "
+    help="Folder for episodes.csv, summary.csv, results.md, config.toml, npl_spl.png and "
     "trajectories_<map>.png.",
 )
 def evaluate_cmd(
     policies,
     stores_dir,
+    test_field,
     maps_spec,
     train_spec,
     seeds,
-    n_targets,
     maps_dir,
+    config_file,
+    sets,
+    workers,
+    sample,
     max_actions,
     no_noise,
+    progress,
     out_dir,
 ):
-    """Evaluate navigation policies: NPL, SPL and success per map and target category.
+    """Evaluate navigation policies: success, NPL (all and successful episodes) and SPL per map
+    and target category, mean ± std over seeds.
 
-    Example: wdtgen evaluate --policy oracle --policy wan --policy vslam --stores stores/
-    --maps P..U --seeds 20 -o results/
+    Everything is checked before any episode runs (stores intact with their targets, the start
+    on free floor, the output folder writable); a bad input exits 2 and writes nothing.
+
+    \b
+    Examples:
+      wdtgen evaluate --policy oracle --policy heading-oracle --policy wan --policy vslam \\
+          --stores stores/ --maps P..U --train-maps A..O --seeds 20 -o results/
+      wdtgen evaluate --policy runs/pirl/pirl.pt --stores stores/ -o results/pirl
+      wdtgen evaluate --config results/config.toml --set nav.robot_radius_m=0.12 -o results2
     """
-    from ..nav.evaluate import evaluate
-    from ..nav.sim import NavConfig
+    from ..configuration import from_dict, load_toml, parse_overrides, replace_dotted, to_dict
+    from ..errors import ConfigError
+    from ..study import EvalConfig, evaluate
 
-    config = NavConfig(max_actions=max_actions)
+    base = load_toml(config_file) if config_file else {}
+    if not policies and not base.get("policies"):
+        raise ConfigError("give at least one --policy (e.g. --policy wan) or a --config file")
+    data = {**to_dict(EvalConfig(maps=("x",), test_field=True)), **base}
+    if not base:
+        data["test_field"], data["maps"] = False, []
+    if policies:
+        data["policies"] = list(policies)
+    if stores_dir is not None:
+        data["stores_dir"], data["test_field"] = stores_dir, False
+    if test_field:
+        data["test_field"], data["stores_dir"] = True, None
+    if maps_spec is not None or not data.get("maps"):
+        data["maps"] = _maps(maps_spec or "P..U", maps_dir)
+    if train_spec is not None or not data.get("train_maps"):
+        want_wan = "wan" in (data.get("policies") or [])
+        data["train_maps"] = _maps(train_spec or "A..O", maps_dir) if want_wan else []
+    for key, value in (("seeds", seeds), ("workers", workers)):
+        if value is not None:
+            data[key] = value
+    if sample:
+        data["deterministic"] = False
+    if max_actions is not None:
+        data["nav"]["max_actions"] = max_actions
     if no_noise:
-        config = config.noise_free()
-    maps = _maps(maps_spec, maps_dir)
-    train = _maps(train_spec, maps_dir) if any(p == "wan" for p in policies) else []
-    evaluate(
-        list(policies),
-        maps,
-        seeds,
-        out_dir,
-        stores_dir=stores_dir,
-        train_maps=train,
-        config=config,
-        n_targets=n_targets,
-        log=lambda s: click.echo(s, err=True),
-    )
-    click.echo(f"wrote {out_dir}/results.md, summary.csv, episodes.csv and plots")
+        data["nav"].update(actuation_noise=False, odometry_noise=False, range_sigma_m=0.0)
+    cfg = replace_dotted(from_dict(EvalConfig, data), parse_overrides(sets))
+    evaluate(cfg, out_dir, log=lambda s: click.echo(s, err=True), progress=progress)
+    click.echo(f"wrote {out_dir}/results.md, summary.csv, episodes.csv, config.toml and plots")
