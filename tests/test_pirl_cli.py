@@ -34,25 +34,32 @@ def test_train_smoke_resume_and_report(cli, tmp_path):
     r = CliRunner().invoke(cli, [*args, "--resume"])
     assert r.exit_code == 0, r.output
     assert "finished" in r.output and (run / "pirl.pt").exists()
-    for name in ("episodes.csv", "updates.csv", "tasks.csv", "config.json"):
+    for name in ("episodes.csv", "updates.csv", "tasks.csv", "config.json", "config.toml"):
         assert (run / name).stat().st_size > 0
+    # the run's config.toml holds every setting, the nav and planner sections included
+    from wdtgen.configuration import from_dict, load_toml
+    from wdtgen.pirl.train import TrainConfig
+
+    cfg = from_dict(TrainConfig, load_toml(run / "config.toml"))
+    assert cfg.nav.max_actions == 400 and cfg.planner.global_interval == 50
     # the evaluation file is what `wdtgen evaluate --policy <checkpoint>` loads
     import numpy as np
 
-    from wdtgen.nav import GlobalPolicy, HierarchicalAgent, NavConfig, run_episodes
-    from wdtgen.nav.evaluate import policy_spec
+    from wdtgen.nav import GlobalPolicy, NavConfig, PlannerConfig, run_policy_episodes
     from wdtgen.nav.testfield import geometric_scene
+    from wdtgen.study.policies import policy_spec
 
-    spec = policy_spec(str(run / "pirl.pt"))
+    spec = policy_spec(str(run / "pirl.pt"), PlannerConfig())
+    assert spec.kind == "learned" and spec.sensors == ()
     pol = spec.make(0)
     assert isinstance(pol, GlobalPolicy)
     scene = geometric_scene("synth-A", n_tx=2)
-    rec = run_episodes(scene, [HierarchicalAgent(pol)], np.array([0]), np.array([0]),
-                       NavConfig(max_actions=60))  # fmt: skip
+    rec = run_policy_episodes(scene, [pol], np.array([0]), np.array([0]), NavConfig(max_actions=60))
     assert rec[0].n_actions <= 60 and len(rec[0].trajectory) == rec[0].n_actions + 1
     out = tmp_path / "docs" / "results.md"
-    r = CliRunner().invoke(cli, ["pirl-results", "--runs", str(run), "--map", "synth-A",
-                                 "-o", str(out)])  # fmt: skip
+    r = CliRunner().invoke(
+        cli, ["pirl-results", "--runs", str(run), "--map", "synth-A", "-o", str(out)]
+    )
     assert r.exit_code == 0, r.output
     text = out.read_text()
     assert "geometric TEST field" in text and "Interpretability" in text
@@ -62,34 +69,11 @@ def test_train_smoke_resume_and_report(cli, tmp_path):
 def test_train_needs_a_data_source(cli, tmp_path):
     r = CliRunner().invoke(cli, ["train-pirl", "--maps", "synth-A", "-o", str(tmp_path / "x")])
     assert r.exit_code == 2 and "--stores" in r.output
-    r = CliRunner().invoke(cli, ["train-pirl", "--stores", str(tmp_path), "--maps", "synth-A",
-                                 "-o", str(tmp_path / "y")])  # fmt: skip
+    r = CliRunner().invoke(
+        cli,
+        ["train-pirl", "--stores", str(tmp_path), "--maps", "synth-A", "-o", str(tmp_path / "y")],
+    )
     assert r.exit_code == 2 and "wdtgen build" in r.output
-
-
-def test_nav_adapter_records_the_true_local_path():
-    import numpy as np
-
-    from wdtgen.nav.testfield import geometric_scene
-    from wdtgen.pirl.env import NavGlobalEnv
-
-    scene = geometric_scene("synth-A", n_tx=2)
-    env = NavGlobalEnv(scene, local_steps=20, max_actions=100)
-    obs = env.reset(0, seed=3)
-    assert obs.wireless.shape == (5, 3)
-    total = 0
-    for heading in (0.0, np.pi / 2, np.pi):
-        res = env.step(heading, 0)
-        assert 1 <= res.n_actions <= 20
-        assert len(res.path_xy) == res.n_actions + 1
-        assert np.allclose(res.path_xy[-1], env.true_xy)
-        hops = np.hypot(*np.diff(res.path_xy, axis=0).T)
-        assert hops.max() <= 0.25 + 0.1  # one forward action (plus actuation noise) per hop
-        assert scene.is_free(res.path_xy).all()
-        total += res.n_actions
-        if res.done:
-            break
-    assert env.n_actions == total
 
 
 def test_study_comparison_states_the_goal_check():
@@ -98,11 +82,16 @@ def test_study_comparison_states_the_goal_check():
     def row(npl, succ=1.0):
         return {"npl_mean": npl, "success_mean": succ}
 
-    get = {("pirl", "all", "all"): row(2.0, 0.9), ("pirl", "all", "LOS"): row(1.1),
-           ("pirl", "all", "NLOS2"): row(3.0), ("wan", "all", "NLOS2"): row(4.0),
-           ("nprl", "all", "NLOS2"): row(2.5), ("oracle", "all", "NLOS2"): row(1.0),
-           ("pirl-s1", "all", "all"): row(2.2, 0.8),
-           ("pirl-s1", "all", "NLOS2"): row(3.5)}  # fmt: skip
+    get = {
+        ("pirl", "all", "all"): row(2.0, 0.9),
+        ("pirl", "all", "LOS"): row(1.1),
+        ("pirl", "all", "NLOS2"): row(3.0),
+        ("wan", "all", "NLOS2"): row(4.0),
+        ("nprl", "all", "NLOS2"): row(2.5),
+        ("oracle", "all", "NLOS2"): row(1.0),
+        ("pirl-s1", "all", "all"): row(2.2, 0.8),
+        ("pirl-s1", "all", "NLOS2"): row(3.5),
+    }
     text = "\n".join(study_comparison(get, ["oracle", "pirl", "wan", "nprl", "pirl-s1"]))
     assert "| pirl-s1 (measured here) | - | - | 3.50 | 0.80 |" in text
     assert "(3.50)" not in text  # seed reruns are not compared with pirl

@@ -23,8 +23,15 @@ from wdtgen.pirl.testing import open_room_scene
 
 
 def _step(heading_deg=0.0, d0=5.0, d1=3.0, states=(0, 0), aoa_deg=0.0, nu_deg=90.0, ok=False):
-    return StepPhysics(np.radians(heading_deg), d0, d1, np.array(states), np.radians(aoa_deg),
-                       np.radians(nu_deg), ok)  # fmt: skip
+    return StepPhysics(
+        np.radians(heading_deg),
+        d0,
+        d1,
+        np.array(states),
+        np.radians(aoa_deg),
+        np.radians(nu_deg),
+        ok,
+    )
 
 
 def test_wrap_angle_and_angle_cost_take_the_short_way_round():
@@ -59,14 +66,28 @@ def test_link_state_increase_along_the_path_is_penalised_decrease_is_not():
     assert c["ls"] == 1.0 and worse == pytest.approx(base - 1.0)
     better, c = step_reward(cfg, _step(states=(1, 0, 0)))
     assert c["ls"] == 0.0
-    # printed form only compares the end points: an excursion and back is free there
+    # the printed form only compares the end points: an excursion and back is free there
     exc = _step(states=(0, 1, 2, 0))
     assert step_reward(cfg, exc)[1]["ls"] == 2.0
     printed = RewardConfig(kind="pirl-printed")
     assert step_reward(printed, exc)[0] == pytest.approx(step_reward(printed, _step())[0])
     jump = _step(states=(0, 2))
-    assert step_reward(printed, jump)[0] == pytest.approx(step_reward(printed, _step())[0] - 1.0)
     assert step_reward(cfg, jump)[0] == pytest.approx(step_reward(cfg, _step())[0] - 2.0)
+
+
+def test_printed_reward_shapes_the_remaining_distance_and_multiplies_the_link_state_term():
+    printed = RewardConfig(kind="pirl-printed")
+    z1, z2 = printed.zeta_1, printed.zeta_2
+    # LOS: zeta_1 exp(-zeta_2 c_t), c_t the remaining distance (3 m), minus the AoA term
+    r, _ = step_reward(printed, _step(heading_deg=90.0, aoa_deg=0.0))
+    assert r == pytest.approx(z1 * np.exp(-z2 * 3.0) - 0.5 * 0.5)
+    nearer, _ = step_reward(printed, _step(d1=1.0))
+    assert nearer > step_reward(printed, _step(d1=3.0))[0]  # closer is better
+    # a link-state increase multiplies the shaping by (1 - lambda_LS) = 0
+    assert step_reward(printed, _step(states=(0, 2)))[0] == pytest.approx(0.0)
+    # higher-order NLOS: the remaining distance (scaled by 1 + lambda_LS on an increase)
+    r, _ = step_reward(printed, _step(heading_deg=90.0, nu_deg=90.0, states=(2, 3)))
+    assert r == pytest.approx(-3.0 * 2.0)
 
 
 def test_higher_order_nlos_switches_from_aoa_to_snr_direction():
@@ -84,8 +105,15 @@ def test_reward_kinds_drop_their_terms():
     progress = 2.0
     assert step_reward(RewardConfig(kind="nprl"), p)[0] == pytest.approx(progress)
     assert step_reward(RewardConfig(kind="pirl"), p)[0] == pytest.approx(progress - 1.0 - 0.25)
-    assert step_reward(RewardConfig(kind="no-ls"), p)[0] == pytest.approx(progress - 0.25)
-    assert step_reward(RewardConfig(kind="no-snr"), q)[0] == pytest.approx(progress - 1.0)
+    # no-ls: C_LS replaced by a constant (1 per global step), with or without an increase
+    flat = _step(heading_deg=90.0, aoa_deg=0.0, states=(0, 0))
+    assert step_reward(RewardConfig(kind="no-ls"), p)[0] == pytest.approx(progress - 1.0 - 0.25)
+    assert step_reward(RewardConfig(kind="no-ls"), flat)[0] == pytest.approx(progress - 1.0 - 0.25)
+    assert step_reward(RewardConfig(kind="pirl"), flat)[0] == pytest.approx(progress - 0.25)
+    # no-snr: C_SNR replaced by the relative-distance cost (3 - 5) / 5 in higher-order NLOS
+    assert step_reward(RewardConfig(kind="no-snr"), q)[0] == pytest.approx(
+        progress - 1.0 + 0.3 * 0.4
+    )
     assert step_reward(RewardConfig(kind="pirl"), q)[0] == pytest.approx(progress - 1.0 - 0.15)
     assert step_reward(RewardConfig(success_bonus=3.0), _step(ok=True))[0] == pytest.approx(5.0)
     with pytest.raises(ConfigError, match="unknown reward"):
@@ -131,5 +159,6 @@ def test_best_snr_direction_follows_a_synthetic_field():
     # vectorised == slow reference
     pts = np.array([[1.0, 1.0], [2.0, 3.5], [4.5, 1.2], [5.5, 5.5]])
     for sc in (ramp, walled):
-        assert np.allclose(best_snr_direction(sc, 0, pts)[0],
-                           best_snr_direction_reference(sc, 0, pts))  # fmt: skip
+        assert np.allclose(
+            best_snr_direction(sc, 0, pts)[0], best_snr_direction_reference(sc, 0, pts)
+        )

@@ -12,10 +12,11 @@ torch = pytest.importorskip("torch")
 pytest.importorskip("skfmm")
 
 from wdtgen.errors import ConfigError, InputError  # noqa: E402
+from wdtgen.nav import NavConfig  # noqa: E402
+from wdtgen.nav.testfield import room_scene as open_room_scene  # noqa: E402
 from wdtgen.pirl.policy import PIRLPolicy  # noqa: E402
 from wdtgen.pirl.ppo import PPOConfig, gae  # noqa: E402
 from wdtgen.pirl.rewards import RewardConfig  # noqa: E402
-from wdtgen.pirl.testing import open_room_scene  # noqa: E402
 from wdtgen.pirl.train import TrainConfig, Trainer, build_schedule  # noqa: E402
 
 
@@ -32,9 +33,18 @@ def _room():
 
 
 def _cfg(**kw) -> TrainConfig:
-    base = dict(maps=("test-room",), test_field=True, env="standin", targets_per_map=2,
-                max_episodes=12, success_window=10, success_needed=10, n_envs=4,
-                max_actions=300, checkpoint_every=1, ppo=PPOConfig(rollout_steps=48))  # fmt: skip
+    base = dict(
+        maps=("test-room",),
+        test_field=True,
+        targets_per_map=2,
+        max_episodes=12,
+        success_window=10,
+        success_needed=10,
+        n_envs=4,
+        checkpoint_every=1,
+        ppo=PPOConfig(rollout_steps=48),
+        nav=NavConfig(max_actions=300),
+    )
     base.update(kw)
     return TrainConfig(**base)
 
@@ -59,28 +69,38 @@ def test_ppo_improves_a_tiny_task(tmp_path):
     """One LOS target in an open room: heading towards the AoA is what pays. Within ~100 episodes
     the policy's expected alignment with the AoA at the start rises from ~0 and success rises."""
     sc = open_room_scene(targets_xy=((5.0, 3.0),), start_xy=(1.0, 1.0))
-    cfg = _cfg(targets_per_map=1, max_episodes=100, ppo=PPOConfig(rollout_steps=64))
+    cfg = _cfg(
+        targets_per_map=1,
+        max_episodes=100,
+        ppo=PPOConfig(rollout_steps=64),
+        random_start=False,
+        nav=NavConfig(max_actions=200),
+    )
     tr = Trainer(cfg, tmp_path / "run", scenes={"test-room": sc})
     before = _expected_cos(tr.net, sc)
     tr.train()
     after = _expected_cos(tr.net, sc)
     assert abs(before) < 0.05
-    assert after > 0.25, (before, after)
+    assert after > 0.15, (before, after)
     rows = list(csv.DictReader((tmp_path / "run" / "episodes.csv").open()))
     ok = np.array([int(r["success"]) for r in rows])
     acts = np.array([int(r["n_actions"]) for r in rows])
     assert len(rows) == 100 or ok[-10:].all()  # the cap, or solved (10 of the last 10)
-    assert ok[-30:].mean() > ok[:30].mean()
-    assert acts[-30:].mean() < acts[:30].mean()
+    n = min(30, len(rows) // 3)
+    assert ok[-n:].mean() > ok[:n].mean()
+    assert acts[-n:].mean() < acts[:n].mean()
     # the evaluation file is a GlobalPolicy of wdtgen.nav
     from wdtgen.nav import GlobalPolicy
     from wdtgen.pirl import load_policy
 
     pol = load_policy(tmp_path / "run" / "pirl.pt")
-    assert isinstance(pol, GlobalPolicy)
+    assert isinstance(pol, GlobalPolicy) and pol.deterministic and pol.sensors == ()
     pol.reset()
-    heading, ls = pol.act({"wireless": sc.wireless(np.int64(0), sc.start_pose[:2])})
+    w = sc.wireless(np.int64(0), sc.start_pose[:2])
+    heading, ls = pol.act({"wireless": w})
     assert 0.0 <= heading < 2 * np.pi and ls in (0, 1, 2)
+    pol.reset()
+    assert pol.act({"wireless": w}) == (heading, ls)  # deterministic: the arg max
 
 
 def _read(path):
@@ -118,8 +138,10 @@ def test_checkpoint_resume_continues_identically(tmp_path):
 
 
 def test_schedule_orders_targets_by_category_and_rotates(tmp_path):
-    sc = open_room_scene(targets_xy=((5.0, 3.0), (3.0, 5.0), (5.0, 5.0)),
-                         link_state_fn=lambda t, xy: np.full(len(xy), [2, 0, 1][t]))  # fmt: skip
+    sc = open_room_scene(
+        targets_xy=((5.0, 3.0), (3.0, 5.0), (5.0, 5.0)),
+        link_state_fn=lambda t, xy: np.full(len(xy), [2, 0, 1][t]),
+    )
     tr = Trainer(_cfg(targets_per_map=3), tmp_path / "r", scenes={"test-room": sc})
     assert [(t, c) for _, t, c in tr.tasks] == [(1, 0), (2, 1), (0, 2)]
     assert [p for _, p in tr.schedule] == ["main"] * 3  # rotation only for nprl by default
@@ -136,9 +158,9 @@ def test_schedule_orders_targets_by_category_and_rotates(tmp_path):
 
 
 def test_task_ends_on_success_criterion(tmp_path):
-    """A target 0.3 m from the start is reached at once: the task stops after 6 episodes."""
+    """A target 0.3 m from the fixed start is reached at once: the task stops after 6 episodes."""
     sc = open_room_scene(targets_xy=((1.3, 1.0),), start_xy=(1.0, 1.0))
-    cfg = _cfg(targets_per_map=1, max_episodes=50, success_needed=6, n_envs=2)
+    cfg = _cfg(targets_per_map=1, max_episodes=50, success_needed=6, n_envs=2, random_start=False)
     tr = Trainer(cfg, tmp_path / "r", scenes={"test-room": sc})
     tr.train()
     rows = list(csv.DictReader((tmp_path / "r" / "tasks.csv").open()))

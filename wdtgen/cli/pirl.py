@@ -34,69 +34,64 @@ def _maps(spec: str, maps_dir) -> tuple[str, ...]:
 @click.option(
     "--test-field",
     is_flag=True,
+    default=None,
     help="Use the geometric TEST field on the floorplans instead of stores "
     "(not ray-traced data; for demos and CI).",
 )
 @click.option(
     "--maps",
     "maps_spec",
-    default="A..O",
-    show_default=True,
-    help="Training maps in order: study labels (A..O -> Gibson name when present, else "
-    "synth-A..O), ranges like synth-A..synth-O, or comma lists.",
+    default=None,
+    help="Training maps in order: study labels (A..O -> the Gibson maps when --maps-dir has "
+    "them, else synth-A..O), ranges like synth-A..synth-O, or comma lists.  [default: A..O]",
 )
 @maps_dir_option
 @click.option(
     "--reward",
     type=click.Choice(["pirl", "nprl", "no-snr", "no-ls", "pirl-printed"]),
-    default="pirl",
-    show_default=True,
-    help="pirl: the study's cost equation; nprl: distance only (with rotation "
-    "training); no-snr / no-ls: ablations; pirl-printed: the paper's printed "
-    "piecewise reward.",
-)
-@click.option(
-    "--env",
-    "env_kind",
-    type=click.Choice(["nav", "standin"]),
-    default="nav",
-    show_default=True,
-    help="nav: the full hierarchical navigation task; standin: the "
-    "fast noise-free stand-in of wdtgen.pirl.env.",
+    default=None,
+    help="pirl: the study's cost equation (default); nprl: distance only (with rotation "
+    "training); no-snr / no-ls: the ablations; pirl-printed: the printed piecewise reward.",
 )
 @click.option(
     "--targets",
     "targets_per_map",
     type=int,
-    default=10,
-    show_default=True,
-    help="Targets per map (LOS first, then first-order, then higher-order NLOS).",
+    default=None,
+    help="Targets per map (LOS first, then first-order, then higher-order NLOS) [10].",
 )
+@click.option("--max-episodes", type=int, default=None, help="Episode cap per task [1000].")
 @click.option(
-    "--max-episodes", type=int, default=1000, show_default=True, help="Episode cap per task."
-)
-@click.option(
-    "--n-envs",
-    type=int,
-    default=4,
-    show_default=True,
-    help="Parallel environments (episodes per batch).",
+    "--n-envs", type=int, default=None, help="Robots per batch (episodes side by side) [8]."
 )
 @click.option(
     "--rotation/--no-rotation", default=None, help="Rotation training (default: on for nprl only)."
 )
 @click.option(
-    "--max-actions", type=int, default=2000, show_default=True, help="Local-action cap per episode."
+    "--max-actions", type=int, default=None, help="Local-action cap per training episode [500]."
 )
 @click.option(
     "--start",
     type=click.Choice(["random", "fixed"]),
-    default="random",
-    show_default=True,
-    help="Episode start: a seeded random free position and heading (so the policy must read "
-    "W(p) rather than memorise one path per task) or the map's fixed start.",
+    default=None,
+    help="Episode start: a seeded random free position and heading (default; so the policy "
+    "must read W(p) rather than memorise one path per task) or the map's fixed start.",
 )
-@click.option("--seed", type=int, default=0, show_default=True, help="Run seed.")
+@click.option("--seed", type=int, default=None, help="Run seed [0].")
+@click.option(
+    "--config",
+    "config_file",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="A TOML file of training settings (e.g. the config.toml of a run).",
+)
+@click.option(
+    "--set",
+    "sets",
+    multiple=True,
+    metavar="KEY=VALUE",
+    help="Override one setting, e.g. --set ppo.lr=1e-4 or --set nav.robot_radius_m=0.12.",
+)
 @click.option(
     "--smoke",
     is_flag=True,
@@ -116,39 +111,78 @@ def _maps(spec: str, maps_dir) -> tuple[str, ...]:
     required=True,
     type=click.Path(file_okay=False),
     help="Run folder: checkpoint.pt, <reward>.pt, episodes.csv, updates.csv, "
-    "tasks.csv, config.json.",
+    "tasks.csv, config.json, config.toml.",
 )
-def train_pirl_cmd(stores_dir, test_field, maps_spec, maps_dir, reward, env_kind,
-                   targets_per_map, max_episodes, n_envs, rotation, max_actions, start, seed,
-                   smoke, resume, max_updates, out_dir):  # fmt: skip
-    """Train the PIRL global navigation policy with PPO on the sequential task protocol.
+def train_pirl_cmd(
+    stores_dir,
+    test_field,
+    maps_spec,
+    maps_dir,
+    reward,
+    targets_per_map,
+    max_episodes,
+    n_envs,
+    rotation,
+    max_actions,
+    start,
+    seed,
+    config_file,
+    sets,
+    smoke,
+    resume,
+    max_updates,
+    out_dir,
+):
+    """Train the PIRL global navigation policy with PPO on the sequential task protocol, in the
+    product's navigation environment (mapping, planner, noise; the sensors of evaluation).
 
+    \b
     Example: wdtgen train-pirl --stores stores/ --maps A..O --reward pirl -o runs/pirl
-
     Interrupt at any time; `--resume` continues bit-identically from the last checkpoint.
     Evaluate with: wdtgen evaluate --policy runs/pirl/pirl.pt --stores stores/ --maps P..U
     """
     _need_torch()
     import torch
 
-    from ..pirl.rewards import RewardConfig
+    from ..configuration import from_dict, load_toml, parse_overrides, replace_dotted, to_dict
     from ..pirl.train import TrainConfig, Trainer, smoke_config
 
     torch.set_num_threads(1)
-    maps = _maps(maps_spec, maps_dir)
-    if not stores_dir and not test_field:
-        raise ConfigError("give --stores DIR (holding <map>.zarr) or --test-field")
-    common = dict(stores_dir=stores_dir, test_field=bool(test_field), env=env_kind,
-                  reward=RewardConfig(kind=reward), rotation=rotation, seed=seed,
-                  random_start=start == "random")  # fmt: skip
-    if smoke:
-        cfg = smoke_config(maps=maps[:1], **common)
-    else:
-        cfg = TrainConfig(maps=maps, targets_per_map=targets_per_map, max_episodes=max_episodes,
-                          n_envs=n_envs, max_actions=max_actions, **common)  # fmt: skip
+    base = load_toml(config_file) if config_file else {}
+    default = smoke_config() if smoke else TrainConfig(test_field=True)
+    data = {**to_dict(default), **base}
+    if not base:
+        data["test_field"] = False
+    if stores_dir is not None:
+        data["stores_dir"], data["test_field"] = stores_dir, False
     if test_field:
-        click.echo("NOTE: --test-field: training on the geometric TEST field (not ray-traced "
-                   "data)", err=True)  # fmt: skip
+        data["test_field"], data["stores_dir"] = True, None
+    if maps_spec is not None or not base:
+        maps = _maps(maps_spec or "A..O", maps_dir)
+        data["maps"] = list(maps[:1] if smoke else maps)
+    if not data.get("stores_dir") and not data.get("test_field"):
+        raise ConfigError("give --stores DIR (holding <map>.zarr) or --test-field")
+    for key, value in (
+        ("targets_per_map", targets_per_map),
+        ("max_episodes", max_episodes),
+        ("n_envs", n_envs),
+        ("rotation", rotation),
+        ("seed", seed),
+    ):
+        if value is not None:
+            data[key] = value
+    if reward is not None:
+        data["reward"]["kind"] = reward
+    if max_actions is not None:
+        data["nav"]["max_actions"] = max_actions
+    if start is not None:
+        data["random_start"] = start == "random"
+    cfg = replace_dotted(from_dict(TrainConfig, data), parse_overrides(sets))
+    if cfg.test_field:
+        click.echo(
+            "NOTE: --test-field: training on the geometric TEST field (not ray-traced data)",
+            err=True,
+        )
     trainer = Trainer(cfg, out_dir, resume=resume, progress=lambda s: click.echo(s, err=True))
     st = trainer.train(max_updates=max_updates)
     finished = st["stage"] >= len(trainer.schedule)
@@ -160,8 +194,14 @@ def train_pirl_cmd(stores_dir, test_field, maps_spec, maps_dir, reward, env_kind
 
 
 @click.command("pirl-results")
-@click.option("--runs", "runs", multiple=True, required=True, type=click.Path(file_okay=False,
-              exists=True), help="Training run folders (train-pirl -o); repeat.")  # fmt: skip
+@click.option(
+    "--runs",
+    "runs",
+    multiple=True,
+    required=True,
+    type=click.Path(file_okay=False, exists=True),
+    help="Training run folders (train-pirl -o); repeat.",
+)
 @click.option(
     "--eval",
     "eval_dirs",

@@ -85,9 +85,11 @@ class _Trunk(nn.Module):
     def __init__(self, cfg: NetConfig):
         super().__init__()
         self.encoder = nn.Sequential(
-            nn.Linear(PATH_FEATURES, cfg.encoder), nn.Tanh(),
-            nn.Linear(cfg.encoder, cfg.encoder), nn.Tanh(),
-        )  # fmt: skip
+            nn.Linear(PATH_FEATURES, cfg.encoder),
+            nn.Tanh(),
+            nn.Linear(cfg.encoder, cfg.encoder),
+            nn.Tanh(),
+        )
         self.fc = nn.Sequential(nn.Linear(N_PATHS * cfg.encoder, cfg.fc), nn.Tanh())
         self.gru = nn.GRU(cfg.fc, cfg.hidden, batch_first=True)
 

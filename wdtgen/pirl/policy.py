@@ -14,8 +14,6 @@ import numpy as np
 import torch
 
 from ..errors import MalformedFileError
-from ..nav.policies import heading_to_target
-from ..nav.scene import LOS
 from .features import encode_wireless, wireless_array
 from .model import NetConfig, PolicyNet
 
@@ -33,8 +31,10 @@ def load_network(path: str | Path) -> tuple[PolicyNet, dict]:
     elif fmt.startswith("wdtgen-pirl-checkpoint/"):
         net_cfg, meta = NetConfig(**obj["config"]["net"]), obj["config"]
     else:
-        raise MalformedFileError(f"{path} is not a PIRL policy or checkpoint (format {fmt!r}); "
-                                 "pass the <reward>.pt written by `wdtgen train-pirl`")  # fmt: skip
+        raise MalformedFileError(
+            f"{path} is not a PIRL policy or checkpoint (format {fmt!r}); "
+            "pass the <reward>.pt written by `wdtgen train-pirl`"
+        )
     net = PolicyNet(net_cfg)
     net.load_state_dict(obj["model"])
     net.eval()
@@ -42,15 +42,14 @@ def load_network(path: str | Path) -> tuple[PolicyNet, dict]:
 
 
 class PIRLPolicy:
-    """Global policy from a trained network. ``deterministic`` takes the most likely direction
-    bin, otherwise one is sampled with ``seed``; the link-state estimate is always the arg max
-    (0 LOS, 1 first-order NLOS, 2 higher-order NLOS).
-
-    Like every hierarchical policy of :mod:`wdtgen.nav.policies` (WAN, V-SLAM), it heads straight
-    for the target once the target is in the range sensor's unobstructed view (the stand-in for
-    recognising the target in the camera image); the GRU still sees that observation."""
+    """Global policy from a trained network. ``deterministic`` (the default) takes the most likely
+    direction bin, otherwise one is sampled with ``seed``; the link-state estimate is always the
+    arg max (0 LOS, 1 first-order NLOS, 2 higher-order NLOS). It sees only the wireless
+    measurement W(p), as WAN does: no target detector, no ground truth."""
 
     name = "pirl"
+    sensors: tuple[str, ...] = ()
+    privileged = False
 
     def __init__(self, net: PolicyNet, deterministic: bool = True, seed: int = 0, meta=None):
         self.net = net
@@ -76,14 +75,14 @@ class PIRLPolicy:
         x = torch.from_numpy(encode_wireless(wireless_array(observation)))[None, None]
         with torch.inference_mode():
             logits, ls_logits, self._h = self.net.actor_step(x, self._h)
-        return (torch.softmax(logits[0, 0], -1).numpy().astype(np.float64),
-                torch.softmax(ls_logits[0, 0], -1).numpy().astype(np.float64))  # fmt: skip
+        return (
+            torch.softmax(logits[0, 0], -1).numpy().astype(np.float64),
+            torch.softmax(ls_logits[0, 0], -1).numpy().astype(np.float64),
+        )
 
     def act(self, observation) -> tuple[float, int]:
         """(heading [rad] in the world frame, link-state estimate) for one observation."""
         p, q = self.distribution(observation)
-        if getattr(observation, "target_seen", False):
-            return heading_to_target(observation), LOS
         if self.deterministic:
             k = int(np.argmax(p))
         else:

@@ -118,16 +118,33 @@ def ppo_update(
         return {}
     data = []
     for e in eps:
-        adv, ret = gae(np.asarray(e.rewards), np.asarray(e.values), e.bootstrap, cfg.gamma,
-                       cfg.gae_lambda)  # fmt: skip
-        data.append((np.asarray(e.features, np.float32), np.asarray(e.actions, np.int64),
-                     np.asarray(e.logp, np.float32), adv.astype(np.float32),
-                     ret.astype(np.float32), np.asarray(e.link_states, np.int64)))  # fmt: skip
+        adv, ret = gae(
+            np.asarray(e.rewards), np.asarray(e.values), e.bootstrap, cfg.gamma, cfg.gae_lambda
+        )
+        data.append(
+            (
+                np.asarray(e.features, np.float32),
+                np.asarray(e.actions, np.int64),
+                np.asarray(e.logp, np.float32),
+                adv.astype(np.float32),
+                ret.astype(np.float32),
+                np.asarray(e.link_states, np.int64),
+            )
+        )
     mean_len = float(np.mean([len(e) for e in eps]))
     per_mb = max(1, int(round(cfg.minibatch / mean_len)))
-    stats: dict[str, list[float]] = {k: [] for k in
-                                     ("policy_loss", "value_loss", "entropy", "ls_loss",
-                                      "approx_kl", "clip_frac", "ls_acc")}  # fmt: skip
+    stats: dict[str, list[float]] = {
+        k: []
+        for k in (
+            "policy_loss",
+            "value_loss",
+            "entropy",
+            "ls_loss",
+            "approx_kl",
+            "clip_frac",
+            "ls_acc",
+        )
+    }
     for _ in range(cfg.epochs):
         order = torch.randperm(len(data), generator=generator).tolist()
         for s in range(0, len(order), per_mb):
@@ -152,8 +169,9 @@ def ppo_update(
             pg = -(surr * mask).sum() / n
             vl = (((value - ret) ** 2) * mask).sum() / n
             ent = (entropy * mask).sum() / n
-            ce = nn.functional.cross_entropy(ls_logits.reshape(-1, ls_logits.shape[-1]),
-                                             ls.reshape(-1), reduction="none")  # fmt: skip
+            ce = nn.functional.cross_entropy(
+                ls_logits.reshape(-1, ls_logits.shape[-1]), ls.reshape(-1), reduction="none"
+            )
             lsl = (ce * mask.reshape(-1)).sum() / n
             loss = pg + cfg.vf_coef * vl - cfg.ent_coef * ent + cfg.ls_coef * lsl
             optimizer.zero_grad()

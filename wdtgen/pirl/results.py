@@ -51,8 +51,14 @@ def _run_info(run: Path) -> dict:
     n_tasks = len(tc.maps) * tc.targets_per_map  # maps carry 10 targets each
     total = len(build_schedule(n_tasks, tc.use_rotation, tc.seed))
     done = stages if stages is not None else "?"
-    return {"path": run, "cfg": cfg, "kind": cfg["reward"]["kind"], "seconds": seconds,
-            "stages_done": f"{done} / {total}", **logs}  # fmt: skip
+    return {
+        "path": run,
+        "cfg": cfg,
+        "kind": cfg["reward"]["kind"],
+        "seconds": seconds,
+        "stages_done": f"{done} / {total}",
+        **logs,
+    }
 
 
 def _fmt(v, spec=".2f") -> str:
@@ -62,23 +68,27 @@ def _fmt(v, spec=".2f") -> str:
 def sample_efficiency(infos: list[dict], out_dir: Path) -> list[str]:
     """Markdown + bar plot of the episodes needed per task on the first and a midway map."""
     md = ["## Sample efficiency: episodes per task\n"]
-    md.append("Episodes a task needed until at least 6 of the last 10 succeeded (capped at the "
-              "run's episode budget; 'cap' marks a task that was not solved).\n")  # fmt: skip
+    md.append(
+        "Episodes a task needed until at least 6 of the last 10 succeeded (capped at the "
+        "run's episode budget; 'cap' marks a task that was not solved).\n"
+    )
     series = {}
     reached = [
         [
             m
             for m in i["cfg"]["maps"]
             if any(t["map"] == m and t["phase"] == "main" for t in i["tasks"])
-        ]  # fmt: skip
+        ]
         for i in infos
     ]
     common = [m for m in reached[0] if all(m in r for r in reached[1:])] if reached else []
     chosen = common[:1] + ([common[len(common) // 2]] if len(common) > 1 else [])
     if common:
-        md.append(f"First training map {common[0]}; midway map {chosen[-1]} (the middle of "
-                  f"the {len(common)} maps every run listed has reached: "
-                  f"{', '.join(common)}).\n")  # fmt: skip
+        md.append(
+            f"First training map {common[0]}; midway map {chosen[-1]} (the middle of "
+            f"the {len(common)} maps every run listed has reached: "
+            f"{', '.join(common)}).\n"
+        )
     elif reached:
         md.append("The runs share no training map: each run's own first and midway map.\n")
     for info, own in zip(infos, reached, strict=True):
@@ -90,11 +100,15 @@ def sample_efficiency(infos: list[dict], out_dir: Path) -> list[str]:
                 series[(info["path"].name, m)] = rows
     if not series:
         return md + ["(no finished task in the runs given)\n"]
-    md += ["| run | map | task (target, category): episodes | mean episodes | solved |",
-           "|---|---|---|---|---|"]  # fmt: skip
+    md += [
+        "| run | map | task (target, category): episodes | mean episodes | solved |",
+        "|---|---|---|---|---|",
+    ]
     for (kind, m), rows in series.items():
-        cells = ", ".join(f"{r['tx']} {r['category']}: {r['episodes']}"
-                          + ("" if r["solved"] == "1" else " cap") for r in rows)  # fmt: skip
+        cells = ", ".join(
+            f"{r['tx']} {r['category']}: {r['episodes']}" + ("" if r["solved"] == "1" else " cap")
+            for r in rows
+        )
         eps = [int(r["episodes"]) for r in rows]
         solved = sum(r["solved"] == "1" for r in rows)
         md.append(f"| {kind} | {m} | {cells} | {np.mean(eps):.1f} | {solved}/{len(rows)} |")
@@ -135,16 +149,21 @@ def study_comparison(get: dict, policies: list[str]) -> list[str]:
     better)."""
     if ("pirl", "all", "all") not in get:
         return []
-    md = ["### PIRL against the study's reported figures (the goal)\n",
-          "| | NPL LOS | NPL NLOS1 | NPL NLOS2 | success (all) |", "|---|---|---|---|---|",
-          f"| study (reported) | {STUDY_PIRL['LOS']:.2f} | {STUDY_PIRL['NLOS1']:.2f} | "
-          f"{STUDY_PIRL['NLOS2']:.2f} | {STUDY_PIRL['success']:.2f} |"]  # fmt: skip
+    md = [
+        "### PIRL against the study's reported figures (the goal)\n",
+        "| | NPL LOS | NPL NLOS1 | NPL NLOS2 | success (all) |",
+        "|---|---|---|---|---|",
+        f"| study (reported) | {STUDY_PIRL['LOS']:.2f} | {STUDY_PIRL['NLOS1']:.2f} | "
+        f"{STUDY_PIRL['NLOS2']:.2f} | {STUDY_PIRL['success']:.2f} |",
+    ]
     runs = [q for q in policies if q == "pirl" or q.startswith("pirl-s")]  # + seed reruns
     for name in runs:
         if (name, "all", "all") not in get:
             continue
-        cells = [_fmt(float(get[(name, "all", c)]["npl_mean"])) if (name, "all", c) in get
-                 else "-" for c in CATEGORIES]  # fmt: skip
+        cells = [
+            _fmt(float(get[(name, "all", c)]["npl_mean"])) if (name, "all", c) in get else "-"
+            for c in CATEGORIES
+        ]
         succ = float(get[(name, "all", "all")]["success_mean"])
         md.append(f"| {name} (measured here) | {' | '.join(cells)} | {succ:.2f} |")
     md.append("")
@@ -167,11 +186,12 @@ def zero_shot(eval_dirs: list[Path], out_dir: Path | None = None) -> list[str]:
     (an episode already read from an earlier folder is not read again); with ``out_dir``, also
     the NPL / SPL bar plot of the merged episodes (``pirl_zero_shot.png``)."""
     md = ["## Zero-shot navigation on the test maps\n"]
-    from ..nav.metrics import summarise
+    from ..study.metrics import FIGURES, read_csv, summarise
 
     episodes, seen = [], set()
     for d in eval_dirs:  # episode rows of all folders, first occurrence wins
-        for r in _rows(d / "episodes.csv"):
+        path = d / "episodes.csv"
+        for r in read_csv(path) if path.exists() else []:
             key = (r["policy"], r["map"], r["target"], r["seed"])
             if key not in seen:
                 seen.add(key)
@@ -179,20 +199,24 @@ def zero_shot(eval_dirs: list[Path], out_dir: Path | None = None) -> list[str]:
     rows = []
     merged = summarise(episodes)
     for (p, m, c), st in merged.items():
-        row = {"policy": p, "map": m, "category": c, "episodes": st["npl"][2]}
-        for metric, (mean, std, _) in st.items():
+        row = {"policy": p, "map": m, "category": c, "episodes": st["episodes"]}
+        for metric in FIGURES:
+            mean, std, _ = st[metric]
             row[f"{metric}_mean"], row[f"{metric}_std"] = mean, std
         rows.append(row)
     if not rows:
         return md + ["(no evaluation given: run `wdtgen evaluate` and pass `--eval DIR`)\n"]
-    md.append("From the episodes of `wdtgen evaluate` in " + ", ".join(f"`{d}`" for d in eval_dirs)
-              + " (merged; each policy x map x target x seed once).\n")  # fmt: skip
+    md.append(
+        "From the episodes of `wdtgen evaluate` in "
+        + ", ".join(f"`{d}`" for d in eval_dirs)
+        + " (merged; each policy x map x target x seed once).\n"
+    )
     policies = list(dict.fromkeys(r["policy"] for r in rows))
     maps = [m for m in dict.fromkeys(r["map"] for r in rows) if m != "all"]
     plot = ""
     if out_dir is not None:
         try:
-            from ..nav.evaluate import plot_bars
+            from ..study.plots import plot_bars
 
             png = plot_bars(merged, out_dir / "pirl_zero_shot.png")
             plot = f"\n![NPL and SPL per category]({png.name})\n"
@@ -200,43 +224,65 @@ def zero_shot(eval_dirs: list[Path], out_dir: Path | None = None) -> list[str]:
             pass
     get = {(r["policy"], r["map"], r["category"]): r for r in rows}
     n_ep = {p: get.get((p, "all", "all"), {}).get("episodes", "?") for p in policies}
-    md.append(f"Maps {', '.join(maps)}; episodes per policy: "
-              + ", ".join(f"{p} {n}" for p, n in n_ep.items()) + ".\n")  # fmt: skip
-    for metric, title in (("npl", "NPL (lower is better)"), ("success", "Success rate"),
-                          ("spl", "SPL (higher is better)")):  # fmt: skip
-        md += [f"### {title}, all test maps\n", "| policy | " + " | ".join(CATEGORIES)
-               + " | all |", "|---|" + "---|" * (len(CATEGORIES) + 1)]  # fmt: skip
+    md.append(
+        f"Maps {', '.join(maps)}; episodes per policy: "
+        + ", ".join(f"{p} {n}" for p, n in n_ep.items())
+        + ".\n"
+    )
+    for metric, title in (
+        ("npl", "NPL (lower is better)"),
+        ("success", "Success rate"),
+        ("spl", "SPL (higher is better)"),
+    ):
+        md += [
+            f"### {title}, all test maps\n",
+            "| policy | " + " | ".join(CATEGORIES) + " | all |",
+            "|---|" + "---|" * (len(CATEGORIES) + 1),
+        ]
         for p in policies:
             cells = []
             for c in (*CATEGORIES, "all"):
                 r = get.get((p, "all", c))
-                cells.append(f"{float(r[metric + '_mean']):.2f} ± {float(r[metric + '_std']):.2f}"
-                             if r else "-")  # fmt: skip
+                cells.append(
+                    f"{float(r[metric + '_mean']):.2f} ± {float(r[metric + '_std']):.2f}"
+                    if r
+                    else "-"
+                )
             md.append(f"| {p} | " + " | ".join(cells) + " |")
         md.append("")
     if plot:
         md.append(plot)
     md += ["### NPL per map and category\n"]
     cols = [(m, c) for m in maps for c in CATEGORIES if any((p, m, c) in get for p in policies)]
-    md += ["| policy | " + " | ".join(f"{m} {c}" for m, c in cols) + " |",
-           "|---|" + "---|" * len(cols)]  # fmt: skip
+    md += [
+        "| policy | " + " | ".join(f"{m} {c}" for m, c in cols) + " |",
+        "|---|" + "---|" * len(cols),
+    ]
     for p in policies:
-        cells = [f"{float(get[(p, m, c)]['npl_mean']):.2f}" if (p, m, c) in get else "-"
-                 for m, c in cols]  # fmt: skip
+        cells = [
+            f"{float(get[(p, m, c)]['npl_mean']):.2f}" if (p, m, c) in get else "-" for m, c in cols
+        ]
         md.append(f"| {p} | " + " | ".join(cells) + " |")
     md.append("")
     md += study_comparison(get, policies)
     abl = [p for p in policies if p in ("pirl", "no-snr", "no-ls", "pirl-printed", "nprl")]
     if not any(p in ("no-snr", "no-ls") for p in abl):
-        md += ["## Ablations\n", "(no `no-snr` / `no-ls` policy in the evaluation given; the "
-               "training-side comparison is in the sample-efficiency table)\n"]  # fmt: skip
+        md += [
+            "## Ablations\n",
+            "(no `no-snr` / `no-ls` policy in the evaluation given; the "
+            "training-side comparison is in the sample-efficiency table)\n",
+        ]
     else:
-        md += ["## Ablations (NPL per category, all test maps)\n",
-               "| reward | " + " | ".join(CATEGORIES) + " | all |",
-               "|---|" + "---|" * (len(CATEGORIES) + 1)]  # fmt: skip
+        md += [
+            "## Ablations (NPL per category, all test maps)\n",
+            "| reward | " + " | ".join(CATEGORIES) + " | all |",
+            "|---|" + "---|" * (len(CATEGORIES) + 1),
+        ]
         for p in abl:
-            cells = [_fmt(float(get[(p, "all", c)]["npl_mean"])) if (p, "all", c) in get else "-"
-                     for c in (*CATEGORIES, "all")]  # fmt: skip
+            cells = [
+                _fmt(float(get[(p, "all", c)]["npl_mean"])) if (p, "all", c) in get else "-"
+                for c in (*CATEGORIES, "all")
+            ]
             md.append(f"| {p} | " + " | ".join(cells) + " |")
         md.append("")
     return md
@@ -263,9 +309,12 @@ def alignment_table(net, scene, n_points: int = 200, seed: int = 0) -> list[str]
     points per category (all targets), against a uniform policy's share."""
     rng = np.random.default_rng(seed)
     bins = net.bin_centres_rad().numpy()
-    md = ["Alignment over many positions (fresh GRU state each): mean probability mass within "
-          "+-30 deg of the reference, policy vs a uniform policy.\n",
-          "| category | positions | policy | uniform |", "|---|---|---|---|"]  # fmt: skip
+    md = [
+        "Alignment over many positions (fresh GRU state each): mean probability mass within "
+        "+-30 deg of the reference, policy vs a uniform policy.\n",
+        "| category | positions | policy | uniform |",
+        "|---|---|---|---|",
+    ]
     T, R = scene.link_state.shape
     for s, name in enumerate(CATEGORIES):
         tt, rr = np.nonzero((scene.link_state == s) & np.isfinite(scene.est_snr_db).any(-1))
@@ -274,11 +323,17 @@ def alignment_table(net, scene, n_points: int = 200, seed: int = 0) -> list[str]
             continue
         pick = rng.choice(tt.size, size=min(n_points, tt.size), replace=False)
         tt, rr = tt[pick], rr[pick]
-        w = np.stack([scene.est_snr_db[tt, rr], scene.est_aoa_az_deg[tt, rr],
-                      scene.est_aod_az_deg[tt, rr]], axis=-1)  # fmt: skip
+        w = np.stack(
+            [scene.est_snr_db[tt, rr], scene.est_aoa_az_deg[tt, rr], scene.est_aod_az_deg[tt, rr]],
+            axis=-1,
+        )
         if name == "NLOS2":
-            ref = np.array([best_snr_direction(scene, int(t), scene.rx_position[r, None, :2])[0][0]
-                            for t, r in zip(tt, rr, strict=True)])  # fmt: skip
+            ref = np.array(
+                [
+                    best_snr_direction(scene, int(t), scene.rx_position[r, None, :2])[0][0]
+                    for t, r in zip(tt, rr, strict=True)
+                ]
+            )
         else:
             ref = np.radians(strongest_aoa_deg(w))
         x = torch.from_numpy(encode_wireless(w))[:, None]
@@ -286,24 +341,28 @@ def alignment_table(net, scene, n_points: int = 200, seed: int = 0) -> list[str]
             p = torch.softmax(net(x, net.initial_state(len(x)))[0][:, 0], -1).numpy()
         near = np.abs((bins[None, :] - ref[:, None] + np.pi) % (2 * np.pi) - np.pi)
         near = near <= np.radians(30) + 1e-9
-        md.append(f"| {name} | {len(x)} | {(p * near).sum(1).mean():.3f} | "
-                  f"{near.mean(1).mean():.3f} |")  # fmt: skip
+        md.append(
+            f"| {name} | {len(x)} | {(p * near).sum(1).mean():.3f} | {near.mean(1).mean():.3f} |"
+        )
     return md
 
 
-def interpretability(policy_path: Path, scene, out_dir: Path, n: int = 1000,
-                     seed: int = 0) -> list[str]:  # fmt: skip
+def interpretability(
+    policy_path: Path, scene, out_dir: Path, n: int = 1000, seed: int = 0
+) -> list[str]:
     """Direction histograms and input gradients of a trained policy at probe positions."""
     net, _ = load_network(policy_path)
-    md = [f"## Interpretability ({policy_path.parent.name}/{policy_path.name}, map {scene.name})\n",
-          f"{n} directions sampled from the policy (fresh GRU state) at one position per link "
-          "state; the reference direction is the strongest-path AoA in LOS / first-order NLOS "
-          "and the best-SNR direction nu in higher-order NLOS. 'within 30 deg' is the share of "
-          "samples within +-30 deg of the reference.\n",
-          "| position | target | reference [deg] | strongest AoA [deg] | mode [deg] | "
-          "circular mean [deg] | "
-          "within 30 deg | gradient share: " + " / ".join(FEATURE_NAMES) + " |",
-          "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    md = [
+        f"## Interpretability ({policy_path.parent.name}/{policy_path.name}, map {scene.name})\n",
+        f"{n} directions sampled from the policy (fresh GRU state) at one position per link "
+        "state; the reference direction is the strongest-path AoA in LOS / first-order NLOS "
+        "and the best-SNR direction nu in higher-order NLOS. 'within 30 deg' is the share of "
+        "samples within +-30 deg of the reference.\n",
+        "| position | target | reference [deg] | strongest AoA [deg] | mode [deg] | "
+        "circular mean [deg] | "
+        "within 30 deg | gradient share: " + " / ".join(FEATURE_NAMES) + " |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     gen = torch.Generator().manual_seed(seed)
     bins = net.bin_centres_rad().numpy()
     hists = []
@@ -326,11 +385,14 @@ def interpretability(policy_path: Path, scene, out_dir: Path, n: int = 1000,
         err = np.abs((ang - ref + np.pi) % (2 * np.pi) - np.pi)
         aoa = float(np.radians(strongest_aoa_deg(w)))
         hists.append((name, np.bincount(samples, minlength=len(bins)), ref, aoa))
-        md.append(f"| {name} ({xy[0]:.2f}, {xy[1]:.2f}) | {t} | {np.degrees(ref) % 360:.0f} | "
-                  f"{np.degrees(aoa) % 360:.0f} | "
-                  f"{np.degrees(bins[k]):.0f} | {np.degrees(cmean) % 360:.0f} | "
-                  f"{(err <= np.radians(30)).mean():.2f} | "
-                  + " / ".join(f"{v:.2f}" for v in share) + " |")  # fmt: skip
+        md.append(
+            f"| {name} ({xy[0]:.2f}, {xy[1]:.2f}) | {t} | {np.degrees(ref) % 360:.0f} | "
+            f"{np.degrees(aoa) % 360:.0f} | "
+            f"{np.degrees(bins[k]):.0f} | {np.degrees(cmean) % 360:.0f} | "
+            f"{(err <= np.radians(30)).mean():.2f} | "
+            + " / ".join(f"{v:.2f}" for v in share)
+            + " |"
+        )
     md += ["", *alignment_table(net, scene, seed=seed), ""]
     try:
         import matplotlib
@@ -338,8 +400,13 @@ def interpretability(policy_path: Path, scene, out_dir: Path, n: int = 1000,
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        fig, axes = plt.subplots(1, len(hists), subplot_kw={"projection": "polar"},
-                                 figsize=(4 * len(hists), 4), squeeze=False)  # fmt: skip
+        fig, axes = plt.subplots(
+            1,
+            len(hists),
+            subplot_kw={"projection": "polar"},
+            figsize=(4 * len(hists), 4),
+            squeeze=False,
+        )
         for ax, (name, h, ref, aoa) in zip(axes[0], hists, strict=True):
             ax.bar(bins, h, width=2 * np.pi / len(bins), alpha=0.7)
             ax.plot([ref, ref], [0, h.max()], "r-", lw=2, label="AoA" if name != "NLOS2" else "nu")
@@ -357,9 +424,14 @@ def interpretability(policy_path: Path, scene, out_dir: Path, n: int = 1000,
     return md
 
 
-def write_results(runs: list[str | Path], eval_dirs, out: str | Path,
-                  stores_dir: str | None = None, map_name: str = "synth-P",
-                  notes: list[str] | None = None) -> Path:  # fmt: skip
+def write_results(
+    runs: list[str | Path],
+    eval_dirs,
+    out: str | Path,
+    stores_dir: str | None = None,
+    map_name: str = "synth-P",
+    notes: list[str] | None = None,
+) -> Path:
     """Write the report to ``out`` (plots beside it); ``notes`` (provenance remarks) go under
     the zero-shot heading. Returns the path."""
     from .train import load_scene
@@ -368,25 +440,30 @@ def write_results(runs: list[str | Path], eval_dirs, out: str | Path,
     out.parent.mkdir(parents=True, exist_ok=True)
     infos = [_run_info(Path(r)) for r in runs]
     try:
-        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                                text=True, check=False).stdout.strip()  # fmt: skip
+        commit = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=False
+        ).stdout.strip()
     except OSError:
         commit = ""
-    md = ["# PIRL experiment results\n",
-          f"Generated {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} by `wdtgen "
-          f"pirl-results` (commit {commit or '?'}). Every number below is measured by the runs "
-          "listed here; budgets much smaller than the study's are labelled as such.\n",
-          "## Runs\n",
-          "| run | reward | env | data | maps | targets/map | episode cap/task | "
-          "stages done / scheduled | episodes | updates | train time [s] |",
-          "|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    md = [
+        "# PIRL experiment results\n",
+        f"Generated {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} by `wdtgen "
+        f"pirl-results` (commit {commit or '?'}). Every number below is measured by the runs "
+        "listed here; budgets much smaller than the study's are labelled as such.\n",
+        "## Runs\n",
+        "| run | reward | actions/episode | data | maps | targets/map | episode cap/task | "
+        "stages done / scheduled | episodes | updates | train time [s] |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for i in infos:
         c = i["cfg"]
         data = "geometric TEST field" if c["test_field"] else f"stores {c['stores_dir']}"
-        md.append(f"| {i['path'].name} | {i['kind']} | {c['env']} | {data} | "
-                  f"{', '.join(c['maps'])} | {c['targets_per_map']} | {c['max_episodes']} | "
-                  f"{i['stages_done']} | {len(i['episodes'])} | {len(i['updates'])} | "
-                  f"{i['seconds']:.0f} |")  # fmt: skip
+        md.append(
+            f"| {i['path'].name} | {i['kind']} | {c['nav']['max_actions']} | {data} | "
+            f"{', '.join(c['maps'])} | {c['targets_per_map']} | {c['max_episodes']} | "
+            f"{i['stages_done']} | {len(i['episodes'])} | {len(i['updates'])} | "
+            f"{i['seconds']:.0f} |"
+        )
     md.append("")
     md += sample_efficiency(infos, out.parent)
     md.append("")
@@ -402,8 +479,11 @@ def write_results(runs: list[str | Path], eval_dirs, out: str | Path,
             scene = load_scene(map_name, stores_dir, stores_dir is None)
             md += interpretability(pol, scene, out.parent)
     if scene is not None and len(infos) > 1:
-        md += [f"### Alignment of every run's policy (map {scene.name})\n",
-               "| run | LOS | NLOS1 | NLOS2 |", "|---|---|---|---|"]  # fmt: skip
+        md += [
+            f"### Alignment of every run's policy (map {scene.name})\n",
+            "| run | LOS | NLOS1 | NLOS2 |",
+            "|---|---|---|---|",
+        ]
         uniform = None
         for i in infos:
             f = i["path"] / f"{i['kind']}.pt"

@@ -16,15 +16,24 @@ The study's augmented cost of a global step (the cost equation, our default ``pi
 
 with lambda_LS / lambda_AoA / lambda_SNR = 1.0 / 0.5 / 0.3. The angle terms lie in [0, 1].
 
-The paper also prints a per-step reward in a piecewise form that does not match its own cost
-equation; ``pirl-printed`` keeps our reading of that form selectable:
+``pirl-printed`` is the study's printed piecewise global reward: a distance shaping
+zeta_1 exp(-zeta_2 c_t) of the remaining geodesic distance c_t = d(p_{t+1}) [m] in LOS and
+first-order NLOS, the distance itself in higher-order NLOS, each multiplied by the link-state
+factor, minus the angle term of the branch:
 
-    r_t = -C_dist - lambda_LS * 1[l(p_{t+1}) > l(p_t)]
-          - (lambda_AoA * C_AoA  if l(p_t) <= 1  else  lambda_SNR * C_SNR)
+    r_t = zeta_1 exp(-zeta_2 c_t) (1 - lambda_LS C_LS_end) - lambda_AoA C_AoA     if l(p_t) <= 1
+    r_t = -(c_t / d_scale) (1 + lambda_LS C_LS_end) - lambda_SNR C_SNR              if l(p_t) >= 2
 
-i.e. the link-state term looks only at the two end points of the global step (an excursion into a
-worse state and back, or a two-level jump, costs 1 or nothing instead of the sum of increases).
-``nprl`` keeps only C_dist; ``no-snr`` and ``no-ls`` drop one term each (the study's ablations).
+with C_LS_end = 1[l(p_{t+1}) > l(p_t)] (the link-state term compares the step's two end points).
+The paper's text is not in this repository; this form follows its description (a shaping
+zeta_1 exp(-zeta_2 c_t) multiplied by the link-state term) and the authors' public code
+(github.com/Panshark/PIRL-WIN, ``main.py``: ``600 exp(-0.1 d) - |dAoA|`` in LOS / NLOS1 with d in
+5 cm map cells and the AoA error in degrees, ``-d - 180`` otherwise), rescaled to this module's
+units: zeta_1 = 600 / 180 = 3.33 (the AoA error is in [0, 1] here, 1 = 180 deg) and
+zeta_2 = 0.1 per 5 cm = 2 per metre.
+``nprl`` keeps only C_dist; ``no-snr`` replaces C_SNR in higher-order NLOS by the
+relative-distance cost (d(p_{t+1}) - d(p_t)) / d(p_t); ``no-ls`` replaces C_LS by the constant 1
+(the study's ablations).
 """
 
 from __future__ import annotations
@@ -53,6 +62,7 @@ class RewardConfig:
     snr_range_m     how far along each direction :func:`best_snr_direction` averages [m]
     snr_floor_db    SNR [dB] assigned to RX points without any detected path (outage)
     direction_step_deg  angular step of the best-SNR direction search [deg]
+    zeta_1 / zeta_2 the distance shaping of ``pirl-printed`` (3.33, 2.0 per metre)
     """
 
     kind: str = "pirl"
@@ -64,13 +74,15 @@ class RewardConfig:
     snr_range_m: float = 7.5
     snr_floor_db: float = -10.0
     direction_step_deg: float = 10.0
+    zeta_1: float = 600.0 / 180.0
+    zeta_2: float = 2.0
 
     def __post_init__(self) -> None:
         if self.kind not in REWARD_KINDS:
             raise ConfigError(
                 f"unknown reward {self.kind!r}; choose one of {', '.join(REWARD_KINDS)}"
             )
-        for name in ("lambda_ls", "lambda_aoa", "lambda_snr", "success_bonus"):
+        for name in ("lambda_ls", "lambda_aoa", "lambda_snr", "success_bonus", "zeta_1", "zeta_2"):
             if getattr(self, name) < 0:
                 raise ConfigError(f"reward {name} must be >= 0, got {getattr(self, name)}")
         if self.distance_scale_m <= 0 or self.snr_range_m <= 0:
@@ -83,7 +95,7 @@ class RewardConfig:
 
     @property
     def uses_ls(self) -> bool:
-        return self.kind in ("pirl", "no-snr", "pirl-printed")
+        return self.kind in ("pirl", "no-snr", "no-ls", "pirl-printed")
 
     @property
     def uses_aoa(self) -> bool:
@@ -135,8 +147,9 @@ class StepPhysics:
 
 
 def cost_terms(p: StepPhysics) -> dict[str, float]:
-    """The unweighted terms C_dist, C_LS (sum of increases), C_LS_end (end-point indicator),
-    C_AoA, C_SNR of one global step."""
+    """The unweighted terms of one global step: C_dist, C_LS (sum of increases), C_LS_end
+    (end-point indicator), C_AoA, C_SNR, the relative-distance cost ``rel`` and the remaining
+    distance ``remaining`` c_t = d(p_{t+1}) [m]."""
     states = np.asarray(p.path_states, np.int64)
     ls0 = int(states[0])
     d0 = p.geo_before_m if np.isfinite(p.geo_before_m) else 0.0
@@ -147,22 +160,38 @@ def cost_terms(p: StepPhysics) -> dict[str, float]:
         "ls_end": float(states[-1] > states[0]),
         "aoa": float(angle_cost(p.heading_rad, p.aoa_rad)) if ls0 < NLOS2 else 0.0,
         "snr": float(angle_cost(p.heading_rad, p.nu_rad)) if ls0 >= NLOS2 else 0.0,
+        "rel": float((d1 - d0) / d0) if (ls0 >= NLOS2 and d0 > 1e-9) else 0.0,
+        "remaining": float(d1),
     }
 
 
 def step_reward(cfg: RewardConfig, p: StepPhysics) -> tuple[float, dict[str, float]]:
     """(reward r_t, unweighted cost terms) of one global step under ``cfg`` (module docstring)."""
     c = cost_terms(p)
-    cost = c["dist"] / cfg.distance_scale_m
+    ls0 = int(np.asarray(p.path_states)[0])
     if cfg.kind == "pirl-printed":
-        cost += cfg.lambda_ls * c["ls_end"]
-    elif cfg.uses_ls:
-        cost += cfg.lambda_ls * c["ls"]
-    if cfg.uses_aoa:
-        cost += cfg.lambda_aoa * c["aoa"]
-    if cfg.uses_snr:
-        cost += cfg.lambda_snr * c["snr"]
-    reward = -cost + (cfg.success_bonus if p.success else 0.0)
+        if ls0 < NLOS2:
+            shaping = cfg.zeta_1 * np.exp(-cfg.zeta_2 * c["remaining"])
+            reward = shaping * (1.0 - cfg.lambda_ls * c["ls_end"]) - cfg.lambda_aoa * c["aoa"]
+        else:
+            reward = (
+                -(c["remaining"] / cfg.distance_scale_m) * (1.0 + cfg.lambda_ls * c["ls_end"])
+                - cfg.lambda_snr * c["snr"]
+            )
+    else:
+        cost = c["dist"] / cfg.distance_scale_m
+        if cfg.kind == "no-ls":
+            cost += cfg.lambda_ls * 1.0  # C_LS replaced by a constant
+        elif cfg.uses_ls:
+            cost += cfg.lambda_ls * c["ls"]
+        if cfg.uses_aoa:
+            cost += cfg.lambda_aoa * c["aoa"]
+        if cfg.kind == "no-snr":
+            cost += cfg.lambda_snr * c["rel"]  # C_SNR replaced by the relative-distance cost
+        elif cfg.uses_snr:
+            cost += cfg.lambda_snr * c["snr"]
+        reward = -cost
+    reward += cfg.success_bonus if p.success else 0.0
     return float(reward), c
 
 

@@ -3,7 +3,9 @@
 Protocol of the study:
 1. tasks = for each training map in order, its targets (up to ``targets_per_map``) sorted by
    category LOS, first-order NLOS, higher-order NLOS (stable in target index);
-2. on a task, episodes run in batches of ``n_envs`` parallel environments; PPO updates whenever
+2. on a task, episodes run in batches of ``n_envs`` robots in one batched
+   :class:`~wdtgen.nav.hierarchy.HierarchicalNav` (the product's global-step environment: mapping,
+   planner, actuation and odometry noise, the sensors of evaluation); PPO updates whenever
    ``rollout_steps`` (H_g) global steps of whole episodes have been collected and when the task
    ends; a task ends when at least ``success_needed`` of the last ``success_window`` episodes
    succeeded, or after ``max_episodes`` episodes; the episodes needed are logged (tasks.csv);
@@ -16,7 +18,8 @@ a checkpoint continues bit-identically (``tests/test_pirl_checkpoint.py``).
 
 Outputs in ``out_dir``: ``checkpoint.pt`` (latest, resumable), ``<reward>.pt`` (e.g.
 ``pirl.pt``: network + config for ``wdtgen evaluate --policy``), ``episodes.csv``,
-``updates.csv``, ``tasks.csv``, ``config.json``.
+``updates.csv``, ``tasks.csv``, ``config.json`` and ``config.toml`` (every setting, the nav and
+planner sections included).
 """
 
 from __future__ import annotations
@@ -25,109 +28,143 @@ import csv
 import json
 import os
 import time
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 import torch
 
+from ..configuration import from_dict, to_dict, to_toml
 from ..errors import ConfigError, InputError, StoreError
-from .env import NavGlobalEnv, StandinGlobalEnv, TaskGeometry, observation_aoa_rad
+from ..nav.hierarchy import HierarchicalNav
+from ..nav.planning import PlannerConfig
+from ..nav.sim import NavConfig
+from .env import TaskGeometry, observation_aoa_rad
 from .features import encode_wireless, wireless_array
 from .model import NetConfig, PolicyNet
 from .ppo import Episode, PPOConfig, ppo_update
 from .rewards import RewardConfig, StepPhysics, step_reward
 
-EPISODE_FIELDS = ("stage", "phase", "task", "map", "tx", "category", "episode", "seed", "success",
-                  "n_actions", "n_global", "return", "cost_dist", "cost_ls", "cost_aoa",
-                  "cost_snr")  # fmt: skip
-UPDATE_FIELDS = ("update", "stage", "episodes_total", "transitions", "policy_loss", "value_loss",
-                 "entropy", "ls_loss", "approx_kl", "clip_frac", "ls_acc", "seconds")  # fmt: skip
-TASK_FIELDS = ("stage", "phase", "task", "map", "tx", "category", "episodes", "solved",
-               "success_last10")  # fmt: skip
-CATEGORY_NAMES = ("LOS", "NLOS1", "NLOS2", "outage")
-#: ``nav``: the full hierarchical task of wdtgen.nav; ``standin``: the fast minimal stand-in.
-TRAIN_ENVS = ("nav", "standin")
+EPISODE_FIELDS = (
+    "stage",
+    "phase",
+    "task",
+    "map",
+    "tx",
+    "category",
+    "episode",
+    "seed",
+    "success",
+    "n_actions",
+    "n_global",
+    "return",
+    "cost_dist",
+    "cost_ls",
+    "cost_aoa",
+    "cost_snr",
+)
+UPDATE_FIELDS = (
+    "update",
+    "stage",
+    "episodes_total",
+    "transitions",
+    "policy_loss",
+    "value_loss",
+    "entropy",
+    "ls_loss",
+    "approx_kl",
+    "clip_frac",
+    "ls_acc",
+    "seconds",
+)
+TASK_FIELDS = (
+    "stage",
+    "phase",
+    "task",
+    "map",
+    "tx",
+    "category",
+    "episodes",
+    "solved",
+    "success_last10",
+)
+CATEGORY_NAMES = ("LOS", "NLOS1", "NLOS2")
+
+
+def _training_nav() -> NavConfig:
+    return NavConfig(max_actions=500)
 
 
 @dataclass(frozen=True)
 class TrainConfig:
-    """Everything a training run depends on (written to config.json and the checkpoint).
+    """Everything a training run depends on (written to config.json / config.toml and the
+    checkpoint).
 
-    maps               training map names (resolved, e.g. ``synth-A``)
+    maps               training map names (resolved, e.g. ``Bowlus``)
     stores_dir         directory of ``<map>.zarr`` stores; None with ``test_field``
     test_field         use the geometric TEST field of :mod:`wdtgen.nav.testfield` (no store)
-    env                ``nav`` (:class:`~wdtgen.pirl.env.NavGlobalEnv`, the full task) or
-                       ``standin`` (:class:`~wdtgen.pirl.env.StandinGlobalEnv`, fast, no noise)
     targets_per_map    targets per map (10)
     max_episodes       episode cap per task (1000)
     success_window / success_needed  the task-end criterion (6 of the last 10)
-    n_envs             parallel environments (episodes per batch)
+    n_envs             robots per batch (episodes of one task run side by side)
     rotation           rotation training; None = on for ``nprl`` only
-    max_actions        local-action cap of an episode (2000)
-    random_start       episodes start at a seeded random free position and heading
-                       instead of the map's fixed start (the fixed start lets the recurrent
-                       policy memorise one trajectory per task instead of reading W(p))
+    random_start       episodes start at a seeded random free position and heading (True;
+                       from the map's fixed start the recurrent policy memorises one trajectory
+                       per task instead of reading W(p))
     seed               run seed
     checkpoint_every   also checkpoint after every N updates (tasks always end with one)
+    reward, ppo, net   reward, PPO and network settings
+    nav, planner       the navigation task trained in (``nav.max_actions`` caps an episode: 500
+                       by default for training; evaluation uses 2000); the planner's global
+                       interval is ``ppo.local_steps``
     """
 
     maps: tuple[str, ...] = ("synth-A",)
     stores_dir: str | None = None
     test_field: bool = False
-    env: str = "nav"
     targets_per_map: int = 10
     max_episodes: int = 1000
     success_window: int = 10
     success_needed: int = 6
-    n_envs: int = 4
+    n_envs: int = 8
     rotation: bool | None = None
-    max_actions: int = 2000
-    random_start: bool = False
+    random_start: bool = True
     seed: int = 0
     checkpoint_every: int = 10
     reward: RewardConfig = field(default_factory=RewardConfig)
     ppo: PPOConfig = field(default_factory=PPOConfig)
     net: NetConfig = field(default_factory=NetConfig)
+    nav: NavConfig = field(default_factory=_training_nav)
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "maps", tuple(self.maps))
         if not self.maps:
             raise ConfigError("training needs at least one map")
-        if self.env not in TRAIN_ENVS:
-            raise ConfigError(
-                f"unknown training env {self.env!r}; choose {' or '.join(TRAIN_ENVS)}"
-            )
         if not self.test_field and not self.stores_dir:
             raise ConfigError("give --stores DIR (with DIR/<map>.zarr) or --test-field")
         if not 1 <= self.success_needed <= self.success_window:
             raise ConfigError("need 1 <= success_needed <= success_window")
-        for name in (
-            "targets_per_map",
-            "max_episodes",
-            "n_envs",
-            "max_actions",
-            "checkpoint_every",
-        ):
-            if getattr(self, name) < 1:
-                raise ConfigError(f"{name} must be >= 1, got {getattr(self, name)}")
+        for name in ("targets_per_map", "max_episodes", "n_envs", "checkpoint_every"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ConfigError(f"{name} must be an integer >= 1, got {v!r}")
 
     @property
     def use_rotation(self) -> bool:
         return self.reward.kind == "nprl" if self.rotation is None else bool(self.rotation)
 
+    @property
+    def nav_planner(self) -> PlannerConfig:
+        """The planner with the global interval H_l = ``ppo.local_steps``."""
+        return replace(self.planner, global_interval=int(self.ppo.local_steps))
+
     def to_dict(self) -> dict:
-        d = asdict(self)
-        d["maps"] = list(self.maps)
-        return d
+        return to_dict(self)
 
     @classmethod
     def from_dict(cls, d: dict) -> TrainConfig:
-        d = dict(d)
-        d["maps"] = tuple(d["maps"])
-        d["reward"] = RewardConfig(**d["reward"])
-        d["ppo"] = PPOConfig(**d["ppo"])
-        d["net"] = NetConfig(**d["net"])
-        return cls(**d)
+        return from_dict(cls, d)
 
 
 def smoke_config(**overrides) -> TrainConfig:
@@ -135,34 +172,34 @@ def smoke_config(**overrides) -> TrainConfig:
     base = TrainConfig(
         maps=("synth-A",),
         test_field=True,
-        env="nav",
         targets_per_map=2,
         max_episodes=6,
         n_envs=2,
-        max_actions=400,
         checkpoint_every=1,
         ppo=PPOConfig(rollout_steps=32, epochs=2),
+        nav=NavConfig(max_actions=400),
     )
     return replace(base, **overrides)
 
 
 # --- scenes and tasks -----------------------------------------------------------------------
 def load_scene(map_name: str, stores_dir: str | None, test_field: bool, n_tx: int = 10):
-    """The :class:`~wdtgen.nav.scene.WirelessScene` of a map: from ``stores_dir/<map>.zarr`` or,
-    with ``test_field``, the geometric TEST field (not ray-traced data)."""
-    from ..nav.scene import WirelessScene
-
+    """The :class:`~wdtgen.nav.scene.WirelessScene` of a map: from ``stores_dir/<map>.zarr`` (the
+    one store loader, :func:`wdtgen.nav.scene.load_scene`) or, with ``test_field``, the
+    geometric TEST field (not ray-traced data)."""
     if test_field:
         from ..nav.testfield import geometric_scene
 
         return geometric_scene(map_name, n_tx=n_tx, seed=0)
+    from ..nav.scene import load_scene as load_store_scene
+
     path = Path(stores_dir) / f"{map_name}.zarr"
     if not path.exists():
-        raise StoreError(f"no store {path}; build it with `wdtgen build --map {map_name}` or pass "
-                         "--test-field for the geometric test field")  # fmt: skip
-    from ..store import open_dataset
-
-    return WirelessScene.from_dataset(open_dataset(path), name=map_name)
+        raise StoreError(
+            f"no store {path}; build it with `wdtgen build --map {map_name}` or pass "
+            "--test-field for the geometric test field"
+        )
+    return load_store_scene(path, name=map_name)
 
 
 def task_order(scene, limit: int) -> list[tuple[int, int]]:
@@ -170,7 +207,7 @@ def task_order(scene, limit: int) -> list[tuple[int, int]]:
     (outage targets last), stable in target index. With ``limit`` below the number of targets,
     ``limit`` of them evenly spaced over that order (so a reduced budget still spans the
     categories)."""
-    cats = sorted((scene.category(t), t) for t in range(scene.n_tx))
+    cats = sorted((scene.category_of(t), t) for t in range(scene.n_tx))
     if limit < len(cats):
         pick = np.unique(np.round(np.linspace(0, len(cats) - 1, limit)).astype(int))
         cats = [cats[i] for i in pick]
@@ -213,11 +250,15 @@ class Trainer:
             ckpt = torch.load(ckpt_path, weights_only=False)
             saved = TrainConfig.from_dict(ckpt["config"])
             if saved != cfg:
-                raise ConfigError(f"{ckpt_path} was written by another configuration; use the "
-                                  "same options to resume or a new -o directory")  # fmt: skip
+                raise ConfigError(
+                    f"{ckpt_path} was written by another configuration; use the "
+                    "same options to resume or a new -o directory"
+                )
         elif ckpt_path.exists() and not resume:
-            raise InputError(f"{self.out} already holds a training run; pass --resume to continue "
-                             "it or choose another -o directory")  # fmt: skip
+            raise InputError(
+                f"{self.out} already holds a training run; pass --resume to continue "
+                "it or choose another -o directory"
+            )
         else:
             ckpt = None
         self.cfg = cfg
@@ -234,9 +275,15 @@ class Trainer:
             sc = self._scene(m)
             self.tasks += [(m, t, c) for t, c in task_order(sc, cfg.targets_per_map)]
         self.schedule = build_schedule(len(self.tasks), cfg.use_rotation, cfg.seed)
-        self.state = {"stage": 0, "episodes": 0, "history": [], "updates": 0,
-                      "episodes_total": 0, "rows": {"episodes": 0, "updates": 0, "tasks": 0},
-                      "seconds": 0.0}  # fmt: skip
+        self.state = {
+            "stage": 0,
+            "episodes": 0,
+            "history": [],
+            "updates": 0,
+            "episodes_total": 0,
+            "rows": {"episodes": 0, "updates": 0, "tasks": 0},
+            "seconds": 0.0,
+        }
         if ckpt is not None:
             self.net.load_state_dict(ckpt["model"])
             self.opt.load_state_dict(ckpt["optimizer"])
@@ -248,8 +295,9 @@ class Trainer:
             for name in ("episodes", "updates", "tasks"):
                 (self.out / f"{name}.csv").unlink(missing_ok=True)
             (self.out / "config.json").write_text(json.dumps(cfg.to_dict(), indent=2))
+            (self.out / "config.toml").write_text(to_toml(cfg, "wdtgen train-pirl configuration"))
         self.buffer: list[Episode] = []
-        self._env_cache: dict[str, list] = {}
+        self._env_cache: dict[tuple[str, int], HierarchicalNav] = {}
 
     # --- io -----------------------------------------------------------------------------------
     def _add_scene(self, m: str, scene) -> None:
@@ -264,8 +312,11 @@ class Trainer:
 
     def _truncate_logs(self) -> None:
         """Drop log rows written after the checkpoint (they will be produced again)."""
-        for name, fields in (("episodes", EPISODE_FIELDS), ("updates", UPDATE_FIELDS),
-                             ("tasks", TASK_FIELDS)):  # fmt: skip
+        for name, fields in (
+            ("episodes", EPISODE_FIELDS),
+            ("updates", UPDATE_FIELDS),
+            ("tasks", TASK_FIELDS),
+        ):
             p = self.out / f"{name}.csv"
             keep = self.state["rows"][name]
             rows = list(csv.reader(p.open())) if p.exists() else []
@@ -291,115 +342,159 @@ class Trainer:
 
     def save_checkpoint(self) -> None:
         """Atomically write checkpoint.pt and the evaluation file :attr:`policy_file`."""
-        ckpt = {"format": "wdtgen-pirl-checkpoint/1", "config": self.cfg.to_dict(),
-                "model": self.net.state_dict(), "optimizer": self.opt.state_dict(),
-                "generator": self.gen.get_state(), "state": self.state}  # fmt: skip
-        policy = {"format": "wdtgen-pirl-policy/1", "net": self.cfg.net.to_dict(),
-                  "model": self.net.state_dict(), "reward": self.cfg.reward.to_dict(),
-                  "ppo": self.cfg.ppo.to_dict(), "maps": list(self.cfg.maps),
-                  "updates": self.state["updates"]}  # fmt: skip
+        ckpt = {
+            "format": "wdtgen-pirl-checkpoint/1",
+            "config": self.cfg.to_dict(),
+            "model": self.net.state_dict(),
+            "optimizer": self.opt.state_dict(),
+            "generator": self.gen.get_state(),
+            "state": self.state,
+        }
+        policy = {
+            "format": "wdtgen-pirl-policy/1",
+            "net": self.cfg.net.to_dict(),
+            "model": self.net.state_dict(),
+            "reward": self.cfg.reward.to_dict(),
+            "ppo": self.cfg.ppo.to_dict(),
+            "maps": list(self.cfg.maps),
+            "updates": self.state["updates"],
+        }
         for name, obj in (("checkpoint.pt", ckpt), (self.policy_file.name, policy)):
             tmp = self.out / f".{name}.tmp"
             torch.save(obj, tmp)
             os.replace(tmp, self.out / name)
 
     # --- rollout ------------------------------------------------------------------------------
-    def _envs(self, m: str, n: int) -> list:
-        """``n`` environments of map ``m`` (kept; every episode resets them from its seed)."""
-        envs = self._env_cache.setdefault(m, [])
-        while len(envs) < n:
-            envs.append(self._make_env(m))
-        return envs[:n]
-
-    def _make_env(self, m: str):
-        scene = self._scene(m)
-        if self.cfg.env == "nav":
-            try:
-                return NavGlobalEnv(scene, self.cfg.ppo.local_steps, self.cfg.max_actions,
-                                    random_start=self.cfg.random_start,
-                                    geometry=self.geoms[m])  # fmt: skip
-            except ImportError as exc:
-                raise ConfigError(f"--env nav needs the nav extra ({exc}); install "
-                                  "'wdtgen[nav]' or train with --env standin") from exc  # fmt: skip
-        return StandinGlobalEnv(scene, local_steps=self.cfg.ppo.local_steps,
-                                max_actions=self.cfg.max_actions,
-                                random_start=self.cfg.random_start,
-                                geometry=self.geoms[m])  # fmt: skip
+    def _nav(self, m: str, n: int) -> HierarchicalNav:
+        """The batched environment of map ``m`` with ``n`` robots (kept; every episode resets its
+        robot from the episode's seed)."""
+        key = (m, n)
+        if key not in self._env_cache:
+            self._env_cache[key] = HierarchicalNav(
+                self._scene(m), self.cfg.nav, self.cfg.nav_planner, batch=n, record_trajectory=False
+            )
+        return self._env_cache[key]
 
     def run_batch(self, stage: int, first_episode: int, n: int) -> list[dict]:
-        """Run ``n`` episodes of the current stage's task in lockstep; returns their summaries
-        and appends the episodes to the PPO buffer."""
+        """Run ``n`` episodes of the current stage's task side by side in one batched
+        :class:`HierarchicalNav`; returns their summaries and appends the episodes to the PPO
+        buffer. Each robot's global steps end at different times: the network acts for the
+        robots awaiting a decision, then the environment runs until some step ends."""
         task, phase = self.schedule[stage]
         m, tx, cat = self.tasks[task]
-        self._scene(m)
         geom = self.geoms[m]
         rc = self.cfg.reward
-        envs = self._envs(m, n)
+        nav = self._nav(m, n)
         seeds = [episode_seed(self.cfg.seed, stage, first_episode + i) for i in range(n)]
-        obs = [e.reset(tx, s) for e, s in zip(envs, seeds, strict=True)]
+        starts = None
+        if self.cfg.random_start:
+            radius = nav.sim.required_clearance_m + 0.05
+            starts = np.stack([geom.random_start(tx, s, radius) for s in seeds])
+        obs = nav.reset(np.full(n, tx), np.asarray(seeds) % 2**31, start_poses=starts)
+        pending = dict(enumerate(obs))
         eps = [Episode() for _ in range(n)]
-        info = [{"success": False, "n_actions": 0, "return": 0.0, "dist": 0.0, "ls": 0.0,
-                 "aoa": 0.0, "snr": 0.0} for _ in range(n)]  # fmt: skip
+        info = [
+            {
+                "success": False,
+                "n_actions": 0,
+                "return": 0.0,
+                "dist": 0.0,
+                "ls": 0.0,
+                "aoa": 0.0,
+                "snr": 0.0,
+            }
+            for _ in range(n)
+        ]
         h = self.net.initial_state(n)
-        live = list(range(n))
         bins = self.net.bin_centres_rad().numpy()
-        while live:
-            x = np.stack([encode_wireless(wireless_array(obs[i])) for i in live])
-            with torch.no_grad():
-                logits, ls_logits, value, h_new = self.net(torch.from_numpy(x)[:, None], h[:, live])
-                dist = torch.distributions.Categorical(logits=logits[:, 0])
-                probs = dist.probs
-                a = torch.multinomial(probs, 1, generator=self.gen)[:, 0]
-                logp = dist.log_prob(a)
-            h[:, live] = h_new
-            ls_est = ls_logits[:, 0].argmax(-1).numpy()
-            still = []
-            for j, i in enumerate(live):
-                env = envs[i]
-                xy0 = env.true_xy
-                heading = float(bins[int(a[j])])
-                aoa = observation_aoa_rad(obs[i])
-                res = env.step(heading, int(ls_est[j]))
-                states = geom.link_states(tx, res.path_xy)
+        made: dict[int, tuple] = {}
+        while not nav.done.all():
+            live = sorted(pending)
+            if live:
+                x = np.stack([encode_wireless(wireless_array(pending[i])) for i in live])
+                with torch.no_grad():
+                    logits, ls_logits, value, h_new = self.net(
+                        torch.from_numpy(x)[:, None], h[:, live]
+                    )
+                    dist = torch.distributions.Categorical(logits=logits[:, 0])
+                    a = torch.multinomial(dist.probs, 1, generator=self.gen)[:, 0]
+                    logp = dist.log_prob(a)
+                h[:, live] = h_new
+                ls_est = ls_logits[:, 0].argmax(-1).numpy()
+                decisions = {}
+                for j, i in enumerate(live):
+                    heading = float(bins[int(a[j])])
+                    decisions[i] = (heading, int(ls_est[j]))
+                    made[i] = (
+                        x[j],
+                        int(a[j]),
+                        float(logp[j]),
+                        float(value[j, 0]),
+                        heading,
+                        observation_aoa_rad(pending[i]),
+                    )
+            pending = {}
+            for rec in nav.step(decisions if live else {}):
+                i = rec.robot
+                xj, aj, lpj, vj, heading, aoa = made.pop(i)
+                states = geom.link_states(tx, rec.path_xy)
                 ls0 = int(states[0])
+                xy0 = rec.path_xy[0]
                 nu = geom.nu(tx, xy0) if (ls0 >= 2 and rc.uses_snr) else np.nan
-                phys = StepPhysics(heading, float(geom.distance(tx, xy0)),
-                                   float(geom.distance(tx, res.path_xy[-1])), states, aoa, nu,
-                                   res.success)  # fmt: skip
+                phys = StepPhysics(
+                    heading,
+                    float(geom.distance(tx, xy0)),
+                    float(geom.distance(tx, rec.path_xy[-1])),
+                    states,
+                    aoa,
+                    nu,
+                    rec.success,
+                )
                 r, terms = step_reward(rc, phys)
                 e = eps[i]
-                e.features.append(x[j])
-                e.actions.append(int(a[j]))
-                e.logp.append(float(logp[j]))
-                e.values.append(float(value[j, 0]))
+                e.features.append(xj)
+                e.actions.append(aj)
+                e.logp.append(lpj)
+                e.values.append(vj)
                 e.rewards.append(r)
                 e.link_states.append(min(ls0, 2))
                 info[i]["return"] += r
                 for k in ("dist", "ls", "aoa", "snr"):
                     info[i][k] += terms[k]
-                info[i]["n_actions"] = env.n_actions
-                obs[i] = res.observation
-                if res.done:
-                    info[i]["success"] = res.success
-                    if not res.success:  # cut by the action cap: bootstrap
-                        xf = encode_wireless(wireless_array(obs[i]))[None, None]
+                info[i]["n_actions"] = int(nav.sim.n_actions[i])
+                if rec.done:
+                    info[i]["success"] = rec.success
+                    if not rec.success:  # cut by the action cap: bootstrap
+                        xf = encode_wireless(wireless_array(rec.observation))[None, None]
                         with torch.no_grad():
                             _, _, vf, _ = self.net(torch.from_numpy(xf), h[:, [i]])
                         e.bootstrap = float(vf[0, 0])
                 else:
-                    still.append(i)
-            live = still
+                    pending[i] = rec.observation
+            decisions = {}
         self.buffer += eps
         out = []
         for i in range(n):
-            out.append({"stage": stage, "phase": phase, "task": task, "map": m, "tx": tx,
-                        "category": CATEGORY_NAMES[cat], "episode": first_episode + i,
-                        "seed": seeds[i], "success": int(info[i]["success"]),
-                        "n_actions": info[i]["n_actions"], "n_global": len(eps[i]),
-                        "return": round(info[i]["return"], 6),
-                        "cost_dist": round(info[i]["dist"], 6), "cost_ls": info[i]["ls"],
-                        "cost_aoa": round(info[i]["aoa"], 6),
-                        "cost_snr": round(info[i]["snr"], 6)})  # fmt: skip
+            out.append(
+                {
+                    "stage": stage,
+                    "phase": phase,
+                    "task": task,
+                    "map": m,
+                    "tx": tx,
+                    "category": CATEGORY_NAMES[cat],
+                    "episode": first_episode + i,
+                    "seed": seeds[i],
+                    "success": int(info[i]["success"]),
+                    "n_actions": info[i]["n_actions"],
+                    "n_global": len(eps[i]),
+                    "return": round(info[i]["return"], 6),
+                    "cost_dist": round(info[i]["dist"], 6),
+                    "cost_ls": info[i]["ls"],
+                    "cost_aoa": round(info[i]["aoa"], 6),
+                    "cost_snr": round(info[i]["snr"], 6),
+                }
+            )
         return out
 
     def update(self, stage: int, t0: float) -> None:
@@ -409,10 +504,18 @@ class Trainer:
         self.state["updates"] += 1
         n = sum(len(e) for e in self.buffer)
         self.buffer = []
-        self._log("updates", UPDATE_FIELDS, {"update": self.state["updates"], "stage": stage,
-                  "episodes_total": self.state["episodes_total"], "transitions": n,
-                  "seconds": round(self.state["seconds"] + time.perf_counter() - t0, 3),
-                  **{k: round(v, 6) for k, v in stats.items()}})  # fmt: skip
+        self._log(
+            "updates",
+            UPDATE_FIELDS,
+            {
+                "update": self.state["updates"],
+                "stage": stage,
+                "episodes_total": self.state["episodes_total"],
+                "transitions": n,
+                "seconds": round(self.state["seconds"] + time.perf_counter() - t0, 3),
+                **{k: round(v, 6) for k, v in stats.items()},
+            },
+        )
 
     # --- protocol -----------------------------------------------------------------------------
     def train(self, max_updates: int | None = None) -> dict:
@@ -426,8 +529,10 @@ class Trainer:
             task, phase = self.schedule[stage]
             m, tx, cat = self.tasks[task]
             if st["episodes"] == 0:
-                self.progress(f"stage {stage + 1}/{len(self.schedule)} ({phase}): map {m} target "
-                              f"{tx} ({CATEGORY_NAMES[cat]})")  # fmt: skip
+                self.progress(
+                    f"stage {stage + 1}/{len(self.schedule)} ({phase}): map {m} target "
+                    f"{tx} ({CATEGORY_NAMES[cat]})"
+                )
             n = min(cfg.n_envs, cfg.max_episodes - st["episodes"])
             for row in self.run_batch(stage, st["episodes"], n):
                 self._log("episodes", EPISODE_FIELDS, row)
@@ -441,12 +546,25 @@ class Trainer:
                 self.update(stage, t0)
                 done_updates += 1
             if task_over:
-                self._log("tasks", TASK_FIELDS, {"stage": stage, "phase": phase, "task": task,
-                          "map": m, "tx": tx, "category": CATEGORY_NAMES[cat],
-                          "episodes": st["episodes"], "solved": int(solved),
-                          "success_last10": sum(last)})  # fmt: skip
-                self.progress(f"  done after {st['episodes']} episodes "
-                              f"({'solved' if solved else 'cap reached'})")  # fmt: skip
+                self._log(
+                    "tasks",
+                    TASK_FIELDS,
+                    {
+                        "stage": stage,
+                        "phase": phase,
+                        "task": task,
+                        "map": m,
+                        "tx": tx,
+                        "category": CATEGORY_NAMES[cat],
+                        "episodes": st["episodes"],
+                        "solved": int(solved),
+                        "success_last10": sum(last),
+                    },
+                )
+                self.progress(
+                    f"  done after {st['episodes']} episodes "
+                    f"({'solved' if solved else 'cap reached'})"
+                )
                 st.update(stage=stage + 1, episodes=0, history=[])
             if task_over or (self.buffer == [] and st["updates"] % cfg.checkpoint_every == 0):
                 if not self.buffer:
