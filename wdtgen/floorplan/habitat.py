@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..atomic import atomic_path
 from ..errors import MalformedFileError
 from .model import BORDER, Floorplan, sha256_bytes
 from .sanity import MAX_CELLS, check_floorplan, check_grid_shape
@@ -177,17 +178,20 @@ def read_topdown(path: str | Path, resolution_m: float = HABITAT_RESOLUTION_M) -
 
 
 def write_topdown(floorplan: Floorplan, path: str | Path) -> Path:
-    """Write the grid codes to ``.out`` (text), ``.npy`` or ``.png`` (8-bit, codes 0/1/2)."""
+    """Write the grid codes to ``.out`` (text), ``.npy`` or ``.png`` (8-bit, codes 0/1/2),
+    atomically."""
     path = Path(path)
     grid = floorplan.grid
     suffix = path.suffix.lower()
-    if suffix == ".npy":
-        np.save(path, grid)
-    elif suffix == ".png":
-        from PIL import Image
+    with atomic_path(path) as tmp:
+        if suffix == ".npy":
+            with open(tmp, "wb") as fh:  # a handle: np.save would append ".npy" to ".NPY"
+                np.save(fh, grid)
+        elif suffix == ".png":
+            from PIL import Image
 
-        Image.fromarray(grid, mode="L").save(path)
-    else:
-        lines = [",".join(map(str, row)) for row in grid.tolist()]
-        path.write_text("\n".join(lines) + "\n")
+            Image.fromarray(grid, mode="L").save(tmp, format="PNG")
+        else:
+            lines = [",".join(map(str, row)) for row in grid.tolist()]
+            tmp.write_text("\n".join(lines) + "\n")
     return path

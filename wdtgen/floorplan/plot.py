@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..atomic import save_figure
 from .grids import RxGrid
 from .model import FREE, Floorplan
 from .walls import Walls
@@ -52,6 +53,4 @@ def save_floorplan_png(
     ax.set_ylim(xy[:, 1].min() - pad, xy[:, 1].max() + pad)
     ax.set_title(title or f"{floorplan.name}: {floorplan.free_area_m2:.1f} m² free")
     fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
-    return Path(path)
+    return save_figure(fig, path, dpi=dpi)

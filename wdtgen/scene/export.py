@@ -6,20 +6,20 @@ and ``thickness`` [m]; the values are the ones wdtgen evaluated at the carrier f
 with full precision), so both tracers see the same materials. Ids follow Sionna's rules: a
 material id without ``mat-`` must be neither a built-in ITU name nor start with ``itu_``, and no
 object (mesh id without ``mesh-``) may share a material's name; see :func:`material_id`,
-:func:`mesh_id`. Files are written into a temporary folder and moved into place at
-the end, so a failed export leaves nothing half-written.
+:func:`mesh_id`. Every file is written to a temporary name and renamed into place at the end,
+so a failed export leaves nothing half-written.
 """
 
 from __future__ import annotations
 
-import os
+import contextlib
 import shutil
-import tempfile
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from ..atomic import atomic_path, save_figure
 from ..errors import OutputError
 from .model import FACE_KIND_NAMES, Scene
 
@@ -31,11 +31,29 @@ def _safe(name: str) -> str:
 #: Material names Sionna RT 2.x reserves for its built-in ITU materials (a ``radio-material``
 #: BSDF whose id, without ``mat-``, is one of these is refused; one starting with ``itu_`` /
 #: ``itu-`` is replaced by Sionna's own ITU material, dropping our parameters).
-SIONNA_ITU_NAMES = frozenset({
-    "asphalt_concrete", "brick", "carpet_tile", "ceiling_board", "chipboard", "clear_acrylic",
-    "concrete", "floorboard", "glass", "marble", "medium_dry_ground", "metal", "plasterboard",
-    "plywood", "vacuum", "very_dry_ground", "vinyl_tile", "wet_ground", "wood",
-})  # fmt: skip
+SIONNA_ITU_NAMES = frozenset(
+    {
+        "asphalt_concrete",
+        "brick",
+        "carpet_tile",
+        "ceiling_board",
+        "chipboard",
+        "clear_acrylic",
+        "concrete",
+        "floorboard",
+        "glass",
+        "marble",
+        "medium_dry_ground",
+        "metal",
+        "plasterboard",
+        "plywood",
+        "vacuum",
+        "very_dry_ground",
+        "vinyl_tile",
+        "wet_ground",
+        "wood",
+    }
+)
 
 #: Prefix of every exported radio material name: never an ITU name, never ``itu_``.
 MATERIAL_PREFIX = "wdtgen-"
@@ -51,8 +69,12 @@ def mesh_id(scene: Scene, material_index: int) -> str:
     """XML id of the mesh of one material: ``mesh-<kinds>-<material>`` (e.g.
     ``mesh-walls-layered-drywall``); Sionna RT names the object without ``mesh-``, distinct from
     every material name (those start with ``wdtgen-``)."""
-    kinds = sorted({FACE_KIND_NAMES[k] for k in np.unique(
-        scene.face_kind[scene.face_material == material_index])})  # fmt: skip
+    kinds = sorted(
+        {
+            FACE_KIND_NAMES[k]
+            for k in np.unique(scene.face_kind[scene.face_material == material_index])
+        }
+    )
     label = "_".join("walls" if k == "wall" else k for k in kinds) or "surfaces"
     return f"mesh-{label}-{_safe(scene.materials[material_index].name)}"
 
@@ -106,46 +128,44 @@ def _submesh(scene: Scene, mask: np.ndarray):
 def export_scene(scene: Scene, out_dir: str | Path, png: bool = True) -> list[Path]:
     """Write ``meshes/<material>.ply|.obj``, ``scene.xml`` and ``top_view.png`` into ``out_dir``.
 
-    Returns the written paths. Existing files of the same names are replaced.
+    Returns the written paths. Existing files of the same names are replaced, all of them only
+    once every file is written (each through :func:`wdtgen.atomic.atomic_path`); a failure
+    replaces none and removes ``out_dir`` again when this call created it.
     """
     out_dir = Path(out_dir)
     created = not out_dir.exists()
     try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=".wdtgen-export-", dir=out_dir))
+        (out_dir / "meshes").mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise OutputError(
             f"cannot write to {out_dir}: {exc.strerror}; choose a writable -o folder"
         ) from None
+    written: list[Path] = []
     try:
-        (tmp / "meshes").mkdir()
-        mesh_files: dict[int, str] = {}
-        for i, m in enumerate(scene.materials):
-            mask = scene.face_material == i
-            if not mask.any():
-                continue
-            sub = _submesh(scene, mask)
-            stem = _safe(m.name)
-            sub.export(tmp / "meshes" / f"{stem}.ply")
-            sub.export(tmp / "meshes" / f"{stem}.obj")
-            mesh_files[i] = f"meshes/{stem}.ply"
-        (tmp / "scene.xml").write_text(mitsuba_xml(scene, mesh_files))
-        if png:
-            save_top_view(scene, tmp / "top_view.png")
-        written = []
-        for src in sorted(tmp.rglob("*")):
-            if src.is_file():
-                dst = out_dir / src.relative_to(tmp)
-                dst.parent.mkdir(parents=True, exist_ok=True)
-                os.replace(src, dst)
-                written.append(dst)
-        return written
+        with contextlib.ExitStack() as files:  # every temporary renamed at the end, or none
+
+            def target(relative: str) -> Path:
+                written.append(out_dir / relative)
+                return files.enter_context(atomic_path(out_dir / relative))
+
+            mesh_files: dict[int, str] = {}
+            for i, m in enumerate(scene.materials):
+                mask = scene.face_material == i
+                if not mask.any():
+                    continue
+                sub = _submesh(scene, mask)
+                stem = _safe(m.name)
+                sub.export(target(f"meshes/{stem}.ply"))
+                sub.export(target(f"meshes/{stem}.obj"))
+                mesh_files[i] = f"meshes/{stem}.ply"
+            target("scene.xml").write_text(mitsuba_xml(scene, mesh_files))
+            if png:
+                save_top_view(scene, target("top_view.png"))
     except BaseException:
         if created:
             shutil.rmtree(out_dir, ignore_errors=True)
         raise
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+    return sorted(written)
 
 
 def save_top_view(scene: Scene, path: str | Path, dpi: int = 150) -> Path:
@@ -169,6 +189,4 @@ def save_top_view(scene: Scene, path: str | Path, dpi: int = 150) -> Path:
     walls_mat = scene.materials[int(scene.wall_material[0])].name if scene.n_walls else "-"
     ax.set_title(f"{scene.name}: {scene.n_walls} walls ({walls_mat}), height {scene.height_m:g} m")
     fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
-    return Path(path)
+    return save_figure(fig, path, dpi=dpi)

@@ -27,7 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigError, OutputError
+from ..atomic import atomic_path
+from ..errors import ConfigError
 from . import schema
 
 #: Attribute listing the JSON-encoded attribute names (space-separated).
@@ -38,8 +39,9 @@ NETCDF_SUFFIXES = (".nc", ".nc4", ".h5", ".hdf5")
 
 
 def _plain(v) -> bool:
-    return isinstance(v, str) or (isinstance(v, int | float | np.number) and not isinstance(
-        v, bool | np.bool_))  # fmt: skip
+    if isinstance(v, bool | np.bool_):
+        return False
+    return isinstance(v, str | int | float | np.number)
 
 
 def flat_attrs(attrs: Mapping) -> dict:
@@ -111,7 +113,7 @@ def decode_file_dataset(ds):
 def to_netcdf(ds, path, engine: str = "h5netcdf", compression_level: int = 1) -> Path:
     """Write ``ds`` (a store opened with :func:`wdtgen.store.open_dataset`) to a netCDF-4 / HDF5
     file that :func:`wdtgen.store.open_dataset` reads back identically. gzip level
-    ``compression_level`` (0: none) on every variable."""
+    ``compression_level`` (0: none) on every variable. Written atomically."""
     try:
         import h5netcdf  # noqa: F401
     except ImportError as exc:
@@ -130,12 +132,14 @@ def to_netcdf(ds, path, engine: str = "h5netcdf", compression_level: int = 1) ->
             enc["_FillValue"] = None
         encoding[name] = enc
     path = Path(path)
-    out.to_netcdf(path, engine=engine, encoding=encoding)
+    with atomic_path(path) as tmp:
+        out.to_netcdf(tmp, engine=engine, encoding=encoding)
     return path
 
 
 def to_mat(ds, path) -> Path:
-    """Write ``ds`` as a MATLAB v5 file (module docstring): ``meta``, ``static``, ``tx_1..T``."""
+    """Write ``ds`` as a MATLAB v5 file (module docstring): ``meta``, ``static``, ``tx_1..T``;
+    atomically."""
     from scipy.io import savemat
 
     meta = {
@@ -162,8 +166,6 @@ def to_mat(ds, path) -> Path:
             entry[name] = np.ascontiguousarray(loaded[name][t])
         mdict[f"tx_{t + 1}"] = entry
     path = Path(path)
-    try:
-        savemat(path, mdict, do_compression=True, oned_as="column", long_field_names=True)
-    except OSError as exc:
-        raise OutputError(f"cannot write {path}: {exc}") from exc
+    with atomic_path(path) as tmp:
+        savemat(tmp, mdict, do_compression=True, oned_as="column", long_field_names=True)
     return path

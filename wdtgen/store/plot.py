@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..atomic import save_figure
 from ..errors import ConfigError
 
 #: Views: name -> (variable read, colour-bar label or None for categorical views).
@@ -127,8 +128,14 @@ def _legend(ax, extra=(), ncol: int = 1):
         Patch(facecolor=OUTSIDE_COLOUR, edgecolor="0.6", label="outside the map"),
         Line2D([], [], marker="*", color="k", mec="w", ls="", ms=12, label="TX"),
     ]
-    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.09), fontsize=8,
-              framealpha=0.95, ncol=max(ncol, min(4, len(handles))))  # fmt: skip
+    ax.legend(
+        handles=handles,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.09),
+        fontsize=8,
+        framealpha=0.95,
+        ncol=max(ncol, min(4, len(handles))),
+    )
 
 
 def _continuous(fig, ax, ds, tx: int, values: np.ndarray, label: str, cmap="viridis"):
@@ -183,8 +190,9 @@ def plot_store(ds, tx: int, what: str, out: str | Path, rx: int | None = None, s
         from matplotlib.patches import Patch
 
         ls = np.asarray(ds["link_state"].values[tx])
-        _lattice_image(ax, ds, ls.astype(float), cmap=ListedColormap(LINK_COLOURS),
-                       vmin=-0.5, vmax=3.5)  # fmt: skip
+        _lattice_image(
+            ax, ds, ls.astype(float), cmap=ListedColormap(LINK_COLOURS), vmin=-0.5, vmax=3.5
+        )
         counts = np.bincount(np.clip(ls.astype(np.int64), 0, 3), minlength=4)
         extra = [
             Patch(color=c, label=f"{n} ({k})") for c, n, k in zip(LINK_COLOURS, LINK_NAMES, counts)
@@ -204,9 +212,18 @@ def plot_store(ds, tx: int, what: str, out: str | Path, rx: int | None = None, s
             step = max(1, int(round(0.6 / spacing)))
             idx = np.asarray(ds["rx_grid_index"].values)
             keep = (idx[:, 0] % step == 0) & (idx[:, 1] % step == 0) & np.isfinite(aoa)
-            ax.quiver(pos[keep, 0], pos[keep, 1], np.cos(aoa[keep]), np.sin(aoa[keep]),
-                      angles="xy", scale_units="xy", scale=1 / (0.8 * step * spacing),
-                      width=0.003, color="k", zorder=4)  # fmt: skip
+            ax.quiver(
+                pos[keep, 0],
+                pos[keep, 1],
+                np.cos(aoa[keep]),
+                np.sin(aoa[keep]),
+                angles="xy",
+                scale_units="xy",
+                scale=1 / (0.8 * step * spacing),
+                width=0.003,
+                color="k",
+                zorder=4,
+            )
             extra.append(
                 Line2D(
                     [],
@@ -216,7 +233,7 @@ def plot_store(ds, tx: int, what: str, out: str | Path, rx: int | None = None, s
                     ls="",
                     ms=12,
                     label="AoA: points to where the\nstrongest path arrives from",
-                )  # fmt: skip
+                )
             )
             title += " and AoA"
     elif what in ("gain", "rss", "delay-spread", "angular-spread"):
@@ -226,8 +243,12 @@ def plot_store(ds, tx: int, what: str, out: str | Path, rx: int | None = None, s
         if what == "delay-spread":
             values = values * 1e9
         extra = _continuous(fig, ax, ds, tx, values, VIEWS[what])
-        title += {"gain": "path gain", "rss": "RSS", "delay-spread": "RMS delay spread",
-                  "angular-spread": "RMS angular spread (AoA)"}[what]  # fmt: skip
+        title += {
+            "gain": "path gain",
+            "rss": "RSS",
+            "delay-spread": "RMS delay spread",
+            "angular-spread": "RMS angular spread (AoA)",
+        }[what]
     else:
         extra = _draw_paths(fig, ax, ds, tx, rx, scene)
         title += f"stored paths to RX {rx}"
@@ -236,9 +257,7 @@ def plot_store(ds, tx: int, what: str, out: str | Path, rx: int | None = None, s
     _legend(ax, extra)
     ax.set_title(title, fontsize=10)
     fig.tight_layout()
-    fig.savefig(out, dpi=150)
-    plt.close(fig)
-    return Path(out)
+    return save_figure(fig, out, dpi=150)
 
 
 def _draw_paths(fig, ax, ds, tx: int, rx: int, scene) -> list:
@@ -283,8 +302,9 @@ def _draw_paths(fig, ax, ds, tx: int, rx: int, scene) -> list:
     lc = LineCollection(segs, cmap=plt.get_cmap("plasma"), norm=norm, linewidths=1.8, zorder=5)
     lc.set_array(g)
     ax.add_collection(lc)
-    hits = np.concatenate([verts[k, : n_int[k], :2] for k in order if n_int[k] > 0] or
-                          [np.zeros((0, 2))])  # fmt: skip
+    hits = np.concatenate(
+        [verts[k, : n_int[k], :2] for k in order if n_int[k] > 0] or [np.zeros((0, 2))]
+    )
     if len(hits):
         ax.plot(hits[:, 0], hits[:, 1], ".", color="k", ms=4, zorder=6)
     ax.plot(*rxp[:2], "o", color="tab:blue", ms=8, mec="w", zorder=6)
@@ -292,7 +312,12 @@ def _draw_paths(fig, ax, ds, tx: int, rx: int, scene) -> list:
     return [
         Line2D([], [], marker="o", color="tab:blue", ls="", ms=8, mec="w", label=f"RX {rx}"),
         Line2D([], [], marker=".", color="k", ls="", ms=6, label="interaction point"),
-        Line2D([], [], color="#b12a90", lw=1.8,
-               label=f"{len(order)} {source} path{'s' if len(order) != 1 else ''}, "
-               f"{g.min():.0f} to {g.max():.0f} dB"),
-    ]  # fmt: skip
+        Line2D(
+            [],
+            [],
+            color="#b12a90",
+            lw=1.8,
+            label=f"{len(order)} {source} path{'s' if len(order) != 1 else ''}, "
+            f"{g.min():.0f} to {g.max():.0f} dB",
+        ),
+    ]
