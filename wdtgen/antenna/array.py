@@ -21,8 +21,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from wdtgen.antenna.element import ElementPattern, sphere_grid
-from wdtgen.errors import ConfigError
+from ..errors import ConfigError
+from ..validate import check_int, check_number
+from .element import ElementPattern, sphere_grid
 
 
 def direction_vectors(az_deg: np.ndarray, el_deg: np.ndarray) -> np.ndarray:
@@ -57,13 +58,11 @@ class ArrayGeometry:
     whitening: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        rows, cols = self.shape
-        if rows < 1 or cols < 1:
-            raise ConfigError(f"array {self.name!r}: shape must be two positive integers")
-        if min(self.spacing_wl) <= 0:
-            raise ConfigError(f"array {self.name!r}: spacing must be > 0 wavelengths")
-        if not -90 <= self.boresight_el_deg <= 90:
-            raise ConfigError(f"array {self.name!r}: boresight_el_deg must be in [-90, 90]")
+        who = f"array {self.name!r}:"
+        rows, cols = (check_int(f"{who} shape (rows, cols)", n, 1) for n in self.shape)
+        for spacing in self.spacing_wl:
+            check_number(f"{who} spacing", spacing, 0, unit="wavelengths", lo_open=True)
+        check_number(f"{who} boresight_el_deg", self.boresight_el_deg, -90, 90, "deg")
         r = (np.arange(rows) - (rows - 1) / 2) * self.spacing_wl[0]
         c = (np.arange(cols) - (cols - 1) / 2) * self.spacing_wl[1]
         rr, cc = np.meshgrid(r, c, indexing="ij")

@@ -23,7 +23,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from wdtgen.errors import ConfigError
+from ..errors import ConfigError
+from ..validate import check_choice, check_number
 
 MODELS = ("isotropic", "3gpp-38.901", "cavity-patch")
 SPEED_OF_LIGHT_M_S = 299_792_458.0
@@ -66,23 +67,17 @@ class ElementPattern:
                 f"element {self.name!r}: unknown pattern model {self.model!r}; expected one of "
                 f"{', '.join(MODELS)}"
             )
-        if not self.frequency_hz > 0:
-            raise ConfigError(f"element {self.name!r}: frequency_hz must be > 0")
+        who = f"element {self.name!r}:"
+        check_number(f"{who} frequency_hz", self.frequency_hz, 0, unit="Hz", lo_open=True)
         for key in ("hpbw_vertical_deg", "hpbw_horizontal_deg"):
-            if not 0 < getattr(self, key) <= 360:
-                raise ConfigError(f"element {self.name!r}: {key} must be in (0, 360]")
-        if self.front_back_db <= 0 or self.side_lobe_db <= 0:
-            raise ConfigError(f"element {self.name!r}: front_back_db/side_lobe_db must be > 0")
+            check_number(f"{who} {key}", getattr(self, key), 0, 360, "deg", lo_open=True)
+        for key in ("front_back_db", "side_lobe_db"):
+            check_number(f"{who} {key}", getattr(self, key), 0, unit="dB", lo_open=True)
         if self.model == "cavity-patch":
-            if self.eps_r < 1 or self.height_m <= 0 or self.width_m < 0:
-                raise ConfigError(
-                    f"element {self.name!r}: cavity patch needs eps_r >= 1, height_m > 0, "
-                    "width_m >= 0 (0 = Balanis' design width)"
-                )
-            if self.polarization not in ("vertical", "horizontal"):
-                raise ConfigError(
-                    f"element {self.name!r}: polarization must be 'vertical' or 'horizontal'"
-                )
+            check_number(f"{who} eps_r", self.eps_r, 1)
+            check_number(f"{who} height_m", self.height_m, 0, unit="m", lo_open=True)
+            check_number(f"{who} width_m (0: Balanis' design width)", self.width_m, 0, unit="m")
+            check_choice(f"{who} polarization", self.polarization, ("vertical", "horizontal"))
         object.__setattr__(self, "_scale", 1.0)
         if self.normalize:
             object.__setattr__(self, "_scale", 1.0 / sphere_average(self._raw_gain))

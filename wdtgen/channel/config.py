@@ -5,8 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-from wdtgen.antenna.registry import DEFAULT_RX_DEVICE, DEFAULT_TX_DEVICE
-from wdtgen.errors import ConfigError
+from ..antenna.registry import DEFAULT_RX_DEVICE, DEFAULT_TX_DEVICE
+from ..validate import check_int, check_number
 
 BOLTZMANN_DBM_HZ = -174.0
 
@@ -53,20 +53,14 @@ class ChannelConfig:
 
     def __post_init__(self) -> None:
         for key, (lo, hi, unit) in _RANGES.items():
-            v = getattr(self, key)
-            if isinstance(v, bool) or not (isinstance(v, int | float) and math.isfinite(v)):
-                raise ConfigError(f"channel.{key} must be a finite number [{unit}], got {v!r}")
-            if not lo <= v <= hi:
-                raise ConfigError(
-                    f"channel.{key} must be within {lo:g}..{hi:g} {unit}, got {v:g}; "
-                    f"the default is {getattr(ChannelConfig, key):g} {unit}"
-                )
-        if not (isinstance(self.max_paths, int) and 1 <= self.max_paths <= 1000):
-            raise ConfigError(f"ChannelConfig.max_paths must be in [1, 1000], got {self.max_paths}")
-        if not (isinstance(self.half_window, int) and 0 <= self.half_window <= 64):
-            raise ConfigError(
-                f"ChannelConfig.half_window must be an int in [0, 64], got {self.half_window!r}"
-            )
+            default = getattr(ChannelConfig, key)
+            check_number(f"channel.{key}", getattr(self, key), lo, hi, unit, default=default)
+        object.__setattr__(
+            self, "max_paths", check_int("channel.max_paths", self.max_paths, 1, 1000)
+        )
+        object.__setattr__(
+            self, "half_window", check_int("channel.half_window", self.half_window, 0, 64)
+        )
 
     @property
     def n_delay(self) -> int:

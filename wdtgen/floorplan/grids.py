@@ -12,6 +12,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ..errors import ConfigError, EmptyGridError
+from ..validate import check_number
 from .model import Floorplan
 
 
@@ -23,10 +24,8 @@ class RxGridConfig:
     height_m: float = 1.5
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.spacing_m, int | float) and 0.01 <= self.spacing_m <= 5.0):
-            raise ConfigError(f"RX grid spacing must be within 0.01..5 m, got {self.spacing_m!r}")
-        if not (isinstance(self.height_m, int | float) and 0.0 < self.height_m < 20.0):
-            raise ConfigError(f"RX height must be within 0..20 m, got {self.height_m!r}")
+        check_number("rx.spacing_m", self.spacing_m, 0.01, 5.0, "m")
+        check_number("rx.height_m", self.height_m, 0.0, 20.0, "m", lo_open=True, hi_open=True)
 
     def to_dict(self) -> dict:
         return asdict(self)

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError, EmptyGridError, InputError, MalformedFileError
+from ..validate import check_number
 from .model import Floorplan, sha256_bytes, with_border
 from .sanity import check_grid_shape
 
@@ -42,8 +43,7 @@ class MeshSliceConfig:
     band_high_m: float = 1.8
 
     def __post_init__(self) -> None:
-        if not 0.005 <= self.resolution_m <= 1.0:
-            raise ConfigError(f"mesh slice resolution must be 0.005..1 m, got {self.resolution_m}")
+        check_number("mesh slice resolution_m", self.resolution_m, 0.005, 1.0, "m")
         if not 0 <= self.band_low_m < self.band_high_m:
             raise ConfigError(
                 "obstacle band must satisfy 0 <= low < high, got "

@@ -16,7 +16,8 @@ import shapely
 from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.polygon import orient
 
-from ..errors import ConfigError, EmptyGridError
+from ..errors import EmptyGridError
+from ..validate import check_number
 from .model import Floorplan
 
 
@@ -35,8 +36,7 @@ class WallConfig:
 
     def __post_init__(self) -> None:
         for name, value in asdict(self).items():
-            if not (isinstance(value, int | float) and value >= 0):
-                raise ConfigError(f"WallConfig.{name} must be a number >= 0, got {value!r}")
+            check_number(f"scene.walls.{name}", value, 0)
 
     def to_dict(self) -> dict:
         return asdict(self)

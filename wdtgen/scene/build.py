@@ -18,6 +18,7 @@ from shapely.geometry import MultiPolygon, Polygon
 from ..errors import ConfigError
 from ..floorplan.model import Floorplan
 from ..floorplan.walls import WallConfig, Walls, free_region, walls_from_region
+from ..validate import check_number
 from .materials import material
 from .model import CEILING, FLOOR, WALL, Scene
 
@@ -40,12 +41,8 @@ class SceneConfig:
     walls: WallConfig = WallConfig()
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.height_m, int | float) and 0.5 <= self.height_m <= 20):
-            raise ConfigError(f"scene height must be within 0.5..20 m, got {self.height_m!r}")
-        if not (isinstance(self.frequency_hz, int | float) and 1e8 <= self.frequency_hz <= 3e11):
-            raise ConfigError(
-                f"carrier frequency must be within 0.1..300 GHz, got {self.frequency_hz!r} Hz"
-            )
+        check_number("scene.height_m", self.height_m, 0.5, 20, "m")
+        check_number("scene.frequency_hz", self.frequency_hz, 1e8, 3e11, "Hz")
         for name in ("wall_material", "floor_material", "ceiling_material"):
             material(getattr(self, name), self.frequency_hz)  # raises ConfigError if unknown
         if isinstance(self.walls, dict):
