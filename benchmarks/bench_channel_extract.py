@@ -3,7 +3,7 @@
     python benchmarks/bench_channel_extract.py [--links 5000] [--workers 1 2] [--method cp svd]
 
 One "Bowlus-sized" transmitter: ~5,000 RX points with random indoor-like multipath (up to 25
-paths per link, wdtgen.channel.synthetic). ``--workers 2`` splits the links over two processes
+paths per link, wdtgen.testing.paths). ``--workers 2`` splits the links over two processes
 (one thread each), which is how the pipeline runs a transmitter on a 2-core machine; each
 configuration runs ``--repeat`` times and the best is reported.
 
@@ -31,8 +31,8 @@ def _run(args: tuple[int, int, str]) -> tuple[float, float, int]:
     lo, hi, method = args
     from wdtgen.antenna import load_device
     from wdtgen.channel import ChannelConfig, link_seeds, synthesize
-    from wdtgen.channel.synthetic import random_indoor_paths
     from wdtgen.extract import ExtractConfig, estimate
+    from wdtgen.testing import random_indoor_paths
 
     rx, tx = load_device("rx-3x-ula-1x8"), load_device("tx-3x-upa-2x4")
     paths = random_indoor_paths(hi - lo, np.random.default_rng(lo))

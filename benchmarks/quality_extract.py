@@ -7,7 +7,7 @@ Per map (procedural catalogue by default; any ``wdtgen.floorplan.load_floorplan`
 e.g. the shared Gibson maps when present): build the scene, an RX lattice, ``--tx-per-map`` TX
 points drawn (seeded) from the lattice at 1.5 m, trace with the default TraceConfig, synthesise
 with the default ChannelConfig, estimate with CP and SVD. ``--synthetic N`` skips the tracer and
-uses N random indoor-like links (wdtgen.channel.synthetic.random_indoor_paths) instead.
+uses N random indoor-like links (wdtgen.testing.random_indoor_paths) instead.
 
 Truth per link: the strongest true path = the path with the largest true beamformed SNR
 (wdtgen.channel.path_snr_db, the quantity the estimators report). Metrics per link state:
@@ -27,8 +27,8 @@ import numpy as np
 
 from wdtgen.antenna import load_device
 from wdtgen.channel import ChannelConfig, link_seeds, path_snr_db, synthesize
-from wdtgen.channel.synthetic import random_indoor_paths
 from wdtgen.extract import ExtractConfig, estimate
+from wdtgen.testing import random_indoor_paths
 from wdtgen.trace.paths import LINK_STATE_NAMES, OUTAGE, Paths
 
 RECOVER_AOA_DEG, RECOVER_AOD_DEG, WITHIN_DB = 5.0, 10.0, 10.0
@@ -89,8 +89,19 @@ def concat(parts: list[dict]) -> dict:
 
 def table(metrics: dict[str, dict], markdown: bool) -> str:
     groups = [(n, None) for n in LINK_STATE_NAMES[:3]] + [("LOS, SNR >= 10 dB", 10.0)]
-    head = ("state", "method", "links", "detected", "AoA med", "AoA p90", "AoD med", "AoD p90",
-            "recovered", "SNR err med", "abs SNR err p90")  # fmt: skip
+    head = (
+        "state",
+        "method",
+        "links",
+        "detected",
+        "AoA med",
+        "AoA p90",
+        "AoD med",
+        "AoD p90",
+        "recovered",
+        "SNR err med",
+        "abs SNR err p90",
+    )
     lines = []
     if markdown:
         lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -113,10 +124,18 @@ def table(metrics: dict[str, dict], markdown: bool) -> str:
 
             rec = m["n_hit"][sel].sum() / max(m["n_near"][sel].sum(), 1)
             row = (
-                gname, method, f"{n}", f"{d.sum() / n:.3f}", q(e_aoa, 50), q(e_aoa, 90),
-                q(e_aod, 50), q(e_aod, 90), f"{rec:.3f}",
-                f"{np.median(e_snr):+.2f}" if e_snr.size else "nan", q(np.abs(e_snr), 90),
-            )  # fmt: skip
+                gname,
+                method,
+                f"{n}",
+                f"{d.sum() / n:.3f}",
+                q(e_aoa, 50),
+                q(e_aoa, 90),
+                q(e_aod, 50),
+                q(e_aod, 90),
+                f"{rec:.3f}",
+                f"{np.median(e_snr):+.2f}" if e_snr.size else "nan",
+                q(np.abs(e_snr), 90),
+            )
             lines.append(
                 "| " + " | ".join(row) + " |" if markdown else "  ".join(f"{c:>13}" for c in row)
             )

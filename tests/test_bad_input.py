@@ -13,8 +13,8 @@ import pytest
 from click.testing import CliRunner
 
 from wdtgen.cli import cli
-from wdtgen.pipeline.synthetic import build_synthetic_store, synthetic_build
 from wdtgen.store import verify_store
+from wdtgen.testing import build_synthetic_store, synthetic_build
 
 FAST = ["--set", "rx.spacing_m=1.0", "--no-progress", "--workers", "1"]
 

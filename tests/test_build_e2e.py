@@ -11,7 +11,7 @@ from wdtgen.floorplan import load_floorplan, rx_grid
 from wdtgen.pipeline.config import BuildConfig, TargetsConfig
 from wdtgen.pipeline.targets import auto_targets, clearance_m
 from wdtgen.scene import build_scene
-from wdtgen.store.compare import store_differences
+from wdtgen.testing import store_differences
 from wdtgen.trace import LOS, NLOS1, NLOS2, TraceConfig, trace
 
 SMALL = [

@@ -10,8 +10,8 @@ import pytest
 
 from wdtgen.antenna import load_device
 from wdtgen.channel import ChannelConfig, link_seeds, path_snr_db, synthesize
-from wdtgen.channel.synthetic import paths_from_lists, planted_paths, random_indoor_paths
 from wdtgen.errors import ConfigError
+from wdtgen.testing import paths_from_lists, planted_paths, random_indoor_paths
 
 RX, TX = load_device("rx-3x-ula-1x8"), load_device("tx-3x-upa-2x4")
 QUIET = ChannelConfig(

@@ -9,10 +9,10 @@ import pytest
 
 from wdtgen.antenna import load_device
 from wdtgen.channel import ChannelConfig, link_seeds, path_snr_db, synthesize
-from wdtgen.channel.synthetic import paths_from_lists, planted_paths
 from wdtgen.errors import ConfigError
 from wdtgen.extract import ExtractConfig, estimate
 from wdtgen.extract.cp import cp_batched, cp_reference
+from wdtgen.testing import paths_from_lists, planted_paths
 
 RX, TX = load_device("rx-3x-ula-1x8"), load_device("tx-3x-upa-2x4")
 
@@ -174,7 +174,7 @@ def test_extract_config_validation() -> None:
 
 @pytest.mark.parametrize("method", ["cp", "svd"])
 def test_estimates_do_not_depend_on_batching(method: str) -> None:
-    from wdtgen.channel.synthetic import random_indoor_paths
+    from wdtgen.testing import random_indoor_paths
 
     paths = random_indoor_paths(40, np.random.default_rng(8))
     meas = synthesize(paths, RX, TX, ChannelConfig(), link_seeds(4, "b", 0, range(40)))

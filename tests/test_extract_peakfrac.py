@@ -7,8 +7,8 @@ import pytest
 
 from wdtgen.antenna import load_device
 from wdtgen.channel import ChannelConfig, synthesize
-from wdtgen.channel.synthetic import paths_from_lists
 from wdtgen.extract import ExtractConfig, estimate
+from wdtgen.testing import paths_from_lists
 
 RX, TX = load_device("rx-3x-ula-1x8"), load_device("tx-3x-upa-2x4")
 

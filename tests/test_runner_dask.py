@@ -10,9 +10,12 @@ import pytest
 distributed = pytest.importorskip("distributed")
 
 from wdtgen.pipeline.runner import run_units  # noqa: E402
-from wdtgen.pipeline.synthetic import build_synthetic_store, synthetic_build  # noqa: E402
 from wdtgen.store import create_store, mark_complete, store_status  # noqa: E402
-from wdtgen.store.compare import store_differences  # noqa: E402
+from wdtgen.testing import (  # noqa: E402
+    build_synthetic_store,
+    store_differences,
+    synthetic_build,
+)
 
 BUILD_KW = dict(n_tx=2, room_m=(4.5, 3.0), rx_block=32)
 

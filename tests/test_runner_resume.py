@@ -15,11 +15,10 @@ import pytest
 from wdtgen.channel import link_seeds
 from wdtgen.errors import ConfigError, StoreError
 from wdtgen.pipeline.runner import run_units
-from wdtgen.pipeline.synthetic import build_synthetic_store, synthetic_build
 from wdtgen.pipeline.units import Unit, make_units, unit_seed
 from wdtgen.store import create_store, mark_complete, store_status
-from wdtgen.store.compare import store_differences
 from wdtgen.store.store import UnitWriter
+from wdtgen.testing import build_synthetic_store, store_differences, synthetic_build
 
 BUILD_KW = dict(n_tx=3, room_m=(6.0, 4.5), rx_block=32)  # 300 receivers -> 3 x 10 units
 
@@ -36,7 +35,7 @@ def reference(tmp_path_factory):
 SCRIPT = """
 import sys, time
 from wdtgen.pipeline.runner import run_units
-from wdtgen.pipeline.synthetic import synthetic_build
+from wdtgen.testing import synthetic_build
 from wdtgen.store import create_store
 
 class Slow:

@@ -13,9 +13,9 @@ from wdtgen.cli.export import export_command
 from wdtgen.cli.inspect import inspect_command
 from wdtgen.errors import OutputError, StoreError
 from wdtgen.pipeline.runner import run_units
-from wdtgen.pipeline.synthetic import build_synthetic_store, synthetic_build
 from wdtgen.store import create_store, open_dataset
 from wdtgen.store.export import export_nyu_csv, nyu_columns
+from wdtgen.testing import build_synthetic_store, synthetic_build
 
 
 @pytest.fixture(scope="module")

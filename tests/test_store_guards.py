@@ -10,9 +10,9 @@ import pytest
 
 from wdtgen.errors import ConfigError, InputError, OutputError, StoreError
 from wdtgen.pipeline.runner import run_units
-from wdtgen.pipeline.synthetic import build_synthetic_store, synthetic_build
 from wdtgen.store import create_store, mark_complete, open_dataset, store_status, write_unit
 from wdtgen.store.store import UnitWriter
+from wdtgen.testing import build_synthetic_store, synthetic_build
 
 
 @pytest.fixture(scope="module")

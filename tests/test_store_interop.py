@@ -12,9 +12,9 @@ from click.testing import CliRunner
 
 from wdtgen.channel import cfr, cir, radio_map, subcarrier_frequencies
 from wdtgen.cli import cli
-from wdtgen.pipeline.synthetic import C0, build_synthetic_store, synthetic_build
 from wdtgen.store import flat_attrs, lattice, nested_attrs, open_dataset, to_netcdf
 from wdtgen.store.schema import COORDINATES, VARIABLES
+from wdtgen.testing import C0, build_synthetic_store, synthetic_build
 
 
 @pytest.fixture(scope="module")

@@ -12,11 +12,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from wdtgen.extract.estimates import Estimates
-from wdtgen.pipeline.synthetic import C0, build_synthetic_store, synthetic_build
 from wdtgen.pipeline.units import make_units
 from wdtgen.store import VARIABLES, open_dataset, unit_arrays
 from wdtgen.store.docs import render_markdown
 from wdtgen.store.schema import DIMENSION_NAMES, UNIT_VARIABLES, VARIABLES_BY_NAME
+from wdtgen.testing import C0, build_synthetic_store, synthetic_build
 from wdtgen.trace.paths import LOS, OUTAGE, REFLECTION, Paths, link_states
 
 REPO = Path(__file__).resolve().parents[1]

@@ -10,7 +10,6 @@ Reading: ``lattice`` (per-receiver variables as (y, x) images), ``verify_store``
 """
 
 from .card import dataset_card
-from .compare import store_differences
 from .convert import unit_arrays, unit_arrays_for_layout
 from .export import export_nyu_csv, inspect_store
 from .formats import flat_attrs, nested_attrs, to_mat, to_netcdf
@@ -54,7 +53,6 @@ __all__ = [
     "nested_attrs",
     "open_dataset",
     "require_intact",
-    "store_differences",
     "store_status",
     "to_mat",
     "to_netcdf",

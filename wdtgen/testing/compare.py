@@ -6,7 +6,7 @@ import json
 import os
 from pathlib import Path
 
-from .schema import VOLATILE_ATTRS
+from ..store.schema import VOLATILE_ATTRS
 
 
 def _files(root: Path) -> dict[str, Path]:

@@ -12,10 +12,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from wdtgen.antenna.array import wrap_deg
-from wdtgen.trace.paths import Paths, link_states
-
-SPEED_OF_LIGHT_M_S = 299_792_458.0
+from ..antenna.array import wrap_deg
+from ..antenna.element import SPEED_OF_LIGHT_M_S
+from ..trace.paths import Paths, link_states
 
 
 def paths_from_lists(

@@ -1,7 +1,10 @@
-"""A synthetic but physical unit computation: free space plus floor / ceiling reflections.
+"""Synthetic stores: a physical stand-in for the tracer and the estimator, and small rooms.
 
-Used by the store and runner tests and benchmarks, and to exercise a build end to end before (or
-without) the real scene / tracer / channel stages. For each link the image method gives up to five
+:class:`FreeSpaceCompute` replaces the trace -> channel -> extract stages of a build by free
+space plus floor / ceiling reflections; :func:`synthetic_build` makes a small rectangular room
+around it and :func:`build_synthetic_store` builds its store through the real runner. Used by
+the store and runner tests and benchmarks, and to exercise a build end to end without the real
+scene / tracer / channel stages. For each link the image method gives up to five
 paths between two infinite horizontal planes (floor z = 0, ceiling z = ceiling_m): direct,
 floor, ceiling, floor-ceiling and ceiling-floor, with Friis amplitude lambda / (4 pi d), phase
 -k d, reflection coefficients per bounce, exact delays and angles. Seeded random blockage (from
@@ -17,21 +20,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..antenna.array import wrap_deg
+from ..antenna.element import SPEED_OF_LIGHT_M_S as C0
 from ..extract.estimates import Estimates
+from ..pipeline.runner import TIMING_PREFIX
+from ..pipeline.units import Unit, make_units, map_key
 from ..store.convert import unit_arrays
 from ..store.schema import StoreLayout
 from ..store.store import StaticData, map_attrs
 from ..trace.paths import REFLECTION, Paths, link_states
-from .runner import TIMING_PREFIX
-from .units import Unit, make_units, map_key
-
-C0 = 299_792_458.0  # [m/s]
-
-
-def _wrap_deg(a: np.ndarray) -> np.ndarray:
-    """Angles [deg] wrapped into (-180, 180]."""
-    w = np.mod(a + 180.0, 360.0) - 180.0
-    return np.where(w == -180.0, 180.0, w)
 
 
 @dataclass(frozen=True, eq=False)
@@ -145,8 +142,8 @@ class FreeSpaceCompute:
         snr = gdb + self.snr_offset_db + rng.normal(0.0, 0.5, (L, E))
         valid &= snr > 0.0
         pad = lambda a: np.pad(np.asarray(a, np.float64)[:, take], ((0, 0), (0, E - take.size)))  # noqa: E731
-        aoa = _wrap_deg(pad(paths.aoa_az_deg) + rng.normal(0.0, 1.0, (L, E)))
-        aod = _wrap_deg(pad(paths.aod_az_deg) + rng.normal(0.0, 1.0, (L, E)))
+        aoa = wrap_deg(pad(paths.aoa_az_deg) + rng.normal(0.0, 1.0, (L, E)))
+        aod = wrap_deg(pad(paths.aod_az_deg) + rng.normal(0.0, 1.0, (L, E)))
         d = pad(paths.delay_s)
         delay = d - np.where(valid[:, :1], d[:, :1], np.nan)
         # peak-to-mean of an 11-tap delay correlation |sinc(d - offset)| over a noise floor
@@ -265,7 +262,7 @@ def build_synthetic_store(
 ):
     """:func:`~wdtgen.pipeline.orchestrate.run_build` of a :class:`SyntheticBuild` (no progress
     bar); returns the :class:`~wdtgen.pipeline.runner.RunReport`."""
-    from .orchestrate import run_build
+    from ..pipeline.orchestrate import run_build
 
     summary = run_build(
         path,
