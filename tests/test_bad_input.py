@@ -45,13 +45,15 @@ def test_tx_file_with_binary_bytes_or_nan(tmp_path):
     out = tmp_path / "stores"
     binary = tmp_path / "tx.csv"
     binary.write_bytes(b"\x89PNG\r\n\x1a\n\x00\xff\xfe")
-    r = CliRunner().invoke(cli, ["build", "--map", "demo", "--tx-file", str(binary),
-                                 "-o", str(out), *FAST])  # fmt: skip
+    r = CliRunner().invoke(
+        cli, ["build", "--map", "demo", "--tx-file", str(binary), "-o", str(out), *FAST]
+    )
     assert r.exit_code == 2 and "is not a text CSV file" in r.output
     nan = tmp_path / "nan.csv"
     nan.write_text(",x,y,z\n0,5,-5,nan\n")
-    r = CliRunner().invoke(cli, ["build", "--map", "demo", "--tx-file", str(nan),
-                                 "-o", str(out), *FAST])  # fmt: skip
+    r = CliRunner().invoke(
+        cli, ["build", "--map", "demo", "--tx-file", str(nan), "-o", str(out), *FAST]
+    )
     assert r.exit_code == 2 and "(5, -5, nan) m is not finite" in r.output
     assert "JSON" not in r.output
     assert _leftovers(out) == []
@@ -63,8 +65,21 @@ def test_unreachable_scheduler_is_found_before_the_store(tmp_path, monkeypatch):
 
     monkeypatch.setattr(runner, "CONNECT_TIMEOUT_S", 1)
     out = tmp_path / "stores"
-    r = CliRunner().invoke(cli, ["build", "--map", "demo", "--tx", "5,-5,1.5", "-o", str(out),
-                                 "--scheduler", "tcp://127.0.0.1:9", *FAST])  # fmt: skip
+    r = CliRunner().invoke(
+        cli,
+        [
+            "build",
+            "--map",
+            "demo",
+            "--tx",
+            "5,-5,1.5",
+            "-o",
+            str(out),
+            "--scheduler",
+            "tcp://127.0.0.1:9",
+            *FAST,
+        ],
+    )
     assert r.exit_code == 2, r.output
     assert "cannot connect to the dask scheduler at 'tcp://127.0.0.1:9'" in r.output
     assert _leftovers(out) == []
@@ -73,9 +88,12 @@ def test_unreachable_scheduler_is_found_before_the_store(tmp_path, monkeypatch):
 def test_broken_pipe_ends_quietly():
     proc = subprocess.run(
         f"{sys.executable} -m wdtgen maps list --no-area | head -1",
-        shell=True, capture_output=True, text=True, executable="/bin/bash",
+        shell=True,
+        capture_output=True,
+        text=True,
+        executable="/bin/bash",
         env={**os.environ, "WDTGEN_MAPS_DIR": ""},
-    )  # fmt: skip
+    )
     assert proc.stdout.startswith("name")
     assert proc.stderr == "", proc.stderr  # no traceback, no "internal error"
 
@@ -86,7 +104,7 @@ def test_broken_pipe_ends_quietly():
 @pytest.fixture(scope="module")
 def intact(tmp_path_factory):
     path = tmp_path_factory.mktemp("intact") / "synth-room.zarr"
-    build_synthetic_store(path, synthetic_build(n_tx=2, rx_block=64))
+    build_synthetic_store(path, synthetic_build(n_tx=2, rx_per_unit=64))
     return path
 
 
@@ -119,8 +137,9 @@ def test_deleted_shard_is_reported_and_refused(intact, tmp_path):
     r = CliRunner().invoke(cli, ["export", str(path), "--format", "nyu-csv", "-o", str(out)])
     assert r.exit_code == 2 and "est_snr_db" in r.output and _leftovers(out) == []
     # tx 1 is intact: its plot still works
-    r = CliRunner().invoke(cli, ["plot", str(path), "--what", "snr", "--tx", "1",
-                                 "-o", str(tmp_path / "p1.png")])  # fmt: skip
+    r = CliRunner().invoke(
+        cli, ["plot", str(path), "--what", "snr", "--tx", "1", "-o", str(tmp_path / "p1.png")]
+    )
     assert r.exit_code == 0, r.output
 
 

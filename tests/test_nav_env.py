@@ -226,7 +226,13 @@ def test_scene_from_a_real_store(tmp_path, scene):
     rx, ng = rx_grid(fp), nav_grid(fp)
     T, R = scene.n_tx, len(rx)
     layout = StoreLayout(
-        n_tx=T, n_rx=R, floor_shape=fp.shape, nav_shape=ng.free.shape, n_path=2, n_hop=2, rx_block=R
+        n_tx=T,
+        n_rx=R,
+        floor_shape=fp.shape,
+        nav_shape=ng.free.shape,
+        n_path=2,
+        n_hop=2,
+        rx_per_unit=R,
     )
     static = StaticData.from_stages(fp, rx, ng, scene.tx_position)
     path = tmp_path / "synth-A.zarr"

@@ -41,7 +41,9 @@ def test_toml_map_key_and_unknown_keys(tmp_path):
         ({"targets.mode": "explicit"}, "positions"),
         ({"scene.frequency_hz": 35e9}, "must agree"),
         ({"nope": 1}, "unknown configuration key"),
-        ({"store.rx_block": 3}, "rx_block"),
+        ({"store.rx_per_unit": 3}, "store.rx_per_unit must be an integer in 16..65536"),
+        ({"store.rx_block": 3}, "store.rx_per_unit"),  # the old name still works
+        ({"store.n_path": 0}, "store.n_path"),
     ],
 )
 def test_invalid_values(overrides, fragment):
@@ -69,3 +71,25 @@ def test_tx_csv_errors(tmp_path):
     p.write_text("x,y,z\n1,foo,2\n")
     with pytest.raises(InputError, match="numeric"):
         read_tx_csv(p)
+
+
+def test_stores_written_before_the_renames_still_load(tmp_path):
+    """``wdtgen build --config OLD_STORE``: store.stored_paths / rx_block are read as the
+    renamed store.n_path / rx_per_unit, and an old ``layout`` attribute as well."""
+    import zarr
+
+    from wdtgen.pipeline.config import StoreConfig
+    from wdtgen.store import StoreLayout
+
+    old = BuildConfig().to_dict()
+    old["store"] = {"stored_paths": 12, "rx_block": 256}
+    zarr.open_group(
+        str(tmp_path / "old.zarr"), mode="w", attributes={"config": {"build": old}, "map_name": "m"}
+    )
+    config, extra = load_config_file(tmp_path / "old.zarr")
+    assert config.store == StoreConfig(n_path=12, rx_per_unit=256) and extra == {"map": ["m"]}
+    assert "rx_block" not in config.to_dict()["store"]
+    layout = StoreLayout(n_tx=1, n_rx=300, floor_shape=(4, 4), nav_shape=(2, 2), rx_per_unit=64)
+    legacy = {k: v for k, v in layout.to_dict().items() if k != "rx_per_unit"}
+    assert StoreLayout.from_dict({**legacy, "rx_block": 64}) == layout
+    assert StoreLayout.from_dict(layout.to_dict()) == layout

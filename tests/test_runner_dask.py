@@ -17,7 +17,7 @@ from wdtgen.testing import (  # noqa: E402
     synthetic_build,
 )
 
-BUILD_KW = dict(n_tx=2, room_m=(4.5, 3.0), rx_block=32)
+BUILD_KW = dict(n_tx=2, room_m=(4.5, 3.0), rx_per_unit=32)
 
 
 class CrashOnce:

@@ -16,11 +16,10 @@ from wdtgen.channel import link_seeds
 from wdtgen.errors import ConfigError, StoreError
 from wdtgen.pipeline.runner import run_units
 from wdtgen.pipeline.units import Unit, make_units, unit_seed
-from wdtgen.store import create_store, mark_complete, store_status
-from wdtgen.store.store import UnitWriter
+from wdtgen.store import UnitWriter, create_store, mark_complete, store_status
 from wdtgen.testing import build_synthetic_store, store_differences, synthetic_build
 
-BUILD_KW = dict(n_tx=3, room_m=(6.0, 4.5), rx_block=32)  # 300 receivers -> 3 x 10 units
+BUILD_KW = dict(n_tx=3, room_m=(6.0, 4.5), rx_per_unit=32)  # 300 receivers -> 3 x 10 units
 
 
 @pytest.fixture(scope="module")
@@ -152,8 +151,8 @@ def test_runner_rejects_bad_units_and_options(tmp_path, reference):
     with pytest.raises(ConfigError, match="workers"):
         run_units(path, build.units(), build.compute, workers=0)
     name, seed = build.attrs["map_name"], build.attrs["seed"]
-    wrong = make_units(3, 300, rx_block=50, map_name=name, run_seed=seed)
-    with pytest.raises(ConfigError, match="rx_block"):
+    wrong = make_units(3, 300, rx_per_unit=50, map_name=name, run_seed=seed)
+    with pytest.raises(ConfigError, match="rx_per_unit"):
         run_units(path, wrong, build.compute, progress=False)
     twice = build.units()[:1] * 2
     with pytest.raises(ConfigError, match="twice"):
@@ -161,7 +160,7 @@ def test_runner_rejects_bad_units_and_options(tmp_path, reference):
     outside = [Unit(9, 0, 0, 32, name, seed)]
     with pytest.raises(ConfigError, match="outside"):
         run_units(path, outside, build.compute, progress=False)
-    other_run = make_units(3, 300, rx_block=32, map_name=name, run_seed=seed + 1)
+    other_run = make_units(3, 300, rx_per_unit=32, map_name=name, run_seed=seed + 1)
     with pytest.raises(ConfigError, match="another run"):
         run_units(path, other_run, build.compute, progress=False)
     assert store_status(path).units_done == 0

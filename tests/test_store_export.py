@@ -20,7 +20,7 @@ from wdtgen.testing import build_synthetic_store, synthetic_build
 
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
-    build = synthetic_build(n_tx=2, rx_block=64)
+    build = synthetic_build(n_tx=2, rx_per_unit=64)
     path = tmp_path_factory.mktemp("export") / "synth-room.zarr"
     build_synthetic_store(path, build)
     return build, path
@@ -43,9 +43,15 @@ def test_nyu_csv_layout_and_values(tmp_path, built):
         header = f.read_text().splitlines()[0].split(",")
         assert header == nyu_columns(5)
         assert header[:8] == [
-            "lineIndex", "rxPos_1", "rxPos_2", "rxPosInd_1", "rxPosInd_2", "los", "linkState",
+            "lineIndex",
+            "rxPos_1",
+            "rxPos_2",
+            "rxPosInd_1",
+            "rxPosInd_2",
+            "los",
+            "linkState",
             "Nlos1st",
-        ]  # fmt: skip
+        ]
         assert header[-1] == "peakFracResult_5" and "aoaAzResult_1" in header
         df = pd.read_csv(f)  # as the public navigation code reads it
         assert len(df) == ds.sizes["rx"]
@@ -111,7 +117,7 @@ def test_inspect_cli(built):
 
 
 def test_inspect_incomplete_and_foreign(tmp_path):
-    build = synthetic_build(n_tx=1, room_m=(3.0, 2.0), rx_block=32)
+    build = synthetic_build(n_tx=1, room_m=(3.0, 2.0), rx_per_unit=32)
     path = tmp_path / "half.zarr"
     create_store(path, build.layout, build.config, build.attrs, build.static)
     run_units(path, build.units()[:1], build.compute, progress=False)

@@ -10,14 +10,20 @@ import pytest
 
 from wdtgen.errors import ConfigError, InputError, OutputError, StoreError
 from wdtgen.pipeline.runner import run_units
-from wdtgen.store import create_store, mark_complete, open_dataset, store_status, write_unit
-from wdtgen.store.store import UnitWriter
+from wdtgen.store import (
+    UnitWriter,
+    create_store,
+    mark_complete,
+    open_dataset,
+    store_status,
+    write_unit,
+)
 from wdtgen.testing import build_synthetic_store, synthetic_build
 
 
 @pytest.fixture(scope="module")
 def build():
-    return synthetic_build(n_tx=1, room_m=(3.0, 2.0), rx_block=32)
+    return synthetic_build(n_tx=1, room_m=(3.0, 2.0), rx_per_unit=32)
 
 
 def _create(path, build, **kw):
@@ -72,7 +78,7 @@ def test_incomplete_store_is_refused_or_warned(tmp_path, build):
         mark_complete(path)
     with pytest.warns(RuntimeWarning, match="incomplete"):
         ds = open_dataset(path, allow_incomplete=True)
-    n = build.layout.rx_block
+    n = build.layout.rx_per_unit
     assert (ds.link_state.values[0, :n] >= 0).all()
     assert (ds.link_state.values[0, n:] == -1).all()  # not computed yet: fill value
     assert np.isnan(ds.path_gain_db.values[0, n:]).all()
@@ -154,7 +160,7 @@ def test_no_warnings_on_the_happy_path(tmp_path, build):
 
 
 def test_leftovers_of_a_killed_creation_are_removed(tmp_path, build):
-    for name in (".g.zarr.creating-0123456789ab", ".g.zarr.replaced-0123456789ab"):
+    for name in (".g.zarr.tmp-0123456789ab", ".g.zarr.old-0123456789ab"):  # wdtgen.atomic names
         (tmp_path / name / "sub").mkdir(parents=True)
     _create(tmp_path / "g.zarr", build)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["g.zarr"]

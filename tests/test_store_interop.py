@@ -20,7 +20,7 @@ from wdtgen.testing import C0, build_synthetic_store, synthetic_build
 @pytest.fixture(scope="module")
 def store(tmp_path_factory):
     path = tmp_path_factory.mktemp("interop") / "synth-room.zarr"
-    build_synthetic_store(path, synthetic_build(n_tx=2, rx_block=64))
+    build_synthetic_store(path, synthetic_build(n_tx=2, rx_per_unit=64))
     return path
 
 
@@ -111,8 +111,9 @@ def test_cir_and_cfr_follow_the_stored_paths(store):
     h, f = cfr(ds, 1, n_subcarriers=32, bandwidth_hz=100e6)
     np.testing.assert_array_equal(f, subcarrier_frequencies(32, 100e6))
     assert f[16] == 0.0 and np.isclose(f[1] - f[0], 100e6 / 32)
-    np.testing.assert_allclose(h[:, 0, 0, 16], resp.a[:, 0, 0, :].sum(axis=1), rtol=1e-5,
-                               atol=1e-12)  # fmt: skip
+    np.testing.assert_allclose(
+        h[:, 0, 0, 16], resp.a[:, 0, 0, :].sum(axis=1), rtol=1e-5, atol=1e-12
+    )
     one = np.flatnonzero(resp.valid.sum(axis=1) == 1)
     if one.size:
         i = one[0]
@@ -171,8 +172,21 @@ def test_path_vertices_are_stored_and_plotted_without_retracing(store, tmp_path)
     # floor / ceiling bounces of the synthetic model: z = 0 or the 3 m ceiling
     z = v[..., 2][fin]
     assert np.all(np.isclose(z, 0.0) | np.isclose(z, 3.0))
-    r = CliRunner().invoke(cli, ["plot", str(store), "--what", "paths", "--tx", "0", "--rx", "5",
-                                 "-o", str(tmp_path / "p.png")])  # fmt: skip
+    r = CliRunner().invoke(
+        cli,
+        [
+            "plot",
+            str(store),
+            "--what",
+            "paths",
+            "--tx",
+            "0",
+            "--rx",
+            "5",
+            "-o",
+            str(tmp_path / "p.png"),
+        ],
+    )
     assert r.exit_code == 0, r.output
     assert (tmp_path / "p.png").stat().st_size > 20_000
 
@@ -181,9 +195,15 @@ def test_dataset_card(store):
     r = CliRunner().invoke(cli, ["inspect", "--card", str(store)])
     assert r.exit_code == 0, r.output
     text = r.output
-    for needle in ("# Dataset card: synth-room", "## Provenance", "## How to cite",
-                   "## Licence of the data", "procedural", "configuration sha256",
-                   "Status: complete"):  # fmt: skip
+    for needle in (
+        "# Dataset card: synth-room",
+        "## Provenance",
+        "## How to cite",
+        "## Licence of the data",
+        "procedural",
+        "configuration sha256",
+        "Status: complete",
+    ):
         assert needle in text, needle
     ds = open_dataset(store)
     assert ds.attrs["config_sha256"] in text and "schema 2" in text

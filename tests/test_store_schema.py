@@ -24,7 +24,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
-    build = synthetic_build(n_tx=2, rx_block=64)
+    build = synthetic_build(n_tx=2, rx_per_unit=64)
     path = tmp_path_factory.mktemp("schema") / "synth-room.zarr"
     build_synthetic_store(path, build)
     return build, path
@@ -180,7 +180,7 @@ def test_unit_arrays_refuses_to_drop_interactions():
 
 
 def test_units_cover_every_receiver_once():
-    units = make_units(3, 1000, rx_block=256, map_name="m", run_seed=1)
+    units = make_units(3, 1000, rx_per_unit=256, map_name="m", run_seed=1)
     assert len(units) == 3 * 4
     for t in range(3):
         cover = np.concatenate([np.arange(u.rx_start, u.rx_stop) for u in units if u.tx == t])

@@ -17,8 +17,12 @@ import click
     help="Read every chunk: report missing or corrupt chunks (crc32c) and written units that "
     "hold only padding, by variable and unit; exit 2 when the store is damaged.",
 )
-@click.option("--card", is_flag=True, help="Print the store's dataset card (provenance, "
-              "schema, how to cite the map source, licence of the data).")  # fmt: skip
+@click.option(
+    "--card",
+    is_flag=True,
+    help="Print the store's dataset card (provenance, "
+    "schema, how to cite the map source, licence of the data).",
+)
 def inspect_command(store: str, as_json: bool, verify: bool, card: bool) -> None:
     """Describe a wdtgen store: variables, attributes, link-state counts, completeness, size.
 
@@ -34,8 +38,8 @@ def inspect_command(store: str, as_json: bool, verify: bool, card: bool) -> None
     from ..store.verify import verify_store
 
     if card:
+        from ..store import store_status
         from ..store.card import dataset_card
-        from ..store.store import store_status
 
         summary = inspect_store(store)
         text = summary["attributes"].get("dataset_card") or dataset_card(summary["attributes"])

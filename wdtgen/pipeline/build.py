@@ -29,17 +29,20 @@ from ..errors import MapNotFoundError
 from ..extract import estimate
 from ..floorplan import Floorplan, free_region, load_floorplan, nav_grid, rx_grid
 from ..scene import Scene, build_scene, scene_from_region
-from ..store import StaticData, StoreLayout
-from ..store.convert import unit_arrays_for_layout
-from ..store.store import map_attrs
+from ..store import (
+    TIMING_PREFIX,
+    StaticData,
+    StoreLayout,
+    check_unit_arrays,
+    map_attrs,
+    open_group,
+    unit_arrays_for_layout,
+)
 from ..trace import Tracer
 from .config import BuildConfig
 from .orchestrate import BuildSummary, run_build
 from .targets import Targets, auto_targets, explicit_targets
 from .units import Unit
-
-#: Keys a compute function returns next to the store arrays: seconds spent per stage.
-TIMING_PREFIX = "timing_"
 
 _TRACERS: dict[int, Tracer] = {}
 
@@ -67,8 +70,6 @@ class BuildCompute:
         """Run the whole computation for one link (TX 0, RX 0) and check its arrays against the
         layout, so that a setting that fails only at compute time (an unknown antenna device, a
         tracer or estimator limit) is reported before the store is created."""
-        from ..store.store import check_unit_arrays
-
         out = self(Unit(0, 0, 0, 1, self.map_name, self.config.seed))
         check_unit_arrays(self.layout, 1, out)
 
@@ -138,10 +139,10 @@ def build_store(
         n_rx=len(rx),
         floor_shape=floorplan.shape,
         nav_shape=nav.free.shape,
-        n_path=config.store.stored_paths,
+        n_path=config.store.n_path,
         n_est=config.extract.n_paths,
         n_hop=config.trace.max_depth,
-        rx_block=config.store.rx_block,
+        rx_per_unit=config.store.rx_per_unit,
     )
     static = StaticData.from_stages(floorplan, rx, nav, targets.positions)
     attrs = {
@@ -174,16 +175,14 @@ def retrace_link(store_path, tx: int, rx: int, maps_dir=None):
     The map is found from the store's ``map_source`` (a built-in name or a file path), else by
     ``map_name`` in ``maps_dir``. Returns the one-link :class:`~wdtgen.trace.Paths`.
     """
-    import zarr
-
-    attrs = dict(zarr.open_group(str(store_path), mode="r").attrs)
+    group = open_group(store_path)
+    attrs = group.attrs.asdict()
     config = BuildConfig.from_dict(attrs["config"]["build"])
     spec = attrs.get("map_source") or attrs["map_name"]
     try:
         floorplan = load_floorplan(spec, maps_dir)
     except MapNotFoundError:  # the file moved: look the name up instead
         floorplan = load_floorplan(attrs["map_name"], maps_dir)
-    group = zarr.open_group(str(store_path), mode="r")
     tx_pos = np.asarray(group["tx_position"][tx])
     rx_pos = np.asarray(group["rx_position"][rx : rx + 1])
     scene = build_scene(floorplan, config.scene)

@@ -21,6 +21,7 @@ from ..extract import ExtractConfig
 from ..floorplan import RxGridConfig, WallConfig
 from ..scene import SceneConfig
 from ..trace import TraceConfig
+from ..validate import check_choice, check_int, check_number, parse_floats, parse_points
 
 TARGET_MODES = ("auto", "explicit")
 
@@ -49,30 +50,18 @@ class TargetsConfig:
     positions: tuple[tuple[float, float, float], ...] = ()
 
     def __post_init__(self) -> None:
-        if self.mode not in TARGET_MODES:
-            raise ConfigError(f"targets.mode must be one of {TARGET_MODES}, got {self.mode!r}")
+        check_choice("targets.mode", self.mode, TARGET_MODES)
         for name in ("n_los", "n_nlos1", "n_nlos2"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v <= 100:
-                raise ConfigError(f"targets.{name} must be an integer in 0..100, got {v!r}")
-        if self.mode == "auto" and self.n_los + self.n_nlos1 + self.n_nlos2 == 0:
+            n = check_int(f"targets.{name}", getattr(self, name), 0, 100)
+            object.__setattr__(self, name, n)
+        if self.mode == "auto" and self.n_auto == 0:
             raise ConfigError(
                 "targets: at least one target is needed (n_los + n_nlos1 + n_nlos2 > 0)"
             )
         if self.start_xy_m is not None:
-            s = tuple(float(v) for v in self.start_xy_m)
-            if len(s) != 2:
-                raise ConfigError(f"targets.start_xy_m must be (x, y) [m], got {self.start_xy_m!r}")
-            object.__setattr__(self, "start_xy_m", s)
-        try:
-            pos = tuple(tuple(float(v) for v in p) for p in self.positions)
-        except (TypeError, ValueError):
-            raise ConfigError(
-                f"targets.positions must be (x, y, z) triples of numbers [m], got "
-                f"{self.positions!r}"
-            ) from None
-        if any(len(p) != 3 for p in pos):
-            raise ConfigError("targets.positions must be (x, y, z) triples [m]")
+            start = parse_floats("targets.start_xy_m", self.start_xy_m, 2, "m")
+            object.__setattr__(self, "start_xy_m", start)
+        pos = parse_points("targets.positions", self.positions, 3, "m")
         for i, p in enumerate(pos):
             if not all(math.isfinite(v) for v in p):
                 raise ConfigError(
@@ -84,10 +73,9 @@ class TargetsConfig:
             raise ConfigError(
                 "targets.mode 'explicit' needs positions (--tx X,Y,Z or --tx-file CSV)"
             )
-        if not 0 < self.height_m < 20:
-            raise ConfigError(f"targets.height_m must be within 0..20 m, got {self.height_m}")
-        if self.min_clearance_m < 0 or self.min_separation_m < 0:
-            raise ConfigError("targets.min_clearance_m and min_separation_m must be >= 0 m")
+        check_number("targets.height_m", self.height_m, 0, 20, "m", lo_open=True, hi_open=True)
+        check_number("targets.min_clearance_m", self.min_clearance_m, 0, unit="m")
+        check_number("targets.min_separation_m", self.min_separation_m, 0, unit="m")
 
     @property
     def n_auto(self) -> int:
@@ -96,16 +84,25 @@ class TargetsConfig:
 
 @dataclass(frozen=True)
 class StoreConfig:
-    """stored_paths: ground-truth paths kept per link (25); rx_block: receivers per work unit."""
+    """How a store is laid out (:class:`wdtgen.store.StoreLayout` takes both values).
 
-    stored_paths: int = 25
-    rx_block: int = 1024
+    n_path       ground-truth paths kept per link, the store's ``path`` dimension (25)
+    rx_per_unit  receivers per work unit, also the chunk extent along ``rx`` (1024); a unit of
+                 work and of resumption, unlike ``trace.rx_block_size`` (a memory bound)
+    """
+
+    n_path: int = 25
+    rx_per_unit: int = 1024
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.stored_paths, int) and 1 <= self.stored_paths <= 1000):
-            raise ConfigError(f"store.stored_paths must be in 1..1000, got {self.stored_paths!r}")
-        if not (isinstance(self.rx_block, int) and 16 <= self.rx_block <= 1 << 16):
-            raise ConfigError(f"store.rx_block must be in 16..65536, got {self.rx_block!r}")
+        object.__setattr__(self, "n_path", check_int("store.n_path", self.n_path, 1, 1000))
+        n = check_int("store.rx_per_unit", self.rx_per_unit, 16, 1 << 16)
+        object.__setattr__(self, "rx_per_unit", n)
+
+
+#: Keys renamed since stores were first written: section -> {old name: new name}. Old names are
+#: still read (``wdtgen build --config OLD_STORE``, TOML files, ``--set``).
+RENAMED_KEYS = {"store": {"stored_paths": "n_path", "rx_block": "rx_per_unit"}}
 
 
 SECTIONS = {
@@ -139,16 +136,13 @@ class BuildConfig:
     store: StoreConfig = field(default_factory=StoreConfig)
 
     def __post_init__(self) -> None:
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ConfigError(f"seed must be an integer >= 0, got {self.seed!r}")
-        if not 0.05 <= self.nav_resolution_m <= 2.0:
-            raise ConfigError(
-                f"nav_resolution_m must be within 0.05..2 m, got {self.nav_resolution_m}"
-            )
+        object.__setattr__(self, "seed", check_int("seed", self.seed, 0))
+        check_number("nav_resolution_m", self.nav_resolution_m, 0.05, 2.0, "m")
         ceiling = self.scene.height_m
         heights = [("rx.height_m", self.rx.height_m), ("targets.height_m", self.targets.height_m)]
-        heights += [(f"TX {i} z (targets.positions)", p[2])
-                    for i, p in enumerate(self.targets.positions)]  # fmt: skip
+        heights += [
+            (f"TX {i} z (targets.positions)", p[2]) for i, p in enumerate(self.targets.positions)
+        ]
         for name, z in heights:
             if not 0.0 < z < ceiling:
                 raise ConfigError(
@@ -192,11 +186,12 @@ class BuildConfig:
                 if not isinstance(node.get(p), dict):
                     raise ConfigError(f"unknown configuration section {p!r} in {key!r}")
                 node = node[p]
-            if parts[-1] not in node:
+            name = RENAMED_KEYS.get(".".join(parts[:-1]), {}).get(parts[-1], parts[-1])
+            if name not in node:
                 raise ConfigError(
                     f"unknown configuration key {key!r}; `wdtgen config show` lists them all"
                 )
-            node[parts[-1]] = value
+            node[name] = value
         return BuildConfig.from_dict(data)
 
 
@@ -205,6 +200,8 @@ def _section(cls, name: str, value) -> object:
         return value
     if not isinstance(value, dict):
         raise ConfigError(f"configuration section [{name}] must be a table, got {value!r}")
+    renamed = RENAMED_KEYS.get(name, {})
+    value = {renamed.get(k, k): v for k, v in value.items()}
     known = {f.name: f for f in fields(cls)}
     unknown = set(value) - set(known)
     if unknown:

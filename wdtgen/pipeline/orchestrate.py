@@ -15,19 +15,18 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..store.lock import build_lock
-from ..store.schema import StoreLayout
-from ..store.store import (
-    REQUIRED_ATTRS,
+from ..store import (
     StaticData,
-    _open_group,
-    config_hash,
+    StoreLayout,
     create_store,
+    is_complete_build,
     link_state_counts,
     mark_complete,
+    open_dataset,
+    read_attrs,
     store_size_bytes,
-    store_status,
 )
+from ..store.lock import build_lock
 from .runner import ComputeFn, RunReport, run_units
 from .units import Unit, make_units
 
@@ -73,14 +72,6 @@ class BuildSummary:
         return "\n".join(lines)
 
 
-def _is_same_complete_build(path: Path, config: Mapping, attrs: Mapping) -> bool:
-    group = _open_group(path, "r")
-    stored = group.attrs.asdict()
-    return stored.get("config_sha256") == config_hash(config) and all(
-        stored.get(k) == attrs.get(k) for k in REQUIRED_ATTRS
-    )
-
-
 def run_build(
     path,
     layout: StoreLayout,
@@ -105,17 +96,10 @@ def run_build(
     per-stage seconds the units report.
     """
     path = Path(path)
-    status = store_status(path)
-    if (
-        status.is_store
-        and status.complete
-        and not overwrite
-        and _is_same_complete_build(path, config, attrs)
-    ):
-        group = _open_group(path, "r")
+    if not overwrite and is_complete_build(path, config, attrs):
         size, files = store_size_bytes(path)
-        a = group.attrs.asdict()
-        counts = a.get("link_state_counts") or link_state_counts(group["link_state"][...])
+        a = read_attrs(path)
+        counts = a.get("link_state_counts") or link_state_counts(open_dataset(path).link_state)
         return BuildSummary(
             path=path,
             map_name=str(a.get("map_name")),
@@ -138,7 +122,7 @@ def run_build(
             t_create = time.perf_counter() - t0
             if units is None:
                 units = make_units(
-                    layout.n_tx, layout.n_rx, layout.rx_block, attrs["map_name"], attrs["seed"]
+                    layout.n_tx, layout.n_rx, layout.rx_per_unit, attrs["map_name"], attrs["seed"]
                 )
             report = run_units(
                 path, units, compute_fn, workers=workers, scheduler=client, progress=progress

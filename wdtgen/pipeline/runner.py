@@ -37,20 +37,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ConfigError, StoreError
+from ..store import TIMING_PREFIX, UnitWriter, remove_partial_files, store_status
 from ..store.lock import build_lock
-from ..store.store import UnitWriter, remove_partial_files, store_status
 from .units import Unit
 
 ComputeFn = Callable[[Unit], dict[str, np.ndarray]]
 
 #: Seconds to wait for a dask scheduler given by address.
 CONNECT_TIMEOUT_S = 10
-
-
-#: Keys of a compute_fn result starting with this prefix are per-unit stage seconds
-#: (``timing_trace: 1.2``), not data: popped and summed over units into
-#: ``RunReport.stage_seconds`` (``{"trace": ...}``).
-TIMING_PREFIX = "timing_"
 
 
 def pop_timings(arrays: dict) -> dict[str, float]:
@@ -212,7 +206,7 @@ def pending_units(writer: UnitWriter, units: Iterable[Unit]) -> list[Unit]:
 
 def _check_units(writer: UnitWriter, units: Sequence[Unit]) -> None:
     lay = writer.layout
-    name, seed = writer.group.attrs["map_name"], writer.group.attrs["seed"]
+    name, seed = writer.attrs["map_name"], writer.attrs["seed"]
     keys = set()
     for u in units:
         if (u.map_name, u.run_seed) != (name, seed):
@@ -225,10 +219,12 @@ def _check_units(writer: UnitWriter, units: Sequence[Unit]) -> None:
                 f"unit {u.key} lies outside the store ({lay.n_tx} tx, {lay.n_blocks} blocks)"
             )
         if (u.rx_start, u.rx_stop) != (
-            u.block * lay.rx_block,
-            min((u.block + 1) * lay.rx_block, lay.n_rx),
+            u.block * lay.rx_per_unit,
+            min((u.block + 1) * lay.rx_per_unit, lay.n_rx),
         ):
-            raise ConfigError(f"unit {u.key} does not match the store's rx_block {lay.rx_block}")
+            raise ConfigError(
+                f"unit {u.key} does not match the store's rx_per_unit {lay.rx_per_unit}"
+            )
         if (u.tx, u.block) in keys:
             raise ConfigError(f"unit {u.key} is listed twice")
         keys.add((u.tx, u.block))
@@ -260,7 +256,11 @@ def _run_locked(store_path, units, compute_fn, workers, scheduler, progress, des
     if not status.is_store:
         raise StoreError(f"{store_path} is not a wdtgen store; create it with create_store first")
     remove_partial_files(store_path)
-    writer = UnitWriter(store_path)
+    with UnitWriter(store_path) as writer:
+        return _run_with(writer, units, compute_fn, workers, scheduler, progress, desc)
+
+
+def _run_with(writer, units, compute_fn, workers, scheduler, progress, desc) -> RunReport:
     units = list(units)
     _check_units(writer, units)
     todo = pending_units(writer, units)

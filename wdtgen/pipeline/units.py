@@ -1,6 +1,6 @@
 """Work units and their random seeds.
 
-A build is split into units ``(tx, rx block)``: one transmitter and ``rx_block`` consecutive
+A build is split into units ``(tx, rx block)``: one transmitter and ``rx_per_unit`` consecutive
 receivers (the last block may be shorter). A unit is the grain of parallelism, of the store's
 chunks along ``rx`` and of resumption.
 
@@ -40,9 +40,9 @@ def _check_seed(run_seed: int) -> int:
     return int(run_seed)
 
 
-def unit_seed(run_seed: int, map_name: str, tx_index: int, rx_block: int) -> np.random.SeedSequence:
-    """The SeedSequence of unit (tx_index, rx_block) of ``map_name`` in run ``run_seed``."""
-    key = (map_key(map_name), int(tx_index), _UNIT_TAG, int(rx_block))
+def unit_seed(run_seed: int, map_name: str, tx_index: int, block: int) -> np.random.SeedSequence:
+    """The SeedSequence of unit (tx_index, rx block ``block``) of ``map_name`` in ``run_seed``."""
+    key = (map_key(map_name), int(tx_index), _UNIT_TAG, int(block))
     return np.random.SeedSequence(entropy=_check_seed(run_seed), spawn_key=key)
 
 
@@ -80,16 +80,16 @@ class Unit:
 
 
 def make_units(
-    n_tx: int, n_rx: int, rx_block: int = 1024, map_name: str = "map", run_seed: int = 0
+    n_tx: int, n_rx: int, rx_per_unit: int = 1024, map_name: str = "map", run_seed: int = 0
 ) -> list[Unit]:
     """All units of a map, tx-major then block order."""
-    for name, v in (("n_tx", n_tx), ("n_rx", n_rx), ("rx_block", rx_block)):
+    for name, v in (("n_tx", n_tx), ("n_rx", n_rx), ("rx_per_unit", rx_per_unit)):
         if not isinstance(v, int | np.integer) or v < 1:
             raise ConfigError(f"{name} must be an integer >= 1, got {v!r}")
     _check_seed(run_seed)
-    n_blocks = -(-n_rx // rx_block)
+    n_blocks = -(-n_rx // rx_per_unit)
     return [
-        Unit(t, b, b * rx_block, min((b + 1) * rx_block, n_rx), map_name, int(run_seed))
+        Unit(t, b, b * rx_per_unit, min((b + 1) * rx_per_unit, n_rx), map_name, int(run_seed))
         for t in range(n_tx)
         for b in range(n_blocks)
     ]

@@ -58,7 +58,8 @@ def render_markdown() -> str:
     out += [
         "",
         "`floor_map` and `nav_map` carry `resolution_m` [m] and `origin_xy_m` [m] (world x, y of "
-        "the centre of cell (0, 0)) attributes; `unit_done` carries `rx_block_size`.",
+        "the centre of cell (0, 0)) attributes; `unit_done` carries `rx_per_unit` (receivers per "
+        "rx block; stores written before the rename carry it as `rx_block_size`).",
         "",
         "## Codes",
         "",
@@ -75,9 +76,9 @@ def render_markdown() -> str:
         "",
         "## Layout, completeness and reproducibility",
         "",
-        "- Per-link variables are chunked `(1, rx_block, ...)` along `tx` and blocks of `rx` "
-        "(default `rx_block` 1024, one chunk per work unit), compressed with zstd (level "
-        f"{schema.ZSTD_LEVEL}), and sharded `(1, rx_block * min(blocks_per_shard, n_blocks), "
+        "- Per-link variables are chunked `(1, rx_per_unit, ...)` along `tx` and blocks of `rx` "
+        "(default `rx_per_unit` 1024, one chunk per work unit), compressed with zstd (level "
+        f"{schema.ZSTD_LEVEL}), and sharded `(1, rx_per_unit * min(blocks_per_shard, n_blocks), "
         "...)` so a map is a few files per variable and transmitter, not thousands.",
         "- Work is done in (tx, rx block) units; `unit_done[tx, block]` is set only after all of "
         "the unit's data is written. A build killed at any moment and started again finishes "

@@ -10,16 +10,16 @@ matrix columns split into ``_1.._k``, no index column), so code that reads those
 from __future__ import annotations
 
 import json
-import os
-import uuid
 import warnings
 from pathlib import Path
 
 import numpy as np
 
+from ..atomic import atomic_path, writable_folder
 from ..errors import ConfigError, OutputError
 from . import schema
-from .store import link_state_counts, open_dataset, store_size_bytes, store_status
+from .read import open_dataset, store_size_bytes, store_status
+from .write import link_state_counts
 
 #: wdtgen link_state -> linkState of the public datasets (1 LOS, 2 NLOS1, 3 NLOS2, 0 outage).
 NYU_LINK_STATE = np.array([1, 2, 3, 0], dtype=np.int64)
@@ -100,24 +100,7 @@ def _prepare_dir(out: Path, targets: list[Path], overwrite: bool) -> None:
             f"{existing[0]} already exists ({len(existing)} of {len(targets)} files); pass "
             "--overwrite to replace them or choose another -o directory"
         )
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OutputError(f"cannot create the export directory {out}: {exc}") from exc
-    if not os.access(out, os.W_OK | os.X_OK):
-        raise OutputError(f"the export directory {out} is not writable")
-
-
-def _atomic(target: Path, write) -> None:
-    """``write(tmp_path)`` then rename onto ``target``; nothing is left behind on failure."""
-    tmp = target.with_name(f".{target.stem}.{uuid.uuid4().hex[:8]}.tmp{target.suffix}")
-    try:
-        write(tmp)
-        os.replace(tmp, target)
-    except OSError as exc:
-        raise OutputError(f"cannot write {target}: {exc}") from exc
-    finally:
-        tmp.unlink(missing_ok=True)
+    writable_folder(out, "export directory")
 
 
 def export_store(
@@ -157,21 +140,18 @@ def export_store(
     if fmt == "nyu-csv":
         for t, target in enumerate(targets[:-1]):
             cols, table, fmts = nyu_table(ds, t)
-            _atomic(
-                target,
-                lambda tmp, table=table, fmts=fmts, cols=cols: np.savetxt(
-                    tmp, table, fmt=fmts, delimiter=",", header=",".join(cols), comments=""
-                ),
-            )
-        _atomic(targets[-1], lambda tmp: tmp.write_text(_tx_pos_table(ds)[1]))
+            with atomic_path(target) as tmp:
+                np.savetxt(tmp, table, fmt=fmts, delimiter=",", header=",".join(cols), comments="")
+        with atomic_path(targets[-1]) as tmp:
+            tmp.write_text(_tx_pos_table(ds)[1])
     elif fmt in ("netcdf", "hdf5"):
         from .formats import to_netcdf
 
-        _atomic(targets[0], lambda tmp: to_netcdf(ds.load(), tmp))
+        to_netcdf(ds.load(), targets[0])
     elif fmt == "mat":
         from .formats import to_mat
 
-        _atomic(targets[0], lambda tmp: to_mat(ds, tmp))
+        to_mat(ds, targets[0])
     else:
         _export_cir(ds, targets, n_subcarriers, bandwidth_hz)
     return targets
@@ -193,12 +173,8 @@ def _export_cir(ds, targets: list[Path], n_subcarriers: int, bandwidth_hz) -> No
             "rx_position": ds.rx_position.values,
             "tx_position": ds.tx_position.values[t],
         }
-        _atomic(target, lambda tmp, arrays=arrays: _savez(tmp, arrays))
-
-
-def _savez(path: Path, arrays: dict) -> None:
-    with open(path, "wb") as fh:
-        np.savez_compressed(fh, **arrays)
+        with atomic_path(target) as tmp, open(tmp, "wb") as fh:
+            np.savez_compressed(fh, **arrays)
 
 
 def export_nyu_csv(

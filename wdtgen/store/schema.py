@@ -20,6 +20,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ..errors import ConfigError
+from ..validate import check_int
 
 #: Bumped when a variable, dimension or attribute changes meaning. 2: coordinate variables,
 #: ``path_vertices``, crc32c checksums on every chunk, ``est_peak_frac`` as max/mean of the
@@ -54,7 +55,7 @@ DIMENSIONS: tuple[Dimension, ...] = (
     Dimension("floor_col", "column of the native floorplan grid"),
     Dimension("nav_row", "row of the navigation grid"),
     Dimension("nav_col", "column of the navigation grid"),
-    Dimension("rx_block", "block of rx_block consecutive receivers (one work unit per tx)"),
+    Dimension("rx_block", "block of rx_per_unit consecutive receivers (one work unit per tx)"),
 )
 DIMENSION_NAMES = tuple(d.name for d in DIMENSIONS)
 
@@ -90,103 +91,98 @@ _KIND_FLAGS = (
     ("flag_meanings", "padding reflection diffraction transmission"),
 )
 
-_TRP = ("tx", "rx", "path")
-_TRE = ("tx", "rx", "est")
 
+def _var(name, dims, dtype, units, description, group="unit", flags=()) -> Variable:
+    """A variable with the schema's padding for its dtype: NaN (float), 0 (uint8), -1 (int)."""
+    kind = np.dtype(dtype).kind
+    fill = _NAN if kind == "f" else 0 if kind == "u" else -1
+    return Variable(name, dims, dtype, fill, units, description, group, flags)
+
+
+def _static(name, dims, dtype, units, description) -> Variable:
+    return _var(name, dims, dtype, units, description, "static")
+
+
+def _path(name, units, description, dtype="float32") -> Variable:
+    """A per-path variable of a link: dims (tx, rx, path)."""
+    return _var(name, ("tx", "rx", "path"), dtype, units, description)
+
+
+def _est(name, units, description) -> Variable:
+    """A per-estimate variable of a link: dims (tx, rx, est), float32."""
+    return _var(name, ("tx", "rx", "est"), "float32", units, description)
+
+
+# One row per stored array: name, (dims,) dtype, units, description; the fill follows the dtype.
 VARIABLES: tuple[Variable, ...] = (
     # --- static: coordinates (xarray reads them as coordinates, see COORDINATES) ----------
-    Variable("tx", ("tx",), "int32", -1, "1", "transmitter index 0..n_tx-1 (dimension coordinate)",
-             "static"),
-    Variable("rx", ("rx",), "int32", -1, "1", "receiver index 0..n_rx-1 (dimension coordinate)",
-             "static"),
-    Variable("tx_x", ("tx",), "float64", _NAN, "m", "transmitter x, world frame", "static"),
-    Variable("tx_y", ("tx",), "float64", _NAN, "m", "transmitter y, world frame", "static"),
-    Variable("tx_z", ("tx",), "float64", _NAN, "m", "transmitter height z above the floor",
-             "static"),
-    Variable("rx_x", ("rx",), "float64", _NAN, "m", "receiver x, world frame", "static"),
-    Variable("rx_y", ("rx",), "float64", _NAN, "m", "receiver y, world frame", "static"),
-    Variable("rx_z", ("rx",), "float64", _NAN, "m", "receiver height z above the floor", "static"),
-    Variable("rx_row", ("rx",), "int32", -1, "1",
-             "RX lattice row (y = -row * spacing), as rx_grid_index[:, 0]", "static"),
-    Variable("rx_col", ("rx",), "int32", -1, "1",
-             "RX lattice column (x = col * spacing), as rx_grid_index[:, 1]", "static"),
+    _static("tx", ("tx",), "int32", "1", "transmitter index 0..n_tx-1 (dimension coordinate)"),
+    _static("rx", ("rx",), "int32", "1", "receiver index 0..n_rx-1 (dimension coordinate)"),
+    _static("tx_x", ("tx",), "float64", "m", "transmitter x, world frame"),
+    _static("tx_y", ("tx",), "float64", "m", "transmitter y, world frame"),
+    _static("tx_z", ("tx",), "float64", "m", "transmitter height z above the floor"),
+    _static("rx_x", ("rx",), "float64", "m", "receiver x, world frame"),
+    _static("rx_y", ("rx",), "float64", "m", "receiver y, world frame"),
+    _static("rx_z", ("rx",), "float64", "m", "receiver height z above the floor"),
+    _static("rx_row", ("rx",), "int32", "1",
+            "RX lattice row (y = -row * spacing), as rx_grid_index[:, 0]"),
+    _static("rx_col", ("rx",), "int32", "1",
+            "RX lattice column (x = col * spacing), as rx_grid_index[:, 1]"),
     # --- static --------------------------------------------------------------------------
-    Variable("tx_position", ("tx", "xyz"), "float64", _NAN, "m",
-             "transmitter position, world frame", "static"),
-    Variable("rx_position", ("rx", "xyz"), "float64", _NAN, "m",
-             "receiver position, world frame", "static"),
-    Variable(
-        "rx_grid_index", ("rx", "grid_axis"), "int32", -1, "1",
-        "(row, col) of the receiver on the world-anchored RX lattice: x = col * spacing, "
-        "y = -row * spacing (0-based; the nyu-csv export writes them 1-based)", "static",
-    ),
-    Variable(
-        "floor_map", ("floor_row", "floor_col"), "uint8", 0, "1",
-        "native floorplan grid: 0 outside, 1 free floor, 2 border; cell (row, col) centre at "
-        "x = origin_x + col * resolution_m, y = origin_y - row * resolution_m", "static",
-    ),
-    Variable(
-        "nav_map", ("nav_row", "nav_col"), "uint8", 0, "1",
-        "navigation occupancy grid: 1 free, 0 blocked; same cell convention as floor_map", "static",
-    ),
+    _static("tx_position", ("tx", "xyz"), "float64", "m", "transmitter position, world frame"),
+    _static("rx_position", ("rx", "xyz"), "float64", "m", "receiver position, world frame"),
+    _static("rx_grid_index", ("rx", "grid_axis"), "int32", "1",
+            "(row, col) of the receiver on the world-anchored RX lattice: x = col * spacing, "
+            "y = -row * spacing (0-based; the nyu-csv export writes them 1-based)"),
+    _static("floor_map", ("floor_row", "floor_col"), "uint8", "1",
+            "native floorplan grid: 0 outside, 1 free floor, 2 border; cell (row, col) centre at "
+            "x = origin_x + col * resolution_m, y = origin_y - row * resolution_m"),
+    _static("nav_map", ("nav_row", "nav_col"), "uint8", "1",
+            "navigation occupancy grid: 1 free, 0 blocked; same cell convention as floor_map"),
     # --- per unit: link summary ----------------------------------------------------------
-    Variable(
-        "link_state", ("tx", "rx"), "int8", -1, "1",
-        "0 LOS, 1 first-order NLOS, 2 higher-order NLOS, 3 outage (-1: not computed yet)",
-        "unit", _LS_FLAGS,
-    ),
-    Variable(
-        "strongest_interactions", ("tx", "rx"), "int8", -1, "1",
-        "number of interactions of the strongest path (-1 in outage)", "unit",
-    ),
+    _var("link_state", ("tx", "rx"), "int8", "1",
+         "0 LOS, 1 first-order NLOS, 2 higher-order NLOS, 3 outage (-1: not computed yet)",
+         flags=_LS_FLAGS),
+    _var("strongest_interactions", ("tx", "rx"), "int8", "1",
+         "number of interactions of the strongest path (-1 in outage)"),
     # --- per unit: ground-truth paths ----------------------------------------------------
-    Variable("path_gain_db", _TRP, "float32", _NAN, "dB",
-             "path gain 20 log10 |a| between isotropic antennas (NaN padding)", "unit"),
-    Variable("path_phase_deg", _TRP, "float32", _NAN, "deg",
-             "phase of the complex path gain a, in (-180, 180] (NaN padding)", "unit"),
-    Variable("path_delay_s", _TRP, "float32", _NAN, "s",
-             "absolute propagation delay (NaN padding)", "unit"),
-    Variable("path_aoa_az_deg", _TRP, "float32", _NAN, "deg",
-             "azimuth of arrival (direction the wave arrives from, seen at the RX), world frame, "
-             "(-180, 180] counter-clockwise from +x (NaN padding)", "unit"),
-    Variable("path_aoa_el_deg", _TRP, "float32", _NAN, "deg",
-             "elevation of arrival above the horizontal (NaN padding)", "unit"),
-    Variable("path_aod_az_deg", _TRP, "float32", _NAN, "deg",
-             "azimuth of departure at the TX, world frame, (-180, 180] (NaN padding)", "unit"),
-    Variable("path_aod_el_deg", _TRP, "float32", _NAN, "deg",
-             "elevation of departure above the horizontal (NaN padding)", "unit"),
-    Variable("path_interactions", _TRP, "int8", -1, "1",
-             "number of interactions of the path, 0 = direct (-1 padding)", "unit"),
-    Variable(
-        "path_kinds", ("tx", "rx", "path", "hop"), "int8", -1, "1",
-        "kind of each interaction from TX to RX: 0 reflection, 1 diffraction, 2 transmission "
-        "(-1 padding)", "unit", _KIND_FLAGS,
-    ),
-    Variable(
-        "path_vertices", ("tx", "rx", "path", "hop", "xyz"), "float32", _NAN, "m",
-        "world coordinates of each interaction point from TX to RX: the path runs tx_position "
-        "-> vertex 0 -> ... -> vertex n-1 -> rx_position, n = path_interactions (NaN padding)",
-        "unit",
-    ),
+    _path("path_gain_db", "dB",
+          "path gain 20 log10 |a| between isotropic antennas (NaN padding)"),
+    _path("path_phase_deg", "deg",
+          "phase of the complex path gain a, in (-180, 180] (NaN padding)"),
+    _path("path_delay_s", "s", "absolute propagation delay (NaN padding)"),
+    _path("path_aoa_az_deg", "deg",
+          "azimuth of arrival (direction the wave arrives from, seen at the RX), world frame, "
+          "(-180, 180] counter-clockwise from +x (NaN padding)"),
+    _path("path_aoa_el_deg", "deg", "elevation of arrival above the horizontal (NaN padding)"),
+    _path("path_aod_az_deg", "deg",
+          "azimuth of departure at the TX, world frame, (-180, 180] (NaN padding)"),
+    _path("path_aod_el_deg", "deg", "elevation of departure above the horizontal (NaN padding)"),
+    _path("path_interactions", "1",
+          "number of interactions of the path, 0 = direct (-1 padding)", "int8"),
+    _var("path_kinds", ("tx", "rx", "path", "hop"), "int8", "1",
+         "kind of each interaction from TX to RX: 0 reflection, 1 diffraction, 2 transmission "
+         "(-1 padding)", flags=_KIND_FLAGS),
+    _var("path_vertices", ("tx", "rx", "path", "hop", "xyz"), "float32", "m",
+         "world coordinates of each interaction point from TX to RX: the path runs tx_position "
+         "-> vertex 0 -> ... -> vertex n-1 -> rx_position, n = path_interactions (NaN padding)"),
     # --- per unit: estimates -------------------------------------------------------------
-    Variable("est_snr_db", _TRE, "float32", _NAN, "dB",
-             "SNR of the estimated path (beam sweep + CP decomposition; NaN invalid)", "unit"),
-    Variable("est_aoa_az_deg", _TRE, "float32", _NAN, "deg",
-             "estimated azimuth of arrival, world frame, (-180, 180] (NaN invalid)", "unit"),
-    Variable("est_aod_az_deg", _TRE, "float32", _NAN, "deg",
-             "estimated azimuth of departure, world frame, (-180, 180] (NaN invalid)", "unit"),
-    Variable("est_delay_s", _TRE, "float32", _NAN, "s",
-             "estimated delay relative to the strongest tap of the link (NaN invalid)", "unit"),
-    Variable("est_peak_frac", _TRE, "float32", _NAN, "1",
-             "peak-to-mean ratio max_d |y(d)| / mean_d |y(d)| of the path's delay correlation y "
-             "(the measurement combined with the estimated RX and TX beams), the original "
-             "peakFrac definition; in [1, 2 half_window + 1] (NaN invalid)", "unit"),
+    _est("est_snr_db", "dB",
+         "SNR of the estimated path (beam sweep + CP decomposition; NaN invalid)"),
+    _est("est_aoa_az_deg", "deg",
+         "estimated azimuth of arrival, world frame, (-180, 180] (NaN invalid)"),
+    _est("est_aod_az_deg", "deg",
+         "estimated azimuth of departure, world frame, (-180, 180] (NaN invalid)"),
+    _est("est_delay_s", "s",
+         "estimated delay relative to the strongest tap of the link (NaN invalid)"),
+    _est("est_peak_frac", "1",
+         "peak-to-mean ratio max_d |y(d)| / mean_d |y(d)| of the path's delay correlation y "
+         "(the measurement combined with the estimated RX and TX beams), the original "
+         "peakFrac definition; in [1, 2 half_window + 1] (NaN invalid)"),
     # --- record ---------------------------------------------------------------------------
-    Variable(
-        "unit_done", ("tx", "rx_block"), "uint8", 0, "1",
-        "1 once every unit variable of this (tx, rx block) is written (written after the data)",
-        "record",
-    ),
+    _var("unit_done", ("tx", "rx_block"), "uint8", "1",
+         "1 once every unit variable of this (tx, rx block) is written (written after the data)",
+         "record"),
 )  # fmt: skip
 
 VARIABLES_BY_NAME = {v.name: v for v in VARIABLES}
@@ -207,7 +203,7 @@ ROOT_ATTRIBUTES: dict[str, str] = {
     "map_name": "floorplan name",
     "map_source": "where the floorplan came from (file path or procedural:<name>)",
     "map_sha256": "sha256 of the floorplan input bytes (or of the generator recipe)",
-    "layout": "array sizes and chunking (n_tx, n_rx, n_path, n_est, n_hop, rx_block, ...)",
+    "layout": "array sizes and chunking (n_tx, n_rx, n_path, n_est, n_hop, rx_per_unit, ...)",
     "created_utc": "ISO 8601 creation time (volatile)",
     "complete": "true only once every unit is written and the store is finalised",
     "completed_utc": "ISO 8601 completion time (volatile)",
@@ -221,8 +217,8 @@ ROOT_ATTRIBUTES: dict[str, str] = {
 #: Root attributes that legitimately differ between two builds of the same configuration.
 VOLATILE_ATTRS = frozenset({"created_utc", "completed_utc", "stage_timings_s"})
 
-#: Attributes of floor_map / nav_map holding their geometry.
-GRID_ATTRS = ("resolution_m", "origin_xy_m")
+#: Attribute of ``unit_done``: receivers per unit (rx block), as ``layout.rx_per_unit``.
+UNIT_SIZE_ATTR = "rx_per_unit"
 
 
 @dataclass(frozen=True)
@@ -235,7 +231,7 @@ class StoreLayout:
     n_hop            max interactions per path
     floor_shape      (rows, cols) of the native floorplan grid
     nav_shape        (rows, cols) of the navigation grid
-    rx_block         receivers per work unit and per chunk along ``rx`` (default 1024)
+    rx_per_unit      receivers per work unit (one rx block) and per chunk along ``rx`` (1024)
     blocks_per_shard rx blocks per shard file (default 16: one shard per tx for 16k receivers)
     """
 
@@ -246,25 +242,22 @@ class StoreLayout:
     n_path: int = 25
     n_est: int = 5
     n_hop: int = 6
-    rx_block: int = 1024
+    rx_per_unit: int = 1024
     blocks_per_shard: int = 16
 
     def __post_init__(self) -> None:
-        for name in ("n_tx", "n_rx", "n_path", "n_est", "n_hop", "rx_block", "blocks_per_shard"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
-                raise ConfigError(f"store layout: {name} must be an integer >= 1, got {value!r}")
-            object.__setattr__(self, name, int(value))
+        for name in ("n_tx", "n_rx", "n_path", "n_est", "n_hop", "rx_per_unit", "blocks_per_shard"):
+            object.__setattr__(self, name, check_int(f"layout.{name}", getattr(self, name), 1))
         for name in ("floor_shape", "nav_shape"):
             shape = tuple(int(s) for s in getattr(self, name))
             if len(shape) != 2 or min(shape) < 1:
-                raise ConfigError(f"store layout: {name} must be (rows, cols) >= 1, got {shape}")
+                raise ConfigError(f"layout.{name} must be (rows, cols) >= 1, got {shape}")
             object.__setattr__(self, name, shape)
 
     @property
     def n_blocks(self) -> int:
-        """Number of rx blocks, ceil(n_rx / rx_block)."""
-        return -(-self.n_rx // self.rx_block)
+        """Number of rx blocks (units per tx), ceil(n_rx / rx_per_unit)."""
+        return -(-self.n_rx // self.rx_per_unit)
 
     def sizes(self) -> dict[str, int]:
         """Dimension name -> size."""
@@ -290,7 +283,8 @@ class StoreLayout:
     def chunks_and_shards(self, var: Variable) -> tuple[tuple[int, ...], tuple[int, ...] | None]:
         """Chunk shape and shard shape (None: unsharded) of a variable.
 
-        Unit variables: chunk (1, rx_block, ...), shard (1, rx_block * blocks_per_shard, ...)
+        Unit variables: chunk (1, rx_per_unit, ...), shard (1, rx_per_unit * blocks_per_shard,
+        ...)
         capped at the padded rx extent, so a map is a few files per variable and tx.
         Static and record variables: one chunk.
         """
@@ -298,7 +292,7 @@ class StoreLayout:
         if var.group != "unit":
             return tuple(max(1, s) for s in shape), None
         rest = shape[2:]
-        chunk = (1, min(self.rx_block, self.n_rx), *rest)
+        chunk = (1, min(self.rx_per_unit, self.n_rx), *rest)
         per_shard = min(self.blocks_per_shard, self.n_blocks)
         if per_shard <= 1:
             return chunk, None
@@ -312,14 +306,16 @@ class StoreLayout:
 
     @classmethod
     def from_dict(cls, d: dict) -> StoreLayout:
+        """The inverse of :meth:`to_dict`; also reads the ``rx_block`` of stores written before
+        it was named ``rx_per_unit``."""
+        d = dict(d)
+        if "rx_block" in d:
+            d.setdefault("rx_per_unit", d.pop("rx_block"))
         return cls(
             **{**d, "floor_shape": tuple(d["floor_shape"]), "nav_shape": tuple(d["nav_shape"])}
         )
 
 
-#: Compression of every chunk (zstd, deterministic for identical bytes).
+#: Compression of every chunk (zstd, deterministic for identical bytes). Every chunk and every
+#: shard index then ends in a crc32c checksum, so damage is detected (``wdtgen inspect --verify``).
 ZSTD_LEVEL = 3
-
-#: Every chunk ends in a crc32c checksum of its compressed bytes (Zarr v3 ``crc32c`` codec), and
-#: every shard index too, so a damaged chunk is detected (``wdtgen inspect --verify``).
-CHECKSUM_CODEC = "crc32c"

@@ -30,16 +30,13 @@ import numpy as np
 
 from ..errors import StoreError
 from . import schema
+from .chunks import ArrayMeta, array_meta, read_chunk_file, scan_file
 from .schema import SCHEMA_ATTR, VARIABLES_BY_NAME, StoreLayout
 
-_EMPTY = np.uint64(2**64 - 1)
-
-#: Variables whose per-path padding masks must agree (NaN / -1 where there is no path).
-_PATH_VARS = (
-    "path_gain_db", "path_phase_deg", "path_delay_s", "path_aoa_az_deg", "path_aoa_el_deg",
-    "path_aod_az_deg", "path_aod_el_deg", "path_interactions",
-)  # fmt: skip
-_EST_VARS = ("est_snr_db", "est_aoa_az_deg", "est_aod_az_deg", "est_delay_s", "est_peak_frac")
+#: Variables whose per-path padding masks must agree (NaN / -1 where there is no path): the
+#: ``(tx, rx, path)`` ones; and the estimates, which share one validity mask.
+_PATH_VARS = tuple(v.name for v in schema.VARIABLES if v.dims == ("tx", "rx", "path"))
+_EST_VARS = tuple(v.name for v in schema.VARIABLES if v.dims == ("tx", "rx", "est"))
 
 
 @dataclass(frozen=True)
@@ -116,104 +113,11 @@ def require_intact(path, variables: Iterable[str] | None = None, tx=None) -> Ver
     return report
 
 
-# --- chunk level ---------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class _ArrayMeta:
-    name: str
-    shape: tuple[int, ...]
-    outer: tuple[int, ...]  # chunk shape of one file (shard or chunk)
-    inner: tuple[int, ...] | None  # inner chunk shape of a shard, None when unsharded
-    separator: str
-    chunk_crc: bool
-    index_crc: bool
-
-    def outer_grid(self) -> tuple[int, ...]:
-        return tuple(-(-s // c) for s, c in zip(self.shape, self.outer))
-
-    def per_file(self) -> tuple[int, ...]:
-        """Inner chunks per file along each axis (all 1 when unsharded)."""
-        if self.inner is None:
-            return (1,) * len(self.shape)
-        return tuple(o // i for o, i in zip(self.outer, self.inner))
-
-    def key(self, idx: Sequence[int]) -> str:
-        return "c" + self.separator + self.separator.join(str(i) for i in idx)
-
-
-def _array_meta(name: str, meta: dict) -> _ArrayMeta:
-    codecs = meta["codecs"]
-    outer = tuple(meta["chunk_grid"]["configuration"]["chunk_shape"])
-    enc = meta.get("chunk_key_encoding", {})
-    sep = enc.get("configuration", {}).get("separator", "/")
-    if enc.get("name", "default") != "default":
-        raise StoreError(f"{name}: unsupported chunk key encoding {enc!r}")
-    inner = None
-    index_crc = False
-    if codecs and codecs[0]["name"] == "sharding_indexed":
-        cfg = codecs[0]["configuration"]
-        inner = tuple(cfg["chunk_shape"])
-        if cfg.get("index_location", "end") != "end":
-            raise StoreError(f"{name}: shard index at the start is not supported")
-        index_crc = any(c["name"] == "crc32c" for c in cfg["index_codecs"])
-        codecs = cfg["codecs"]
-    chunk_crc = any(c["name"] == "crc32c" for c in codecs)
-    return _ArrayMeta(name, tuple(meta["shape"]), outer, inner, sep, chunk_crc, index_crc)
-
-
-def _crc_ok(data: memoryview | bytes) -> bool:
-    import google_crc32c
-
-    if len(data) < 4:
-        return False
-    body, stored = bytes(data[:-4]), bytes(data[-4:])
-    return np.uint32(google_crc32c.value(body)).tobytes() == stored
-
-
-def _scan_file(
-    am: _ArrayMeta, data: bytes, size: int | None = None
-) -> tuple[dict[tuple[int, ...], str], int]:
-    """Inner chunk (local index) -> 'missing' / 'corrupt' for a file's bad chunks; chunks read.
-
-    ``data`` is the whole file, or only its tail (the shard index) of a file of ``size`` bytes.
-    """
-    size = len(data) if size is None else size
-    per = am.per_file()
-    n = int(np.prod(per))
-    bad: dict[tuple[int, ...], str] = {}
-    if am.inner is None:
-        if am.chunk_crc and not _crc_ok(data):
-            bad[(0,) * len(per)] = "corrupt"
-        return bad, 1
-    index_len = n * 16 + (4 if am.index_crc else 0)
-    if len(data) < index_len:
-        return {tuple(i): "corrupt" for i in np.ndindex(*per)}, n
-    raw = data[len(data) - index_len :]
-    if am.index_crc and not _crc_ok(raw):
-        return {tuple(i): "corrupt" for i in np.ndindex(*per)}, n
-    table = np.frombuffer(raw[: n * 16], dtype="<u8").reshape(n, 2)
-    body_len = size - index_len
-    for flat, local in enumerate(np.ndindex(*per)):
-        off, nbytes = table[flat]
-        if off == _EMPTY and nbytes == _EMPTY:
-            bad[tuple(local)] = "missing"
-        elif off + nbytes > body_len:
-            bad[tuple(local)] = "corrupt"
-        elif am.chunk_crc and not _crc_ok(memoryview(data)[int(off) : int(off + nbytes)]):
-            # (only with the whole file in data: chunk_crc is off in quick mode)
-            bad[tuple(local)] = "corrupt"
-    return bad, n
-
-
-# --- the check -----------------------------------------------------------------------------------
-
-
 def _unit_of(layout: StoreLayout, var: schema.Variable, chunk: tuple[int, ...]):
     """(tx, block, rx range) of a chunk index of a unit variable."""
     t, b = int(chunk[0]), int(chunk[1])
-    r0 = b * layout.rx_block
-    return t, b, (r0, min(r0 + layout.rx_block, layout.n_rx))
+    r0 = b * layout.rx_per_unit
+    return t, b, (r0, min(r0 + layout.rx_per_unit, layout.n_rx))
 
 
 def verify_store(
@@ -257,10 +161,10 @@ def verify_store(
     txs = _tx_scope(tx, layout.n_tx)
 
     damages: list[Damage] = []
-    metas: dict[str, _ArrayMeta] = {}
+    metas: dict[str, ArrayMeta] = {}
     for name in names:
         try:
-            metas[name] = _array_meta(name, json.loads((root / name / "zarr.json").read_text()))
+            metas[name] = array_meta(name, json.loads((root / name / "zarr.json").read_text()))
         except FileNotFoundError:
             damages.append(Damage(name, "metadata", f"{name}/zarr.json is absent"))
         except (OSError, UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError) as exc:
@@ -312,7 +216,7 @@ def _tx_scope(tx, n_tx: int) -> np.ndarray:
     return np.unique(arr)
 
 
-def _unit_done(root: Path, am: _ArrayMeta | None, layout: StoreLayout, damages) -> np.ndarray:
+def _unit_done(root: Path, am: ArrayMeta | None, layout: StoreLayout, damages) -> np.ndarray:
     """(n_tx, n_blocks) bool of written units; all True when the record itself is damaged (so
     that every unit is checked)."""
     shape = (layout.n_tx, layout.n_blocks)
@@ -324,7 +228,7 @@ def _unit_done(root: Path, am: _ArrayMeta | None, layout: StoreLayout, damages) 
     except FileNotFoundError:
         damages.append(Damage("unit_done", "missing", f"chunk file {f.relative_to(root)} absent"))
         return np.ones(shape, bool)
-    bad, _ = _scan_file(am, data)
+    bad, _ = scan_file(am, data)
     if bad:
         damages.append(Damage("unit_done", "corrupt", "checksum mismatch of the unit record"))
         return np.ones(shape, bool)
@@ -336,21 +240,6 @@ def _unit_done(root: Path, am: _ArrayMeta | None, layout: StoreLayout, damages) 
     except Exception as exc:  # noqa: BLE001 - undecodable record is damage
         damages.append(Damage("unit_done", "corrupt", f"cannot decode ({type(exc).__name__})"))
         return np.ones(shape, bool)
-
-
-def _read(f: Path, am: _ArrayMeta, quick: bool) -> tuple[bytes, int]:
-    """(bytes, file size) of a chunk file; ``quick``: only a shard's index (nothing of a
-    single chunk)."""
-    if not quick:
-        data = f.read_bytes()
-        return data, len(data)
-    if am.inner is None:
-        return b"", f.stat().st_size  # FileNotFoundError when absent
-    n = int(np.prod(am.per_file())) * 16 + (4 if am.index_crc else 0)
-    with open(f, "rb") as fh:
-        size = fh.seek(0, 2)
-        fh.seek(max(size - n, 0))
-        return fh.read(), size
 
 
 def _check_chunks(root, am, var, layout, done, txs, version, damages, quick) -> tuple[int, int]:
@@ -365,8 +254,8 @@ def _check_chunks(root, am, var, layout, done, txs, version, damages, quick) -> 
             continue
         f = root / var.name / am.key(outer)
         try:
-            data, size = _read(f, am, quick)
-            bad, n = _scan_file(replace(am, chunk_crc=am.chunk_crc and not quick), data, size)
+            data, size = read_chunk_file(f, am, quick)
+            bad, n = scan_file(replace(am, chunk_crc=am.chunk_crc and not quick), data, size)
             chunks += n
             bytes_read += len(data)
         except FileNotFoundError:
@@ -437,13 +326,14 @@ def _check_values(values: dict, layout: StoreLayout, done, txs, damages) -> None
     ls = values.get("link_state")
     if ls is None:
         return
-    rb = layout.rx_block
+    rb = layout.rx_per_unit
     for i, t in enumerate(txs):
         for b in np.flatnonzero(done[t]):
             sl = slice(b * rb, min((b + 1) * rb, layout.n_rx))
             rx = (sl.start, sl.stop)
-            for name, detail in _unit_rules({k: v[i, sl] for k, v in values.items()
-                                             if VARIABLES_BY_NAME[k].group == "unit"}):  # fmt: skip
+            for name, detail in _unit_rules(
+                {k: v[i, sl] for k, v in values.items() if VARIABLES_BY_NAME[k].group == "unit"}
+            ):
                 damages.append(Damage(name, "padding", detail, int(t), int(b), rx))
 
 

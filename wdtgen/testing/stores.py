@@ -23,11 +23,8 @@ import numpy as np
 from ..antenna.array import wrap_deg
 from ..antenna.element import SPEED_OF_LIGHT_M_S as C0
 from ..extract.estimates import Estimates
-from ..pipeline.runner import TIMING_PREFIX
 from ..pipeline.units import Unit, make_units, map_key
-from ..store.convert import unit_arrays
-from ..store.schema import StoreLayout
-from ..store.store import StaticData, map_attrs
+from ..store import TIMING_PREFIX, StaticData, StoreLayout, map_attrs, unit_arrays
 from ..trace.paths import REFLECTION, Paths, link_states
 
 
@@ -188,7 +185,7 @@ class SyntheticBuild:
     def units(self) -> list[Unit]:
         lay = self.layout
         return make_units(
-            lay.n_tx, lay.n_rx, lay.rx_block, self.attrs["map_name"], self.attrs["seed"]
+            lay.n_tx, lay.n_rx, lay.rx_per_unit, self.attrs["map_name"], self.attrs["seed"]
         )
 
 
@@ -196,7 +193,7 @@ def synthetic_build(
     room_m: tuple[float, float] = (6.0, 4.5),
     n_tx: int = 2,
     rx_spacing_m: float = 0.3,
-    rx_block: int = 64,
+    rx_per_unit: int = 64,
     seed: int = 7,
     name: str = "synth-room",
     n_path: int = 8,
@@ -234,7 +231,7 @@ def synthetic_build(
         nav_shape=nav.free.shape,
         n_path=n_path,
         n_hop=n_hop,
-        rx_block=rx_block,
+        rx_per_unit=rx_per_unit,
     )
     config = {
         "map": name,
@@ -245,7 +242,7 @@ def synthetic_build(
             "frequency_hz": compute.frequency_hz,
             "ceiling_m": compute.ceiling_m,
         },
-        "store": {"n_path": n_path, "n_hop": n_hop, "rx_block": rx_block},
+        "store": {"n_path": n_path, "n_hop": n_hop, "rx_per_unit": rx_per_unit},
         "seed": seed,
     }
     return SyntheticBuild(
