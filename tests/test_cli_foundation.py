@@ -92,3 +92,18 @@ def test_internal_error_exit_1(monkeypatch):
     monkeypatch.setattr(maps_mod, "load_floorplan", boom)
     r = CliRunner().invoke(cli, ["maps", "show", "demo"])
     assert r.exit_code == 1 and "internal error" in r.output and "kaboom" in r.output
+
+
+def test_shared_options_parse_alike():
+    """cli/options.py: --maps resolves study labels, -o/--output (and build's old --out), X,Y."""
+    from wdtgen.cli.build import build_cmd
+    from wdtgen.cli.options import map_names
+
+    assert map_names("A..C") == ["synth-A", "synth-B", "synth-C"]  # no Gibson maps given
+    assert map_names("synth-D,demo") == ["synth-D", "demo"] and map_names(None) == []
+    for flag in ("-o", "--output", "--out"):
+        ctx = build_cmd.make_context("build", ["--maps", "A..B", flag, "x", "--start", "1,-2"])
+        assert ctx.params["output"] == "x" and ctx.params["maps_spec"] == "A..B"
+        assert ctx.params["start"] == (1.0, -2.0)
+    r = CliRunner().invoke(cli, ["build", "--map", "demo", "--start", "1"])
+    assert r.exit_code == 2 and "must be 2 comma-separated numbers" in r.output

@@ -7,7 +7,7 @@ from pathlib import Path
 import click
 
 from ..errors import ConfigError, InputError
-from .options import maps_dir_option
+from .options import Point, map_names, map_option, maps_dir_option, maps_option, output_option
 
 
 def _parse_value(text: str):
@@ -19,16 +19,11 @@ def _parse_value(text: str):
         return text
 
 
-def _floats(text: str, n: int, what: str) -> tuple[float, ...]:
-    try:
-        vals = tuple(float(v) for v in text.split(","))
-    except ValueError:
-        raise click.BadParameter(
-            f"{what} must be {n} comma-separated numbers [m], got {text!r}"
-        ) from None
-    if len(vals) != n:
-        raise click.BadParameter(f"{what} must be {n} comma-separated numbers [m], got {text!r}")
-    return vals
+def _config_option(help: str):
+    """``--config FILE|STORE`` -> parameter ``config_file`` (read by ``load_config_file``)."""
+    return click.option(
+        "--config", "config_file", type=click.Path(), metavar="FILE|STORE", help=help
+    )
 
 
 def resolve_config(config_file, sets, seed, max_reflections, diffraction, tx, tx_file, start):
@@ -54,49 +49,30 @@ def resolve_config(config_file, sets, seed, max_reflections, diffraction, tx, tx
         overrides["trace.max_reflections"] = max_reflections
     if diffraction is not None:
         overrides["trace.diffraction"] = diffraction
-    positions = [_floats(t, 3, "--tx") for t in tx]
+    positions = list(tx)
     if tx_file:
         positions += [tuple(p) for p in read_tx_csv(tx_file)]
     if positions:
         overrides["targets.mode"] = "explicit"
         overrides["targets.positions"] = [list(p) for p in positions]
     if start:
-        overrides["targets.start_xy_m"] = list(_floats(start, 2, "--start"))
+        overrides["targets.start_xy_m"] = list(start)
     if overrides:
         config = config.replace(overrides)
     return config, extra
 
 
 @click.command("build")
-@click.option(
-    "--map",
-    "maps",
-    multiple=True,
-    metavar="NAME|PATH",
-    help="Map to build (repeatable): built-in (synth-A..synth-U, demo), a name in "
-    "--maps-dir, or a file.",
-)
-@click.option(
-    "--maps",
-    "map_range",
-    default=None,
-    metavar="RANGE",
-    help="Several maps at once, e.g. synth-A..synth-U or Bowlus,Adrian.",
-)
+@map_option("Map to build (repeatable).", multiple=True)
+@maps_option(help="Several maps at once.")
 @maps_dir_option
-@click.option(
-    "-o",
-    "--out",
-    "out_dir",
-    default="stores",
-    show_default=True,
-    type=click.Path(file_okay=False),
-    help="Folder for the stores (<map>.zarr each).",
+@output_option(
+    "dir", "Folder for the stores (<map>.zarr each).", default="stores", aliases=("--out",)
 )
 @click.option(
     "--tx",
+    type=Point(3),
     multiple=True,
-    metavar="X,Y,Z",
     help="Transmitter position [m] (repeatable); replaces the auto targets.",
 )
 @click.option(
@@ -114,18 +90,9 @@ def resolve_config(config_file, sets, seed, max_reflections, diffraction, tx, tx
     "NLOS, 4 higher-order NLOS).",
 )
 @click.option(
-    "--start",
-    default=None,
-    metavar="X,Y",
-    help="Agent start [m] for auto targets [default: the most open RX point].",
+    "--start", type=Point(2), help="Agent start [m] of auto targets [default: most open RX point]."
 )
-@click.option(
-    "--config",
-    "config_file",
-    type=click.Path(),
-    default=None,
-    help="A TOML file (see `wdtgen config show`) or an existing store to rebuild.",
-)
+@_config_option("A TOML file (see `wdtgen config show`) or an existing store to rebuild.")
 @click.option(
     "--set",
     "sets",
@@ -160,10 +127,10 @@ def resolve_config(config_file, sets, seed, max_reflections, diffraction, tx, tx
 @click.option("--overwrite", is_flag=True, help="Replace an existing complete store.")
 @click.option("--progress/--no-progress", default=True, show_default=True, help="Progress bars.")
 def build_cmd(
-    maps,
-    map_range,
+    map_name,
+    maps_spec,
     maps_dir,
-    out_dir,
+    output,
     tx,
     tx_file,
     targets,
@@ -191,18 +158,16 @@ def build_cmd(
       wdtgen build --maps synth-A..synth-U -o stores/
       wdtgen build --config stores/demo.zarr --overwrite     (rebuild a store exactly)
     """
-    from ..floorplan import expand_map_range, load_floorplan
+    from ..floorplan import load_floorplan
     from ..pipeline.build import build_store
 
     config, extra = resolve_config(
         config_file, sets, seed, max_reflections, diffraction, tx, tx_file, start
     )
-    names = list(maps)
-    if map_range:
-        names += expand_map_range(map_range)
+    names = list(map_name) + map_names(maps_spec, maps_dir)
     if not names:
         names = list(extra.get("map", [])) + [
-            m for r in extra.get("maps", []) for m in expand_map_range(r)
+            m for spec in extra.get("maps", []) for m in map_names(spec, maps_dir)
         ]
     if not names:
         raise InputError(
@@ -211,7 +176,7 @@ def build_cmd(
     from ..pipeline.build import default_workers
 
     workers = workers or default_workers()
-    out = Path(out_dir)
+    out = Path(output)
     floorplans = [load_floorplan(name, maps_dir) for name in names]  # every map checked first
     for floorplan in floorplans:
         summary = build_store(
@@ -233,13 +198,7 @@ def config_group():
 
 
 @config_group.command("show")
-@click.option(
-    "--config",
-    "config_file",
-    type=click.Path(),
-    default=None,
-    help="Show this TOML file or store's configuration instead of the defaults.",
-)
+@_config_option("Show this TOML file or store's configuration instead of the defaults.")
 def show_cmd(config_file):
     """Print every build setting with its unit and default, as TOML usable with --config."""
     from ..pipeline.config import BuildConfig, load_config_file, to_toml

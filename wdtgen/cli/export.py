@@ -5,6 +5,7 @@ from __future__ import annotations
 import click
 
 from ..store.export import FORMATS
+from .options import output_option
 
 
 @click.command("export")
@@ -17,8 +18,7 @@ from ..store.export import FORMATS
     show_default=True,
     help="; ".join(f"{k}: {v}" for k, v in FORMATS.items()) + ".",
 )
-@click.option("-o", "--output", "out_dir", required=True, type=click.Path(path_type=str),
-              help="Output directory (created if missing).")  # fmt: skip
+@output_option("dir", "Output directory (created if missing).")
 @click.option(
     "--subcarriers",
     type=click.IntRange(1, 65536),
@@ -38,7 +38,7 @@ from ..store.export import FORMATS
 def export_command(
     store: str,
     fmt: str,
-    out_dir: str,
+    output: str,
     subcarriers: int,
     bandwidth_mhz: float | None,
     overwrite: bool,
@@ -61,10 +61,10 @@ def export_command(
     files = export_store(
         store,
         fmt,
-        out_dir,
+        output,
         overwrite=overwrite,
         allow_incomplete=allow_incomplete,
         n_subcarriers=subcarriers,
         bandwidth_hz=None if bandwidth_mhz is None else bandwidth_mhz * 1e6,
     )
-    click.echo(f"wrote {len(files)} {fmt} files to {out_dir}")
+    click.echo(f"wrote {len(files)} {fmt} files to {output}")

@@ -6,8 +6,7 @@ import click
 
 from ..floorplan import extract_walls, list_maps, load_floorplan, read_floorplan_file, rx_grid
 from ..floorplan.grids import RxGridConfig
-from .io import atomic_output
-from .options import maps_dir_option
+from .options import maps_dir_option, output_option
 
 
 @click.group("maps")
@@ -47,13 +46,7 @@ def list_cmd(maps_dir, area):
 @maps_group.command("show")
 @click.argument("name", metavar="NAME|PATH")
 @maps_dir_option
-@click.option(
-    "-o",
-    "--output",
-    type=click.Path(dir_okay=False),
-    default=None,
-    help="PNG to write [default: NAME.png in the current folder].",
-)
+@output_option("file", "PNG to write [default: NAME.png in the current folder].", required=False)
 @click.option(
     "--rx-spacing",
     type=float,
@@ -69,15 +62,14 @@ def show_cmd(name, maps_dir, output, rx_spacing):
     walls = extract_walls(fp)
     rx = rx_grid(fp, RxGridConfig(spacing_m=rx_spacing))
     output = output or f"{fp.name}.png"
-    with atomic_output(output) as tmp:
-        save_floorplan_png(
-            fp,
-            tmp,
-            walls,
-            rx,
-            title=f"{fp.name}: {fp.free_area_m2:.1f} m² free, {len(walls.start)} walls, "
-            f"{len(rx)} RX points ({rx_spacing:g} m)",
-        )
+    save_floorplan_png(
+        fp,
+        output,
+        walls,
+        rx,
+        title=f"{fp.name}: {fp.free_area_m2:.1f} m² free, {len(walls.start)} walls, "
+        f"{len(rx)} RX points ({rx_spacing:g} m)",
+    )
     click.echo(
         f"wrote {output}  ({fp.free_area_m2:.1f} m^2 free, {len(walls.start)} walls, "
         f"{len(rx)} RX points)"

@@ -5,7 +5,7 @@ from __future__ import annotations
 import click
 
 from ..store.plot import VIEWS
-from .io import atomic_output
+from .options import maps_dir_option, output_option
 
 
 @click.command("plot")
@@ -19,18 +19,14 @@ from .io import atomic_output
     help="; ".join(f"{k}: {v}" for k, v in VIEWS.items()) + ".",
 )
 @click.option("--rx", type=int, default=None, help="Receiver index for --what paths.")
-@click.option(
-    "--maps-dir",
-    default=None,
-    envvar="WDTGEN_MAPS_DIR",
-    help="Where the store's map lives (to re-trace --what paths of stores without vertices).",
-)
-@click.option(
-    "-o", "--output", type=click.Path(dir_okay=False), required=True, help="PNG to write."
-)
+@maps_dir_option
+@output_option("file", "PNG to write.")
 def plot_cmd(store, tx, what, rx, maps_dir, output):
     """Draw a store on its floorplan: link states, SNR, angles of arrival, radio maps (path
     gain, RSS, delay spread, angular spread) or the stored paths of one link.
+
+    --what paths of a store without path vertices re-traces the link: the store's map must
+    then be a built-in one or be found in --maps-dir.
 
     The variables a view reads are checked first: a damaged store exits 2 (see `wdtgen
     inspect --verify`) instead of drawing wrong numbers.
@@ -59,6 +55,5 @@ def plot_cmd(store, tx, what, rx, maps_dir, output):
 
             return retrace_link(store, tx, rx, maps_dir)
 
-    with atomic_output(output) as tmp:
-        plot_store(ds, tx, what, tmp, rx=rx, scene=trace_one)
+    plot_store(ds, tx, what, output, rx=rx, scene=trace_one)
     click.echo(f"wrote {output}")

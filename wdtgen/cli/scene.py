@@ -6,7 +6,18 @@ import click
 
 from ..floorplan import WallConfig, load_floorplan
 from ..scene import SceneConfig, build_scene, export_scene, material_names
-from .options import maps_dir_option
+from .options import map_option, maps_dir_option, output_option
+
+
+def _material_option(surface: str):
+    """``--<surface>-material``, its default that of :class:`~wdtgen.scene.SceneConfig`."""
+    return click.option(
+        f"--{surface}-material",
+        default=getattr(SceneConfig, f"{surface}_material"),
+        show_default=True,
+        type=click.Choice(material_names()),
+        help=f"ITU-R P.2040 {surface} material.",
+    )
 
 
 @click.group("scene")
@@ -15,65 +26,41 @@ def scene_group():
 
 
 @scene_group.command("export")
-@click.option(
-    "--map",
-    "map_spec",
-    required=True,
-    metavar="NAME|PATH",
-    help="A built-in map (synth-A..synth-U, demo), a map in --maps-dir, or a file path.",
-)
+@map_option("The floorplan to turn into a scene.", required=True)
 @maps_dir_option
-@click.option(
-    "-o",
-    "--output",
-    "out_dir",
-    required=True,
-    type=click.Path(file_okay=False),
-    help="Folder to write meshes/*.ply|obj, scene.xml (Mitsuba 3 / Sionna RT) and top_view.png.",
+@output_option(
+    "dir", "Folder to write meshes/*.ply|obj, scene.xml (Mitsuba 3 / Sionna RT) and top_view.png."
 )
 @click.option(
-    "--height", "height_m", type=float, default=3.0, show_default=True, help="Wall height [m]."
+    "--height",
+    "height_m",
+    type=float,
+    default=SceneConfig.height_m,
+    show_default=True,
+    help="Wall height [m].",
 )
 @click.option(
     "--frequency",
     "frequency_ghz",
     type=float,
-    default=28.0,
+    default=SceneConfig.frequency_hz / 1e9,
     show_default=True,
     help="Carrier frequency at which materials are evaluated [GHz].",
 )
-@click.option(
-    "--wall-material",
-    default="layered-drywall",
-    show_default=True,
-    type=click.Choice(material_names()),
-    help="ITU-R P.2040 wall material.",
-)
-@click.option(
-    "--floor-material",
-    default="concrete",
-    show_default=True,
-    type=click.Choice(material_names()),
-    help="ITU-R P.2040 floor material.",
-)
-@click.option(
-    "--ceiling-material",
-    default="ceiling-board",
-    show_default=True,
-    type=click.Choice(material_names()),
-    help="ITU-R P.2040 ceiling material.",
-)
+@_material_option("wall")
+@_material_option("floor")
+@_material_option("ceiling")
 @click.option(
     "--wall-tolerance",
     type=float,
-    default=0.05,
+    default=WallConfig.simplify_tolerance_m,
     show_default=True,
     help="Wall polyline simplification tolerance [m].",
 )
 def export_cmd(
-    map_spec,
+    map_name,
     maps_dir,
-    out_dir,
+    output,
     height_m,
     frequency_ghz,
     wall_material,
@@ -93,9 +80,9 @@ def export_cmd(
         ceiling_material=ceiling_material,
         walls=WallConfig(simplify_tolerance_m=wall_tolerance),
     )
-    fp = load_floorplan(map_spec, maps_dir)
+    fp = load_floorplan(map_name, maps_dir)
     scene = build_scene(fp, config)
-    written = export_scene(scene, out_dir)
-    click.echo(f"{scene.name}: {scene.n_walls} walls, {scene.n_faces} triangles -> {out_dir}")
+    written = export_scene(scene, output)
+    click.echo(f"{scene.name}: {scene.n_walls} walls, {scene.n_faces} triangles -> {output}")
     for p in written:
         click.echo(f"  {p}")
