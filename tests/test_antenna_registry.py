@@ -103,11 +103,11 @@ def test_unknown_name_lists_available() -> None:
 
 
 def test_installed_wheel_copy_is_preferred(tmp_path, monkeypatch) -> None:
-    import wdtgen
+    from wdtgen.antenna import registry
 
     pkg = tmp_path / "site" / "wdtgen"
     pkg.mkdir(parents=True)
-    monkeypatch.setattr(wdtgen, "__file__", str(pkg / "__init__.py"))
+    monkeypatch.setattr(registry, "__file__", str(pkg / "antenna" / "registry.py"))
     monkeypatch.delenv(ENV_VAR, raising=False)
     assert antenna_dirs() == [tmp_path / "site" / "antennas"]  # source-tree layout
     (pkg / "_antennas").mkdir()

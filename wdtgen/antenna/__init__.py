@@ -4,10 +4,10 @@
 ``list_antennas()`` lists what is registered. Conventions: see :mod:`wdtgen.antenna.array`.
 """
 
-from wdtgen.antenna.array import ArrayGeometry, direction_vectors, wrap_deg
-from wdtgen.antenna.device import Codebook, Device
-from wdtgen.antenna.element import ElementPattern
-from wdtgen.antenna.registry import (
+from .array import ArrayGeometry, direction_vectors, wrap_deg
+from .device import Codebook, Device
+from .element import ElementPattern
+from .registry import (
     DEFAULT_RX_DEVICE,
     DEFAULT_TX_DEVICE,
     AntennaEntry,

@@ -15,8 +15,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from wdtgen.antenna.array import ArrayGeometry
-from wdtgen.errors import ConfigError
+from ..errors import ConfigError
+from .array import ArrayGeometry
 
 
 @dataclass(frozen=True, eq=False)

@@ -20,21 +20,33 @@ from pathlib import Path
 
 import numpy as np
 
-import wdtgen
-from wdtgen.antenna.array import ArrayGeometry, wrap_deg
-from wdtgen.antenna.device import Codebook, Device, best_array
-from wdtgen.antenna.element import ElementPattern
-from wdtgen.errors import ConfigError, MalformedFileError
+from ..errors import ConfigError, MalformedFileError
+from .array import ArrayGeometry, wrap_deg
+from .device import Codebook, Device, best_array
+from .element import ElementPattern
 
 ENV_VAR = "WDTGEN_ANTENNAS_DIR"
 DEFAULT_RX_DEVICE = "rx-3x-ula-1x8"
 DEFAULT_TX_DEVICE = "tx-3x-upa-2x4"
 
 _ELEMENT_KEYS = {
-    "kind", "name", "description", "source", "model", "frequency_hz", "hpbw_vertical_deg",
-    "hpbw_horizontal_deg", "front_back_db", "side_lobe_db", "max_gain_dbi", "eps_r", "height_m",
-    "width_m", "polarization", "normalize",
-}  # fmt: skip
+    "kind",
+    "name",
+    "description",
+    "source",
+    "model",
+    "frequency_hz",
+    "hpbw_vertical_deg",
+    "hpbw_horizontal_deg",
+    "front_back_db",
+    "side_lobe_db",
+    "max_gain_dbi",
+    "eps_r",
+    "height_m",
+    "width_m",
+    "polarization",
+    "normalize",
+}
 _DEVICE_KEYS = {"kind", "name", "description", "source", "element", "array", "codebook"}
 _ARRAY_KEYS = {"shape", "spacing_wavelengths", "boresights_az_deg", "boresight_el_deg"}
 _CODEBOOK_KEYS = {"az_deg", "el_deg", "array_index", "az_start_deg", "az_step_deg", "n_codewords"}
@@ -52,8 +64,9 @@ class AntennaEntry:
 
 def antenna_dirs() -> list[Path]:
     """Directories searched for antenna files, in order."""
-    pkg = Path(wdtgen.__file__).parent / "_antennas"
-    dirs = [pkg if pkg.is_dir() else Path(wdtgen.__file__).parents[1] / "antennas"]
+    package = Path(__file__).parents[1]  # wdtgen/
+    pkg = package / "_antennas"
+    dirs = [pkg if pkg.is_dir() else package.parent / "antennas"]
     extra = os.environ.get(ENV_VAR, "")
     dirs += [Path(p) for p in extra.split(os.pathsep) if p]
     return dirs

@@ -9,11 +9,11 @@ From a finished store: ``cir(ds, tx, rx)`` / ``cfr(ds, tx, rx, n_subcarriers, ba
 (path gain, RSS, delay spread, angular spread, :mod:`.maps`).
 """
 
-from wdtgen.channel.config import ChannelConfig
-from wdtgen.channel.maps import RADIO_MAPS, radio_map
-from wdtgen.channel.response import ChannelResponse, cfr, cir, subcarrier_frequencies
-from wdtgen.channel.seeds import link_seeds
-from wdtgen.channel.synthesize import Measurement, beam_gains, path_snr_db, synthesize
+from .config import ChannelConfig
+from .maps import RADIO_MAPS, radio_map
+from .response import ChannelResponse, cfr, cir, subcarrier_frequencies
+from .seeds import link_seeds
+from .synthesize import Measurement, beam_gains, path_snr_db, synthesize
 
 __all__ = [
     "RADIO_MAPS",

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from wdtgen.errors import ConfigError
+from ..errors import ConfigError
 
 #: name -> (units, long name)
 RADIO_MAPS = {
@@ -75,11 +75,15 @@ def radio_map(ds, tx: int, what: str = "gain", tx_power_dbm: float | None = None
                 np.nan_to_num(ds["path_aoa_az_deg"].isel(tx=int(tx)).values.astype(np.float64))
             )
             r = np.abs((p * np.exp(1j * phi)).sum(axis=1)) / safe
-            values = np.where(has, np.degrees(np.sqrt(-2.0 * np.log(np.clip(r, 1e-300, 1.0)))),
-                              np.nan)  # fmt: skip
+            values = np.where(
+                has, np.degrees(np.sqrt(-2.0 * np.log(np.clip(r, 1e-300, 1.0)))), np.nan
+            )
     units, long_name = RADIO_MAPS[what]
     coords = {k: v for k, v in ds["link_state"].isel(tx=int(tx)).coords.items()}
     return xr.DataArray(
-        values, dims=("rx",), coords=coords, name=what.replace("-", "_"),
+        values,
+        dims=("rx",),
+        coords=coords,
+        name=what.replace("-", "_"),
         attrs={"units": units, "long_name": long_name},
-    )  # fmt: skip
+    )

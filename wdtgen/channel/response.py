@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wdtgen.errors import ConfigError
+from ..errors import ConfigError
 
 
 @dataclass(frozen=True, eq=False)
@@ -64,7 +64,7 @@ def _signatures(antenna, az_deg: np.ndarray, el_deg: np.ndarray) -> np.ndarray |
     if antenna is None:
         return None
     if isinstance(antenna, str):
-        from wdtgen.antenna import load_device
+        from ..antenna import load_device
 
         antenna = load_device(antenna)
     if hasattr(antenna, "signatures"):  # a Device: every element of every array

@@ -36,7 +36,7 @@ def link_generators(seeds, n_links: int) -> list[np.random.Generator]:
         return [np.random.default_rng(s) for s in seeds.spawn(n_links)]
     seeds = list(seeds) if not isinstance(seeds, np.ndarray) else seeds
     if len(seeds) != n_links:
-        from wdtgen.errors import ConfigError
+        from ..errors import ConfigError
 
         raise ConfigError(f"need one seed per link: got {len(seeds)} seeds for {n_links} links")
     if isinstance(seeds, np.ndarray):

@@ -25,12 +25,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wdtgen.antenna.device import Device
-from wdtgen.antenna.registry import load_device
-from wdtgen.channel.config import ChannelConfig
-from wdtgen.channel.seeds import link_generators
-from wdtgen.errors import ConfigError
-from wdtgen.trace.paths import OUTAGE, Paths
+from ..antenna.device import Device
+from ..antenna.registry import load_device
+from ..errors import ConfigError
+from ..trace.paths import OUTAGE, Paths
+from .config import ChannelConfig
+from .seeds import link_generators
 
 CHUNK_LINKS = 512
 
@@ -108,8 +108,9 @@ def path_snr_db(
     config = config or ChannelConfig()
     rx, tx = resolve_devices(config, rx_device, tx_device)
     az, el = np.nan_to_num(paths.aoa_az_deg), np.nan_to_num(paths.aoa_el_deg)
-    _, _, g_rx, g_tx = beam_gains(rx, tx, az, el, np.nan_to_num(paths.aod_az_deg),
-                                  np.nan_to_num(paths.aod_el_deg))  # fmt: skip
+    _, _, g_rx, g_tx = beam_gains(
+        rx, tx, az, el, np.nan_to_num(paths.aod_az_deg), np.nan_to_num(paths.aod_el_deg)
+    )
     p = config.tx_power_w * np.abs(np.nan_to_num(paths.gain.astype(np.complex128))) ** 2
     with np.errstate(divide="ignore"):
         snr = 10 * np.log10(p * g_rx * g_tx / config.noise_power_w)
@@ -170,9 +171,13 @@ def _synth_chunk(paths, sl, rx, tx, config, gens, out, center, ok) -> None:
         return np.where(valid, np.nan_to_num(a[sl, :k].astype(np.float64)), 0.0)
 
     s_rx, b_tx, g_rx, g_tx = beam_gains(
-        rx, tx, ang(paths.aoa_az_deg), ang(paths.aoa_el_deg), ang(paths.aod_az_deg),
+        rx,
+        tx,
+        ang(paths.aoa_az_deg),
+        ang(paths.aoa_el_deg),
+        ang(paths.aod_az_deg),
         ang(paths.aod_el_deg),
-    )  # fmt: skip
+    )
     if config.random_array_phase:
         s_rx = s_rx * np.exp(2j * np.pi * array_phase)[:, None, :, None]
     s_rx = s_rx.reshape(n, k, m)  # (n, k, M)

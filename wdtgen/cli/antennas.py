@@ -6,7 +6,7 @@ import json
 
 import click
 
-from wdtgen.antenna.registry import antenna_dirs, list_antennas, load_any
+from ..antenna.registry import antenna_dirs, list_antennas, load_any
 
 
 @click.group("antennas")
@@ -26,8 +26,15 @@ def list_command(as_json: bool) -> None:
             detail = f"{s['arrays']} arrays, element {s['element']}, {s['codewords']} codewords"
         else:
             detail = f"{obj.model}, peak {obj.peak_gain_dbi:.1f} dBi"
-        rows.append({"name": e.name, "kind": e.kind, "detail": detail,
-                     "description": e.description, "path": str(e.path)})  # fmt: skip
+        rows.append(
+            {
+                "name": e.name,
+                "kind": e.kind,
+                "detail": detail,
+                "description": e.description,
+                "path": str(e.path),
+            }
+        )
     if as_json:
         click.echo(json.dumps(rows, indent=2))
         return

@@ -5,8 +5,8 @@ method is a batched CP (PARAFAC) decomposition, ``ExtractConfig(method="svd")`` 
 study's SVD estimator.
 """
 
-from wdtgen.extract.config import ExtractConfig
-from wdtgen.extract.estimates import Estimates
-from wdtgen.extract.estimator import estimate
+from .config import ExtractConfig
+from .estimates import Estimates
+from .estimator import estimate
 
 __all__ = ["Estimates", "ExtractConfig", "estimate"]

@@ -26,13 +26,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from wdtgen.antenna.device import Device
-from wdtgen.channel.synthesize import Measurement
-from wdtgen.errors import ConfigError
-from wdtgen.extract.config import ExtractConfig
-from wdtgen.extract.cp import cp_batched
-from wdtgen.extract.estimates import Estimates
-from wdtgen.extract.scan import ScanTables, scan_aoa, scan_aod, scan_delay, scan_tables
+from ..antenna.device import Device
+from ..channel.synthesize import Measurement
+from ..errors import ConfigError
+from .config import ExtractConfig
+from .cp import cp_batched
+from .estimates import Estimates
+from .scan import ScanTables, scan_aoa, scan_aod, scan_delay, scan_tables
 
 _TABLES: dict[tuple, tuple[Device, Device, ScanTables]] = {}
 

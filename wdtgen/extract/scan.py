@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wdtgen.antenna.device import Device
+from ..antenna.device import Device
 
 
 @dataclass(frozen=True, eq=False)
