@@ -106,8 +106,11 @@ def test_link_seeds_are_distinct_and_stable() -> None:
     s = link_seeds(1, "a", 0, np.arange(1000))
     assert len(np.unique(s)) == 1000
     assert np.array_equal(s, link_seeds(1, "a", 0, np.arange(1000)))
-    for other in (link_seeds(2, "a", 0, np.arange(1000)), link_seeds(1, "b", 0, np.arange(1000)),
-                  link_seeds(1, "a", 1, np.arange(1000))):  # fmt: skip
+    for other in (
+        link_seeds(2, "a", 0, np.arange(1000)),
+        link_seeds(1, "b", 0, np.arange(1000)),
+        link_seeds(1, "a", 1, np.arange(1000)),
+    ):
         assert not np.any(other == s)
 
 

@@ -183,11 +183,15 @@ def test_estimates_do_not_depend_on_batching(method: str) -> None:
     sub = np.array([33, 2, 17])
     part = estimate(
         dataclasses.replace(
-            meas, tensor=meas.tensor[sub], center_delay_s=meas.center_delay_s[sub],
+            meas,
+            tensor=meas.tensor[sub],
+            center_delay_s=meas.center_delay_s[sub],
             link_ok=meas.link_ok[sub],
         ),
-        RX, TX, ExtractConfig(method=method),
-    )  # fmt: skip
+        RX,
+        TX,
+        ExtractConfig(method=method),
+    )
     for name in ("snr_db", "aoa_az_deg", "aod_az_deg", "delay_s", "valid"):
         a = getattr(full, name)
         np.testing.assert_array_equal(getattr(small, name), a)
