@@ -94,12 +94,16 @@ def test_internal_error_exit_1(monkeypatch):
     assert r.exit_code == 1 and "internal error" in r.output and "kaboom" in r.output
 
 
-def test_shared_options_parse_alike():
+def test_shared_options_parse_alike(monkeypatch, tmp_path):
     """cli/options.py: --maps resolves study labels, -o/--output (and build's old --out), X,Y."""
     from wdtgen.cli.build import build_cmd
     from wdtgen.cli.options import map_names
+    from wdtgen.floorplan.catalogue import MAPS_DIR_ENV
 
-    assert map_names("A..C") == ["synth-A", "synth-B", "synth-C"]  # no Gibson maps given
+    monkeypatch.delenv(MAPS_DIR_ENV, raising=False)
+    assert map_names("A..C") == ["synth-A", "synth-B", "synth-C"]  # no Gibson maps around
+    (tmp_path / "Bowlus.glb_topdownmap.out").write_text("0\n")
+    assert map_names("A..B", tmp_path) == ["Bowlus", "synth-B"]  # study label A is Bowlus
     assert map_names("synth-D,demo") == ["synth-D", "demo"] and map_names(None) == []
     for flag in ("-o", "--output", "--out"):
         ctx = build_cmd.make_context("build", ["--maps", "A..B", flag, "x", "--start", "1,-2"])
