@@ -10,8 +10,8 @@ import pytest
 
 from wdtgen.antenna import load_device
 from wdtgen.channel import ChannelConfig, link_seeds, path_snr_db, synthesize
-from wdtgen.channel.synthetic import paths_from_lists, planted_paths, random_indoor_paths
 from wdtgen.errors import ConfigError
+from wdtgen.testing import paths_from_lists, planted_paths, random_indoor_paths
 
 RX, TX = load_device("rx-3x-ula-1x8"), load_device("tx-3x-upa-2x4")
 QUIET = ChannelConfig(
@@ -106,8 +106,11 @@ def test_link_seeds_are_distinct_and_stable() -> None:
     s = link_seeds(1, "a", 0, np.arange(1000))
     assert len(np.unique(s)) == 1000
     assert np.array_equal(s, link_seeds(1, "a", 0, np.arange(1000)))
-    for other in (link_seeds(2, "a", 0, np.arange(1000)), link_seeds(1, "b", 0, np.arange(1000)),
-                  link_seeds(1, "a", 1, np.arange(1000))):  # fmt: skip
+    for other in (
+        link_seeds(2, "a", 0, np.arange(1000)),
+        link_seeds(1, "b", 0, np.arange(1000)),
+        link_seeds(1, "a", 1, np.arange(1000)),
+    ):
         assert not np.any(other == s)
 
 

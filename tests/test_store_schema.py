@@ -12,11 +12,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from wdtgen.extract.estimates import Estimates
-from wdtgen.pipeline.synthetic import C0, build_synthetic_store, synthetic_build
 from wdtgen.pipeline.units import make_units
 from wdtgen.store import VARIABLES, open_dataset, unit_arrays
 from wdtgen.store.docs import render_markdown
 from wdtgen.store.schema import DIMENSION_NAMES, UNIT_VARIABLES, VARIABLES_BY_NAME
+from wdtgen.testing import C0, build_synthetic_store, synthetic_build
 from wdtgen.trace.paths import LOS, OUTAGE, REFLECTION, Paths, link_states
 
 REPO = Path(__file__).resolve().parents[1]
@@ -24,7 +24,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
-    build = synthetic_build(n_tx=2, rx_block=64)
+    build = synthetic_build(n_tx=2, rx_per_unit=64)
     path = tmp_path_factory.mktemp("schema") / "synth-room.zarr"
     build_synthetic_store(path, build)
     return build, path
@@ -180,7 +180,7 @@ def test_unit_arrays_refuses_to_drop_interactions():
 
 
 def test_units_cover_every_receiver_once():
-    units = make_units(3, 1000, rx_block=256, map_name="m", run_seed=1)
+    units = make_units(3, 1000, rx_per_unit=256, map_name="m", run_seed=1)
     assert len(units) == 3 * 4
     for t in range(3):
         cover = np.concatenate([np.arange(u.rx_start, u.rx_stop) for u in units if u.tx == t])
