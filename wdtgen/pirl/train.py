@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -34,6 +33,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from ..atomic import atomic_path
 from ..configuration import from_dict, to_dict, to_toml
 from ..errors import ConfigError, InputError, StoreError
 from ..nav.hierarchy import HierarchicalNav
@@ -360,9 +360,8 @@ class Trainer:
             "updates": self.state["updates"],
         }
         for name, obj in (("checkpoint.pt", ckpt), (self.policy_file.name, policy)):
-            tmp = self.out / f".{name}.tmp"
-            torch.save(obj, tmp)
-            os.replace(tmp, self.out / name)
+            with atomic_path(self.out / name) as tmp:
+                torch.save(obj, tmp)
 
     # --- rollout ------------------------------------------------------------------------------
     def _nav(self, m: str, n: int) -> HierarchicalNav:

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..atomic import atomic_path
 from ..configuration import to_toml
 from ..errors import ConfigError, OutputError, StoreError
 from ..nav.agents import oracle_actions
@@ -218,22 +219,20 @@ def evaluate(
 
 
 def _write_outputs(out, cfg, specs, scenes, results, rows, summary, wall_s) -> None:
-    from ..cli.io import atomic_output
-
-    with atomic_output(out / "episodes.csv") as tmp:
+    with atomic_path(out / "episodes.csv") as tmp:
         write_csv(rows, tmp)
-    with atomic_output(out / "summary.csv") as tmp:
+    with atomic_path(out / "summary.csv") as tmp:
         write_summary_csv(summary, tmp)
-    with atomic_output(out / "config.toml") as tmp:
+    with atomic_path(out / "config.toml") as tmp:
         tmp.write_text(to_toml(cfg, "wdtgen evaluate configuration (every setting of this run)"))
-    with atomic_output(out / "results.md") as tmp:
+    with atomic_path(out / "results.md") as tmp:
         tmp.write_text(results_markdown(cfg, specs, summary, wall_s))
-    with atomic_output(out / "npl_spl.png") as tmp:
+    with atomic_path(out / "npl_spl.png") as tmp:
         plot_bars(summary, tmp, title=f"{', '.join(cfg.maps)}: {cfg.seeds} seeds per target")
     for spec in specs:
         if "model" in spec.info:
-            with atomic_output(out / "wan_classifier.npz") as tmp:
+            with atomic_path(out / "wan_classifier.npz") as tmp:
                 spec.info["model"].save(tmp)
     for scene, (_, traj) in zip(scenes, results, strict=True):
-        with atomic_output(out / f"trajectories_{scene.name}.png") as tmp:
+        with atomic_path(out / f"trajectories_{scene.name}.png") as tmp:
             plot_trajectories(scene, traj, 0, tmp)
