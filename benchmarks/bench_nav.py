@@ -2,12 +2,12 @@
 
     python benchmarks/bench_nav.py [--map synth-A] [--steps 400] [--repeat 3]
 
-Prints (best of --repeat runs, one core):
-* NavSim.step (motion + collision + odometry + 25-ray range scan + map update) for batches of
-  1..64 robots, in local actions/s;
+Prints (best of --repeat runs, CPU time of this process: per core, robust to other load):
+* NavSim.step (motion + collision + odometry + scan matching + 37-ray range scan + 5 cm map
+  update) for batches of 1..64 robots, in local actions/s;
 * the Gymnasium environment (B = 1, observation dict built every step);
-* full hierarchical episodes (frontier-exploring vslam policy + FMM planner + local controller,
-  20 seeds batched), in local actions/s;
+* full hierarchical episodes in the batched HierarchicalNav (frontier-exploring vslam policy +
+  A* planner + local controller, 20 seeds batched), in local actions/s;
 * the dense ray caster alone, in rays/s.
 The scene is the geometric TEST field on a procedural floorplan (the wireless values do not affect
 the cost).
@@ -23,8 +23,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-from wdtgen.nav import NavConfig, NavSim  # noqa: E402
-from wdtgen.nav.agents import HierarchicalAgent, run_episodes  # noqa: E402
+from wdtgen.nav import NavConfig, NavSim, run_policy_episodes  # noqa: E402
 from wdtgen.nav.grid import DenseRayCaster  # noqa: E402
 from wdtgen.nav.policies import VslamPolicy  # noqa: E402
 from wdtgen.nav.testfield import geometric_scene  # noqa: E402
@@ -41,10 +40,10 @@ def bench_sim(scene, batch, steps, repeat, mapping=True):
 
     def run():
         sim.reset(np.zeros(batch, int), np.arange(batch))
-        t = time.perf_counter()
+        t = time.process_time()
         for a in acts:
             sim.step(a)
-        return steps * batch / (time.perf_counter() - t)
+        return steps * batch / (time.process_time() - t)
 
     return best(run, repeat)
 
@@ -57,22 +56,24 @@ def bench_env(scene, steps, repeat):
 
     def run():
         env.reset(seed=0, options={"target": 0})
-        t = time.perf_counter()
+        t = time.process_time()
         for a in acts:
             env.step(int(a))
-        return steps / (time.perf_counter() - t)
+        return steps / (time.process_time() - t)
 
     return best(run, repeat)
 
 
 def bench_episodes(scene, repeat, seeds=20, max_actions=400):
-    cfg = NavConfig(max_actions=max_actions)
+    cfg = NavConfig(max_actions=max_actions, target_detector=True)
 
     def run():
-        agents = [HierarchicalAgent(VslamPolicy(s)) for s in range(seeds)]
-        t = time.perf_counter()
-        recs = run_episodes(scene, agents, np.ones(seeds, int), np.arange(seeds), cfg, False)
-        return sum(r.n_actions for r in recs) / (time.perf_counter() - t)
+        pols = [VslamPolicy(s) for s in range(seeds)]
+        t = time.process_time()
+        recs = run_policy_episodes(
+            scene, pols, np.ones(seeds, int), np.arange(seeds), cfg, record_trajectory=False
+        )
+        return sum(r.n_actions for r in recs) / (time.process_time() - t)
 
     return best(run, repeat)
 
@@ -86,9 +87,9 @@ def bench_rays(scene, n, repeat):
     ang = rng.uniform(-np.pi, np.pi, n)
 
     def run():
-        t = time.perf_counter()
+        t = time.process_time()
         caster(xy, ang)
-        return n / (time.perf_counter() - t)
+        return n / (time.process_time() - t)
 
     return best(run, repeat)
 
@@ -100,9 +101,11 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
     scene = geometric_scene(args.map, n_tx=2)
+    c = NavConfig()
     print(
-        f"map {args.map}: floorplan {scene.shape} cells at {scene.resolution_m} m, "
-        f"range sensor 25 rays / 90 deg / 4 m, map 25 cm"
+        f"map {args.map}: floorplan {scene.shape} cells at {scene.resolution_m} m, range sensor "
+        f"{c.n_rays} rays / {c.fov_deg:g} deg / {c.range_m:g} m, map {c.map_resolution_m:g} m, "
+        f"scan matching {'on' if c.scan_matching else 'off'}"
     )
     for b in (1, 8, 16, 32, 64):
         rate = bench_sim(scene, b, args.steps, args.repeat)
@@ -111,7 +114,7 @@ def main() -> None:
     print(f"NavSim.step  batch  32: {rate:10,.0f} local actions/s (mapping off)")
     print(f"WirelessNavEnv (gym, B=1): {bench_env(scene, args.steps, args.repeat):10,.0f} steps/s")
     rate = bench_episodes(scene, max(1, args.repeat - 1))
-    print(f"hierarchical episodes (vslam + FMM planner, 20 seeds batched): {rate:10,.0f} actions/s")
+    print(f"hierarchical episodes (vslam + A* planner, 20 seeds batched): {rate:10,.0f} actions/s")
     print(f"DenseRayCaster: {bench_rays(scene, 100_000, args.repeat):12,.0f} rays/s")
 
 

@@ -53,13 +53,21 @@ class Truth:
     distance [m] from world points to the target's success disc through the robot's
     configuration space (points off it: from the nearest cell on it, plus the offset);
     ``free_run(angles (k,) [rad], max_m) -> (k,)`` how far [m] the robot could drive straight
-    from its true position in each direction on the true floorplan."""
+    from its true position in each direction on the true floorplan;
+    ``distance_from_robot(xy (k, 2), limit_m) -> (k,)`` the true path length [m] from the robot
+    to world points through the configuration space (off it: snapped, plus the offset)."""
 
     pose: np.ndarray
     target_xy: np.ndarray
     link_state: int
     distance_to_target: object
     free_run: object
+    distance_from_robot: object
+
+    def off_floor_m(self, xy) -> np.ndarray:
+        """(k,) distance [m] from world points to the nearest cell of the configuration space
+        the distances are measured in (0 on it)."""
+        return self.distance_to_target.off_floor(xy)
 
     @property
     def bearing_rad(self) -> float:
@@ -69,26 +77,55 @@ class Truth:
 
 
 class _TrueDistance:
-    """The oracle's configuration-space distance field of one target, evaluated anywhere."""
+    """The oracle's distance field of one target (its configuration space with 5 cm of extra
+    clearance), evaluated anywhere."""
 
     def __init__(self, sim: NavSim, target: int):
         from scipy.ndimage import distance_transform_edt
 
         from .agents import oracle_planner
 
-        planner = oracle_planner(sim, target)[1]
+        # the oracle's field with 5 cm of extra clearance (the exact one where that is blocked):
+        # the shortest way a real robot would take, not one through a 5 cm squeeze
+        planner = oracle_planner(sim, target)[0]
         self.lattice = planner.lattice
         self.dist = planner.dist
+        self.passable = planner.passable
+        self._search = None
         finite = np.isfinite(self.dist)
         _, (self.ir, self.ic) = distance_transform_edt(~finite, return_indices=True)
 
-    def __call__(self, xy) -> np.ndarray:
+    def _snap(self, xy):
         xy = np.asarray(xy, np.float64)
         r, c = self.lattice.clipped_cell(xy)
         r2, c2 = self.ir[r, c], self.ic[r, c]
         snap = self.lattice.centre(r2, c2)
         off = np.hypot(*(snap - xy).T) if xy.ndim > 1 else float(np.hypot(*(snap - xy)))
+        return r2, c2, off
+
+    def __call__(self, xy) -> np.ndarray:
+        r2, c2, off = self._snap(xy)
         return self.dist[r2, c2] + off
+
+    def off_floor(self, xy) -> np.ndarray:
+        """Distance [m] from points to the nearest cell with a finite distance."""
+        return self._snap(xy)[2]
+
+    def from_point(self, origin_xy, xy, limit_m: float) -> np.ndarray:
+        """(k,) true path lengths [m] from ``origin_xy`` to the points ``xy (k, 2)`` (both
+        snapped onto the configuration space, the offsets added), inf beyond ``limit_m``."""
+        from .search import AStar
+
+        if self._search is None:
+            self._search = AStar(self.lattice.shape)
+        W = self.lattice.shape[1]
+        r0, c0, off0 = self._snap(np.asarray(origin_xy, np.float64)[None])
+        r2, c2, off = self._snap(xy)
+        res = self.lattice.resolution_m
+        d = self._search.distances(
+            self.passable, int(r0[0] * W + c0[0]), r2 * W + c2, limit_m / res
+        )
+        return d * res + off + off0[0]
 
 
 _TRUE_DISTANCE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
@@ -186,12 +223,14 @@ def observe(sim: NavSim, b: int, privileged: bool = False) -> GlobalObservation:
         xy = sim.true_pose[b, :2]
         ls = int(sim.scene.link_state[t, int(sim.scene.nearest_rx(xy))])
         pose = sim.true_pose[b].copy()
+        dist = true_distance(sim, t)
         truth = Truth(
             pose,
             sim.scene.tx_position[t, :2].copy(),
             ls,
-            true_distance(sim, t),
+            dist,
             lambda ang, max_m, _p=pose: free_run(sim, _p[:2], ang, max_m),
+            lambda xy, limit_m, _p=pose, _d=dist: _d.from_point(_p[:2], xy, limit_m),
         )
     return GlobalObservation(
         wireless=sim.wireless(np.array([b]))[0],

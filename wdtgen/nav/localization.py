@@ -3,9 +3,8 @@
 A correlative scan matcher (after Olson 2009, "Real-time correlative scan matching"), small and
 exhaustive because the odometry prior is tight:
 
-1. candidates: the odometry pose plus every offset of a grid ``(dtheta, dx, dy)`` of
-   ``2 n_theta + 1`` headings (step ``theta_step_deg``) x ``(2 n_xy + 1)^2`` positions (step
-   ``xy_step_m``);
+1. candidates: the odometry pose plus every offset of a grid of ``2 n_theta + 1`` headings
+   (step ``theta_step_deg``) x ``(2 n_xy + 1)^2`` positions (step ``xy_step_m``);
 2. score of a candidate: the sum over the rays that hit something of the map's log-odds at the
    ray's end point (bilinear interpolation between cell centres, clamped to
    ``[-clamp, clamp]``), minus the Gaussian prior ``0.5 (|dxy| / sigma_xy)^2 + 0.5 (dtheta /
@@ -18,7 +17,7 @@ exhaustive because the odometry prior is tight:
 The map is the one the scan would otherwise be integrated into (built from earlier scans at
 earlier estimates), so the matcher removes the incremental drift of every step; like any SLAM
 without loop closure it does not remove the drift accumulated while the map itself was being
-extended. Numba, vectorised over robots: a 25-ray scan and 125 candidates cost ~0.02 ms.
+extended. Numba, one loop per robot: a 37-ray scan and 75 candidates cost ~0.03 ms.
 """
 
 from __future__ import annotations
@@ -41,6 +40,17 @@ def _bilinear(lo, b, fr, fc, clamp):
     v10 = min(max(lo[b, r0 + 1, c0], -clamp), clamp)
     v11 = min(max(lo[b, r0 + 1, c0 + 1], -clamp), clamp)
     return (1 - ar) * ((1 - ac) * v00 + ac * v01) + ar * ((1 - ac) * v10 + ac * v11)
+
+
+@nb.njit(cache=True)
+def _score(lo, b, x0, y0, ex, ey, hit_i, ox, oy, inv_res, clamp):
+    s = 0.0
+    for j in range(ex.shape[0]):
+        if hit_i[j]:
+            fc = (x0 + ex[j] - ox) * inv_res
+            fr = (oy - (y0 + ey[j])) * inv_res
+            s += _bilinear(lo, b, fr, fc, clamp)
+    return s
 
 
 @nb.njit(cache=True)
@@ -67,6 +77,8 @@ def _match(
     k = which.shape[0]
     n = offsets.shape[0]
     out = pose.copy()
+    ex = np.empty(n)
+    ey = np.empty(n)
     for i in range(k):
         nh = 0
         for j in range(n):
@@ -75,41 +87,29 @@ def _match(
         if nh < min_hits:
             continue
         b = which[i]
-        best = -np.inf
+        x0, y0 = pose[i, 0], pose[i, 1]
         zero = 0.0
-        bx, by, bt = 0.0, 0.0, 0.0
+        best, bx, by, bt = -np.inf, 0.0, 0.0, 0.0
         for it in range(-n_theta, n_theta + 1):
             dt = it * theta_step
-            th = pose[i, 2] + dt
-            # end points in the robot-centred world frame for this heading
-            ex = np.empty(n)
-            ey = np.empty(n)
             for j in range(n):
-                a = th + offsets[j]
+                a = pose[i, 2] + dt + offsets[j]
                 ex[j] = ranges[i, j] * np.cos(a)
                 ey[j] = ranges[i, j] * np.sin(a)
             for ix in range(-n_xy, n_xy + 1):
                 dx = ix * xy_step
                 for iy in range(-n_xy, n_xy + 1):
                     dy = iy * xy_step
-                    x0 = pose[i, 0] + dx
-                    y0 = pose[i, 1] + dy
-                    s = -0.5 * ((dx * dx + dy * dy) * inv_sxy2 + dt * dt * inv_sth2)
-                    for j in range(n):
-                        if not hit[i, j]:
-                            continue
-                        fc = (x0 + ex[j] - ox) * inv_res
-                        fr = (oy - (y0 + ey[j])) * inv_res
-                        s += _bilinear(lo, b, fr, fc, clamp)
+                    s = _score(lo, b, x0 + dx, y0 + dy, ex, ey, hit[i], ox, oy, inv_res, clamp)
+                    s -= 0.5 * ((dx * dx + dy * dy) * inv_sxy2 + dt * dt * inv_sth2)
                     if it == 0 and ix == 0 and iy == 0:
                         zero = s
                     if s > best:
-                        best = s
-                        bx, by, bt = dx, dy, dt
+                        best, bx, by, bt = s, dx, dy, dt
         if best - zero < min_gain * nh:
             continue  # not clearly better than the odometry: keep it
-        out[i, 0] = pose[i, 0] + bx
-        out[i, 1] = pose[i, 1] + by
+        out[i, 0] = x0 + bx
+        out[i, 1] = y0 + by
         out[i, 2] = pose[i, 2] + bt
     return out
 
@@ -124,7 +124,7 @@ def match_scans(
     origin_xy_m: tuple[float, float],
     resolution_m: float,
     clamp: float,
-    n_theta: int = 2,
+    n_theta: int = 1,
     theta_step_deg: float = 0.5,
     n_xy: int = 2,
     xy_step_m: float = 0.0125,

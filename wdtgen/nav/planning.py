@@ -42,8 +42,16 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..lattice import Lattice
-from .grid import descent_table, geodesic_distance, line_of_sight
-from .search import AStar, enclosed_region, inflate, nearest_passable, soft_penalty
+from .grid import descent_table, geodesic_distance
+from .search import (
+    AStar,
+    enclosed_region,
+    inflate,
+    near_any,
+    nearest_passable,
+    soft_penalty,
+    visible,
+)
 from .sim import FORWARD, TURN_LEFT, TURN_RIGHT, wrap_angle
 
 
@@ -74,6 +82,8 @@ class PlannerConfig:
     narrow_penalty         the inflation zone is passable at this extra cost per cell (12), so
                            passages narrower than the inflation (common in the Gibson navigable
                            maps) are used when the way round is much longer; 0: blocked
+    replan_on_inflation    replan when a new obstacle comes within the inflation radius of the
+                           remaining path (True), or only when it lands on the path (False)
     detour_factor / detour_slack_m / min_progress_m  goal placement along the heading ray
                            (1.5, 0.5 m, 1.0 m; module docstring, step 2)
     """
@@ -89,6 +99,7 @@ class PlannerConfig:
     soft_zone_m: float = 0.3
     soft_weight: float = 0.0
     narrow_penalty: float = 12.0
+    replan_on_inflation: bool = True
     goal_tolerance_m: float = 0.3
     lookahead_m: float = 3.0
     replan_deviation_m: float = 0.3
@@ -252,12 +263,12 @@ def string_pull(
     a goal it keeps overshooting."""
     res, origin = lattice.resolution_m, lattice.origin_xy_m
     xy = np.asarray(xy, np.float64)[:2]
-    vis = line_of_sight(passable, res, origin, xy, pts)
+    vis = visible(passable, origin, res, xy, pts, prefix=True)
     j = len(vis) if vis.all() else int(np.argmin(vis))
     aim = pts[max(j - 1, 0)]
     if np.hypot(*(aim - xy)) < stg_m:
         far = np.flatnonzero(np.hypot(pts[:, 0] - xy[0], pts[:, 1] - xy[1]) >= stg_m)[:8]
-        ok = line_of_sight(hard, res, origin, xy, pts[far])
+        ok = visible(hard, origin, res, xy, pts[far])
         if ok.any():
             aim = pts[far[int(np.argmax(ok))]]
         elif far.size:
@@ -432,23 +443,17 @@ class Navigator:
         self._need_plan = False
 
     def _path_blocked(self, obstacles: np.ndarray) -> bool:
-        """A newly mapped obstacle lies within the inflation radius of the remaining path."""
+        """A newly mapped obstacle lies within the inflation radius (plus half a cell) of the
+        remaining path."""
         changed = obstacles & ~self._obstacles
-        if not changed.any():
-            return False
-        rest = self.path_xy[self.progress :]
+        rest = self.path[self.progress :]
         if rest.size == 0:
             return False
-        r, c = np.nonzero(changed)
-        pts = self.lattice.centre(r, c)
-        lim = (self.inflation_cells + 0.5) * self.res
-        lo, hi = rest.min(axis=0) - lim, rest.max(axis=0) + lim
-        near = np.all((pts >= lo) & (pts <= hi), axis=1)
-        if not near.any():
-            self._obstacles = self._obstacles | changed
-            return False
-        d = np.hypot(pts[near, None, 0] - rest[None, :, 0], pts[near, None, 1] - rest[None, :, 1])
-        return bool((d <= lim).any())
+        radius = int(np.ceil(self.inflation_cells + 0.5)) if self.config.replan_on_inflation else 0
+        blocked = near_any(changed, rest, radius)
+        if not blocked:
+            self._obstacles = obstacles
+        return blocked
 
     # --- recovery -----------------------------------------------------------------------------
     def note_collision(self, est_pose: np.ndarray) -> None:

@@ -180,15 +180,20 @@ class HeadingOraclePolicy(_Base):
         dist = self.planner.goal_distance(link)
         ang = np.radians(np.arange(0.0, 360.0, 5.0))
         u = np.stack([np.cos(ang), np.sin(ang)], axis=1)
-        # every heading by the true remaining distance to the target from its long-term goal
-        # (placed from the estimated position, as the stack places it); 0 when the straight
-        # drive along it passes the target (the episode ends there); ties: the straightest
-        cost = t.distance_to_target(obs.pose[None, :2] + dist * u)
-        run = np.minimum(t.free_run(ang, dist), dist)
-        frac = np.linspace(0.0, 1.0, int(np.ceil(dist / 0.1)) + 1)[1:]
-        pts = t.pose[None, None, :2] + (run[:, None, None] * frac[None, :, None]) * u[:, None, :]
-        passing = t.distance_to_target(pts.reshape(-1, 2)).reshape(len(ang), -1).min(axis=1)
-        cost = np.where(passing <= 0.45, 0.0, cost)
+        # every heading by the true length of the shortest way through its long-term goal
+        # (robot -> goal -> target; the goal measured from the true position): the minimum lies
+        # on the target's shortest path; 0 when the straight drive along it passes the target
+        # (the episode ends there); ties: the straightest
+        goals = t.pose[None, :2] + dist * u
+        cost = t.distance_from_robot(goals, 3.0 * dist + 2.0) + t.distance_to_target(goals)
+        run = np.minimum(t.free_run(ang, dist), dist) if hasattr(t, "free_run") else None
+        if run is not None:
+            frac = np.linspace(0.0, 1.0, int(np.ceil(dist / 0.1)) + 1)[1:]
+            pts = (
+                t.pose[None, None, :2] + (run[:, None, None] * frac[None, :, None]) * u[:, None, :]
+            )
+            passing = t.distance_to_target(pts.reshape(-1, 2)).reshape(len(ang), -1).min(axis=1)
+            cost = np.where(passing <= 0.45, 0.0, cost)
         straight = np.abs(np.angle(np.exp(1j * (ang - t.bearing_rad))))
         k = int(np.lexsort((straight, np.round(cost, 2)))[0])
         return float(ang[k]), link

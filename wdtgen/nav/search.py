@@ -176,6 +176,7 @@ class AStar:
         self._parent = np.full(n, -1, np.int64)
         self._closed = np.zeros(n, np.bool_)
         self._touched = np.empty(n, np.int64)
+        self._mark = np.full(n, -1, np.int64)
 
     @property
     def penalty(self) -> np.ndarray:
@@ -251,8 +252,31 @@ class AStar:
             self._parent,
             self._closed,
             self._touched,
+            self._mark,
         )
         return int(k), path
+
+    def distances(
+        self, passable: np.ndarray, start: int, queries: np.ndarray, limit_cells: float
+    ) -> np.ndarray:
+        """(k,) 8-connected path lengths [cells] from ``start`` to the flat cells ``queries``
+        through ``passable`` (inf when unreachable or beyond ``limit_cells``)."""
+        np.logical_not(passable, out=self._blocked[1:-1, 1:-1])
+        W = self.shape[1]
+        Wp = W + 2
+        q = np.asarray(queries, np.int64)
+        qp = (q // W + 1) * Wp + q % W + 1
+        s = (int(start) // W + 1) * Wp + int(start) % W + 1
+        return _distances(
+            self._blocked.ravel(),
+            Wp,
+            s,
+            qp,
+            float(limit_cells),
+            self._g,
+            self._closed,
+            self._touched,
+        )
 
     def nearest_frontier(
         self,
@@ -545,11 +569,18 @@ def _ray_reach(
     parent,
     closed,
     touched,
+    mark,
 ):
-    """Bounded Dijkstra from ``start`` (costs in cells, stop beyond ``limit``), then the last
-    sample ``k`` of ``ray`` (padded flat cells at distances ``ray_t`` [cells] from the start)
-    whose path cost is at most ``slope * t + offset`` and ``t >= t_min``; returns (k or -1,
-    path to it in unpadded flat cells)."""
+    """Bounded Dijkstra from ``start`` (costs in cells), then the last sample ``k`` of ``ray``
+    (padded flat cells at distances ``ray_t`` [cells] from the start) whose path cost is at most
+    ``slope * t + offset`` and ``t >= t_min``; returns (k or -1, path to it in unpadded flat
+    cells). The search stops as soon as no later sample can still qualify."""
+    n_ray = ray.shape[0]
+    bound = np.empty(n_ray)
+    for k in range(n_ray):
+        bound[k] = slope * ray_t[k] + offset if (ray_ok[k] and ray_t[k] >= t_min) else -1.0
+        if bound[k] >= 0:
+            mark[ray[k]] = k  # the farthest qualifying sample of each cell
     n_touched = 0
     heap_k = np.empty(4096)
     heap_v = np.empty(4096, np.int64)
@@ -560,13 +591,24 @@ def _ray_reach(
     off = np.array([-W - 1, -W, -W + 1, -1, 1, W - 1, W, W + 1], np.int64)
     odr = np.array([-1, -1, -1, 0, 0, 1, 1, 1], np.int64)
     odc = np.array([-1, 0, 1, -1, 1, -1, 0, 1], np.int64)
+    best = -1
+    need = limit
+    pops = 0
     while n > 0:
         d, cur, n = _pop(heap_k, heap_v, n)
         if closed[cur]:
             continue
-        if d > limit:
+        if d > need:
             break
         closed[cur] = True
+        pops += 1
+        if (pops & 255) == 0:  # the largest bound a later, not yet settled sample still has
+            need = -1.0
+            for k in range(n_ray - 1, best, -1):
+                if bound[k] > need and not closed[ray[k]]:
+                    need = bound[k]
+            if best >= 0 and need < 0:
+                break
         gcur = g[cur]
         for k in range(8):
             nb_ = cur + off[k]
@@ -591,11 +633,11 @@ def _ray_reach(
                     v2[:n] = heap_v
                     heap_k, heap_v = k2, v2
                 n = _push(heap_k, heap_v, n, cand, nb_)
-    best = -1
-    for k in range(ray.shape[0]):
-        c = ray[k]
-        if ray_ok[k] and ray_t[k] >= t_min and closed[c] and g[c] <= slope * ray_t[k] + offset:
-            best = k
+        kk = mark[cur]  # a settled sample that qualifies
+        if kk > best and gcur <= bound[kk]:
+            best = kk
+    for k in range(n_ray):
+        mark[ray[k]] = -1
     length = 0
     if best >= 0:
         cur = ray[best]
@@ -614,3 +656,125 @@ def _ray_reach(
         parent[i] = -1
         closed[i] = False
     return best, path
+
+
+@nb.njit(cache=True)
+def _visible(passable, ox, oy, inv, x0, y0, pts, step, prefix):
+    """Per point: the segment (x0, y0) -> pt has every sample (spacing ``step`` [cells]) on a
+    passable cell; with ``prefix`` stop at the first point out of view."""
+    H, W = passable.shape
+    n = pts.shape[0]
+    out = np.zeros(n, np.bool_)
+    c0 = (x0 - ox) * inv
+    r0 = (oy - y0) * inv
+    for i in range(n):
+        c1 = (pts[i, 0] - ox) * inv
+        r1 = (oy - pts[i, 1]) * inv
+        length = np.sqrt((c1 - c0) ** 2 + (r1 - r0) ** 2)
+        m = max(2, int(np.ceil(length / step)) + 1)
+        ok = True
+        for k in range(m):
+            f = k / (m - 1)
+            r = int(np.floor(r0 + (r1 - r0) * f + 0.5))
+            c = int(np.floor(c0 + (c1 - c0) * f + 0.5))
+            if r < 0 or r >= H or c < 0 or c >= W or not passable[r, c]:
+                ok = False
+                break
+        out[i] = ok
+        if prefix and not ok:
+            break
+    return out
+
+
+def visible(passable, origin_xy_m, res: float, xy, pts, prefix: bool = False) -> np.ndarray:
+    """(n,) bool line of sight from ``xy (2,)`` to each of ``pts (n, 2)`` [m] on ``passable``
+    (samples every half cell, as :func:`wdtgen.nav.grid.line_of_sight`); with ``prefix`` the
+    scan stops at the first point out of view (the rest are False)."""
+    return _visible(
+        np.ascontiguousarray(passable, np.bool_),
+        float(origin_xy_m[0]),
+        float(origin_xy_m[1]),
+        1.0 / float(res),
+        float(xy[0]),
+        float(xy[1]),
+        np.ascontiguousarray(pts, np.float64).reshape(-1, 2),
+        0.5,
+        bool(prefix),
+    )
+
+
+@nb.njit(cache=True)
+def _near_any(mask, cells, radius):
+    H, W = mask.shape
+    for i in range(cells.shape[0]):
+        r0, c0 = cells[i] // W, cells[i] % W
+        for dr in range(-radius, radius + 1):
+            for dc in range(-radius, radius + 1):
+                r, c = r0 + dr, c0 + dc
+                inside = 0 <= r < H and 0 <= c < W
+                if inside and mask[r, c] and dr * dr + dc * dc <= radius * radius:
+                    return True
+    return False
+
+
+def near_any(mask: np.ndarray, cells: np.ndarray, radius_cells: int) -> bool:
+    """True when a ``mask`` cell lies within ``radius_cells`` of one of the flat ``cells``."""
+    return bool(
+        _near_any(
+            np.ascontiguousarray(mask, np.bool_), np.asarray(cells, np.int64), int(radius_cells)
+        )
+    )
+
+
+@nb.njit(cache=True)
+def _distances(blocked, W, start, queries, limit, g, closed, touched):
+    """Bounded Dijkstra (octile) from ``start``; the distances [cells] of the ``queries`` (inf
+    beyond ``limit`` or unreachable). Work arrays are reset before returning."""
+    n_touched = 1
+    heap_k = np.empty(4096)
+    heap_v = np.empty(4096, np.int64)
+    g[start] = 0.0
+    touched[0] = start
+    n = _push(heap_k, heap_v, 0, 0.0, start)
+    off = np.array([-W - 1, -W, -W + 1, -1, 1, W - 1, W, W + 1], np.int64)
+    odr = np.array([-1, -1, -1, 0, 0, 1, 1, 1], np.int64)
+    odc = np.array([-1, 0, 1, -1, 1, -1, 0, 1], np.int64)
+    while n > 0:
+        d, cur, n = _pop(heap_k, heap_v, n)
+        if closed[cur]:
+            continue
+        if d > limit:
+            break
+        closed[cur] = True
+        for k in range(8):
+            nb_ = cur + off[k]
+            if blocked[nb_] or closed[nb_]:
+                continue
+            if k == 0 or k == 2 or k == 5 or k == 7:
+                if blocked[cur + odc[k]] and blocked[cur + odr[k] * W]:
+                    continue
+                cand = d + _SQRT2
+            else:
+                cand = d + 1.0
+            if cand < g[nb_]:
+                if g[nb_] == np.inf:
+                    touched[n_touched] = nb_
+                    n_touched += 1
+                g[nb_] = cand
+                if n == heap_k.shape[0]:
+                    k2 = np.empty(2 * n)
+                    v2 = np.empty(2 * n, np.int64)
+                    k2[:n] = heap_k
+                    v2[:n] = heap_v
+                    heap_k, heap_v = k2, v2
+                n = _push(heap_k, heap_v, n, cand, nb_)
+    out = np.full(queries.shape[0], np.inf)
+    for i in range(queries.shape[0]):
+        q = queries[i]
+        if closed[q]:
+            out[i] = g[q]
+    for j in range(n_touched):
+        i = touched[j]
+        g[i] = np.inf
+        closed[i] = False
+    return out

@@ -21,6 +21,7 @@ from ..errors import ConfigError
 from ..lattice import Lattice
 from .grid import DenseRayCaster, line_of_sight
 from .localization import match_scans
+from .raster import cast_rays, integrate_scans
 from .scene import WirelessScene
 
 FORWARD, TURN_LEFT, TURN_RIGHT = 0, 1, 2
@@ -210,14 +211,6 @@ class NavSim:
         )
         #: a ray's end point lies this far past the measured range: on the first blocked sample
         self.hit_offset_m = 0.5 * self.caster.step_m
-        step = 0.5 * config.map_resolution_m
-        n_seg = max(2, int(np.ceil(config.surface_gap_m / step)) + 1)
-        self._seg_t = np.linspace(0.0, 1.0, n_seg)[1:-1]  # interior points of a surface segment
-        self._free_t = np.arange(0.0, config.range_m + 1e-9, step)
-        self._free_t32 = self._free_t.astype(np.float32)
-        inv = 1.0 / config.map_resolution_m
-        self._ray_u = (np.cos(self.ray_offsets)[:, None] * self._free_t * inv).astype(np.float32)
-        self._ray_v = (np.sin(self.ray_offsets)[:, None] * self._free_t * inv).astype(np.float32)
         self.true_pose = np.zeros((self.B, 3))
         self.est_pose = np.zeros((self.B, 3))
         self.target = np.zeros(self.B, np.int64)
@@ -227,6 +220,8 @@ class NavSim:
         self.last_step_m = np.zeros(self.B)
         self.logodds = np.zeros((self.B, h, w), np.float32)
         self.explored = np.zeros((self.B, h, w), bool)
+        self._stamp = np.zeros((self.B, h, w), np.int64)  # last scan that touched a cell
+        self._scan_tag = 0
         self.ranges = np.zeros((self.B, n))
         self.detected = np.zeros(self.B, bool)
         self.detection = np.zeros((self.B, 2))
@@ -277,6 +272,7 @@ class NavSim:
         self.last_step_m[which] = 0.0
         self.logodds[which] = 0.0
         self.explored[which] = False
+        self._stamp[which] = 0
         self.sense(which)
 
     # --- physics --------------------------------------------------------------------------
@@ -374,7 +370,7 @@ class NavSim:
         k, n = len(which), cfg.n_rays
         angles = pose[:, 2:3] + self.ray_offsets[None, :]
         xy = np.repeat(pose[:, None, :2], n, axis=1)
-        scan = self.caster(xy.reshape(-1, 2), angles.ravel()).reshape(k, n)
+        scan = cast_rays(self.caster, xy.reshape(-1, 2), angles.ravel()).reshape(k, n)
         if cfg.range_sigma_m > 0:
             kk = np.minimum(self.n_actions[which], cfg.max_actions)
             scan = np.clip(scan + cfg.range_sigma_m * self._range_noise[which, kk], 0, cfg.range_m)
@@ -424,58 +420,32 @@ class NavSim:
         self.detection[which] = np.where(seen[:, None], np.stack([dist, bearing], axis=1), 0.0)
 
     def _update_map(self, which: np.ndarray, scan: np.ndarray, hit: np.ndarray) -> None:
-        """Log-odds update at the estimated pose: cells along each ray up to half a cell short of
-        the measured range get ``-logodds_free`` (once per scan), the end cell of a ray that hit
-        something gets ``+logodds_hit``; both are marked explored. Vectorised over robots x rays
-        x samples with float32 temporaries (the samples are fixed in the robot frame)."""
+        """Log-odds update at the estimated pose (:func:`wdtgen.nav.raster.integrate_scans`):
+        cells along each ray up to half a cell short of the measured range get
+        ``-logodds_free`` once per scan, the cell of a return and the surface between
+        neighbouring returns ``+logodds_hit`` once per scan; all are marked explored."""
         cfg, g = self.config, self.lattice
-        h, w = g.shape
-        inv = 1.0 / g.resolution_m
-        est = self.est_pose[which]
-        ch = np.cos(est[:, 2]).astype(np.float32)[:, None, None]
-        sh = np.sin(est[:, 2]).astype(np.float32)[:, None, None]
-        cx0 = ((est[:, 0] - g.origin_xy_m[0]) * inv + 0.5).astype(np.float32)[:, None, None]
-        cy0 = ((g.origin_xy_m[1] - est[:, 1]) * inv + 0.5).astype(np.float32)[:, None, None]
-        u, v = self._ray_u, self._ray_v  # (n, S) sample offsets / res in the robot frame
-        colf = cx0 + ch * u - sh * v
-        rowf = cy0 - (sh * u + ch * v)
-        limit = np.where(hit, scan - 0.5 * g.resolution_m, scan).astype(np.float32)
-        keep = self._free_t32[None, None, :] <= limit[..., None]
-        keep &= (colf >= 0) & (colf < w) & (rowf >= 0) & (rowf < h)
-        flat = rowf.astype(np.int32) * w + colf.astype(np.int32)
-        flat += (which.astype(np.int32) * (h * w))[:, None, None]
-        flat_free = flat[keep]
-        lo = self.logodds.reshape(-1)
-        ex = self.explored.reshape(-1)
-        ex[flat_free] = True
-        lo[flat_free] = np.maximum(lo[flat_free] - cfg.logodds_free, -cfg.logodds_clamp)
-        ang = est[:, 2:3] + self.ray_offsets[None, :]
-        end = scan + self.hit_offset_m
-        hc = (est[:, 0, None] + np.cos(ang) * end - g.origin_xy_m[0]) * inv + 0.5
-        hr = (g.origin_xy_m[1] - est[:, 1, None] - np.sin(ang) * end) * inv + 0.5
-        hk = hit & (hr >= 0) & (hr < h) & (hc >= 0) & (hc < w)
-        flat_hit = (which[:, None] * (h * w) + hr.astype(np.int64) * w + hc.astype(np.int64))[hk]
-        # the surface between the end points of neighbouring rays that hit the same object
-        # (end points closer than surface_gap_m) is an obstacle too, as in a depth image
-        if cfg.surface_gap_m > 0 and hc.shape[1] > 1:
-            dc, dr = hc[:, 1:] - hc[:, :-1], hr[:, 1:] - hr[:, :-1]
-            seg = (
-                hit[:, 1:] & hit[:, :-1] & (np.hypot(dc, dr) * g.resolution_m <= cfg.surface_gap_m)
-            )
-            if seg.any():
-                bi, ri = np.nonzero(seg)
-                f = self._seg_t[None, :]
-                sc_ = hc[bi, ri, None] + dc[bi, ri, None] * f
-                sr_ = hr[bi, ri, None] + dr[bi, ri, None] * f
-                ok = (sr_ >= 0) & (sr_ < h) & (sc_ >= 0) & (sc_ < w)
-                flat_seg = (
-                    which[bi, None] * (h * w) + sr_.astype(np.int64) * w + sc_.astype(np.int64)
-                )[ok]
-                flat_seg = np.setdiff1d(np.unique(flat_seg), flat_hit)
-                ex[flat_seg] = True
-                lo[flat_seg] = np.minimum(lo[flat_seg] + cfg.logodds_hit, cfg.logodds_clamp)
-        ex[flat_hit] = True
-        lo[flat_hit] = np.minimum(lo[flat_hit] + cfg.logodds_hit, cfg.logodds_clamp)
+        k = len(which)
+        tags = self._scan_tag + 2 * np.arange(k, dtype=np.int64)[:, None] + np.array([1, 2])
+        self._scan_tag += 2 * k
+        integrate_scans(
+            self.logodds,
+            self.explored,
+            self._stamp,
+            which,
+            self.est_pose[which],
+            scan,
+            hit,
+            self.ray_offsets,
+            g.origin_xy_m,
+            g.resolution_m,
+            self.hit_offset_m,
+            cfg.logodds_free,
+            cfg.logodds_hit,
+            cfg.logodds_clamp,
+            cfg.surface_gap_m,
+            tags,
+        )
 
     # --- observations ---------------------------------------------------------------------
     def obstacle_prob(self, b: int) -> np.ndarray:
