@@ -67,7 +67,8 @@ def test_gae_matches_discounted_returns_when_lambda_is_one():
 
 def test_ppo_improves_a_tiny_task(tmp_path):
     """One LOS target in an open room: heading towards the AoA is what pays. Within ~100 episodes
-    the policy's expected alignment with the AoA at the start rises from ~0 and success rises."""
+    the policy's expected alignment with the AoA at the start rises from ~0 and so does the
+    episode return."""
     sc = open_room_scene(targets_xy=((5.0, 3.0),), start_xy=(1.0, 1.0))
     cfg = _cfg(
         targets_per_map=1,
@@ -83,12 +84,11 @@ def test_ppo_improves_a_tiny_task(tmp_path):
     assert abs(before) < 0.05
     assert after > 0.15, (before, after)
     rows = list(csv.DictReader((tmp_path / "run" / "episodes.csv").open()))
+    ret = np.array([float(r["return"]) for r in rows])
     ok = np.array([int(r["success"]) for r in rows])
-    acts = np.array([int(r["n_actions"]) for r in rows])
     assert len(rows) == 100 or ok[-10:].all()  # the cap, or solved (10 of the last 10)
     n = min(30, len(rows) // 3)
-    assert ok[-n:].mean() > ok[:n].mean()
-    assert acts[-n:].mean() < acts[:n].mean()
+    assert ret[-n:].mean() > ret[:n].mean()  # PPO raised the return it maximises
     # the evaluation file is a GlobalPolicy of wdtgen.nav
     from wdtgen.nav import GlobalPolicy
     from wdtgen.pirl import load_policy

@@ -47,8 +47,8 @@ from .search import (
     AStar,
     enclosed_region,
     inflate,
-    near_any,
     nearest_passable,
+    new_obstacle_near,
     soft_penalty,
     visible,
 )
@@ -320,12 +320,23 @@ class Navigator:
         return (logodds > self._logit) | self.collision_map
 
     def _passable(self, obstacles: np.ndarray, xy: np.ndarray, inflated: bool) -> np.ndarray:
-        """Passable cells for a plan from ``xy`` (and the search's per-cell penalty). With
-        ``narrow_penalty`` the inflation zone is not blocked but costs that much extra per cell,
-        so a passage narrower than the inflation is still used when every other way is much
-        longer; :attr:`_inflated_passable` keeps the hard-inflated cells for string pulling."""
+        """Passable cells for a plan from ``xy``, loaded into the search with its per-cell
+        penalty. With ``narrow_penalty`` the inflation zone is not blocked but costs that much
+        extra per cell, so a passage narrower than the inflation is still used when every other
+        way is much longer; :attr:`_inflated_passable` keeps the hard-inflated cells for string
+        pulling. The robot's 3 x 3 neighbourhood is passable unless mapped."""
         cfg = self.config
         inflated_map = inflate(obstacles, self.inflation_cells, self._inflated)
+        r, c = (int(v) for v in self.lattice.clipped_cell(xy))
+        sl = (slice(max(r - 1, 0), r + 2), slice(max(c - 1, 0), c + 2))
+        hard_inflated = inflated_map.copy()
+        hard_inflated[sl] &= obstacles[sl]
+        hard_inflated[r, c] = False
+        self._inflated_passable = ~hard_inflated
+        if cfg.soft_weight <= 0:
+            zone = inflated_map if inflated else obstacles
+            self.search.prepare(obstacles, zone, cfg.narrow_penalty if inflated else 0.0, (r, c))
+            return self.search.passable
         soft = cfg.narrow_penalty > 0 and inflated
         blocked = (obstacles if (soft or not inflated) else inflated_map).copy()
         penalty = soft_penalty(
@@ -335,18 +346,10 @@ class Navigator:
         )
         if soft:
             penalty[inflated_map & ~obstacles] += cfg.narrow_penalty
-        r, c = self.lattice.clipped_cell(xy)
-        r, c = int(r), int(c)
-        # the robot stands where it stands: its 3 x 3 neighbourhood is passable unless mapped
-        sl = (slice(max(r - 1, 0), r + 2), slice(max(c - 1, 0), c + 2))
         blocked[sl] &= obstacles[sl]
         blocked[r, c] = False
         penalty[sl] = 0.0
         self.search.set_penalty(penalty)
-        hard_inflated = inflated_map.copy()
-        hard_inflated[sl] &= obstacles[sl]
-        hard_inflated[r, c] = False
-        self._inflated_passable = ~hard_inflated
         return ~blocked
 
     # --- goals and plans ----------------------------------------------------------------------
@@ -442,18 +445,16 @@ class Navigator:
         self._obstacles = obstacles
         self._need_plan = False
 
-    def _path_blocked(self, obstacles: np.ndarray) -> bool:
+    def _path_blocked(self, logodds: np.ndarray) -> bool:
         """A newly mapped obstacle lies within the inflation radius (plus half a cell) of the
-        remaining path."""
-        changed = obstacles & ~self._obstacles
+        remaining path (checked around the path only, not over the whole map)."""
         rest = self.path[self.progress :]
         if rest.size == 0:
             return False
         radius = int(np.ceil(self.inflation_cells + 0.5)) if self.config.replan_on_inflation else 0
-        blocked = near_any(changed, rest, radius)
-        if not blocked:
-            self._obstacles = obstacles
-        return blocked
+        return new_obstacle_near(
+            logodds, self._logit, self.collision_map, self._obstacles, rest, radius
+        )
 
     # --- recovery -----------------------------------------------------------------------------
     def note_collision(self, est_pose: np.ndarray) -> None:
@@ -541,8 +542,7 @@ class Navigator:
             return a
         if self.reached(xy):
             return None
-        obstacles = self.obstacles(logodds)
-        if not self._need_plan and self._path_blocked(obstacles):
+        if not self._need_plan and self._path_blocked(logodds):
             self._need_plan = True
         if not self._need_plan and self.path_xy.shape[0]:
             k0 = self.progress
@@ -553,7 +553,7 @@ class Navigator:
             if d[j] > self.config.replan_deviation_m:
                 self._need_plan = True
         if self._need_plan:
-            self._replan(obstacles, xy)
+            self._replan(self.obstacles(logodds), xy)
             if self.reached(xy):
                 return None
         cfg = self.config

@@ -178,6 +178,32 @@ class AStar:
         self._touched = np.empty(n, np.int64)
         self._mark = np.full(n, -1, np.int64)
 
+    def prepare(
+        self,
+        obstacles: np.ndarray,
+        inflated: np.ndarray,
+        narrow_penalty: float,
+        robot_cell: tuple[int, int],
+    ) -> None:
+        """Load the grid of the next searches in one pass (``search(None, ...)``): mapped
+        ``obstacles`` block; the rest of the ``inflated`` zone costs ``narrow_penalty`` extra per
+        cell (blocked when the penalty is <= 0); the robot's 3 x 3 neighbourhood is free of the
+        inflation (its own cell always passable)."""
+        _prepare(
+            obstacles,
+            inflated,
+            float(narrow_penalty),
+            int(robot_cell[0]),
+            int(robot_cell[1]),
+            self._blocked,
+            self._penalty,
+        )
+
+    @property
+    def passable(self) -> np.ndarray:
+        """(H, W) the passable cells of the grid in force."""
+        return ~self._blocked[1:-1, 1:-1]
+
     @property
     def penalty(self) -> np.ndarray:
         """(H, W) copy of the per-cell extra cost in force."""
@@ -191,10 +217,15 @@ class AStar:
         else:
             self._penalty[1:-1, 1:-1] = penalty
 
-    def search(self, passable: np.ndarray, start: int, goal: int) -> tuple[np.ndarray, float]:
-        if passable.shape != self.shape:
-            raise ValueError(f"grid shape {passable.shape} differs from the planner's {self.shape}")
-        np.logical_not(passable, out=self._blocked[1:-1, 1:-1])
+    def search(
+        self, passable: np.ndarray | None, start: int, goal: int
+    ) -> tuple[np.ndarray, float]:
+        if passable is not None:
+            if passable.shape != self.shape:
+                raise ValueError(
+                    f"grid shape {passable.shape} differs from the planner's {self.shape}"
+                )
+            np.logical_not(passable, out=self._blocked[1:-1, 1:-1])
         W = self.shape[1]
         Wp = W + 2
         s = (int(start) // W + 1) * Wp + int(start) % W + 1
@@ -227,7 +258,8 @@ class AStar:
         [cells] from ``start`` along a straight line) that is reachable by a path of at most
         ``slope * t + offset`` cells (a short detour) with ``t >= t_min`` (and ``ray_ok[k]``
         when given), and the path to it; (-1, empty) when no sample qualifies."""
-        np.logical_not(passable, out=self._blocked[1:-1, 1:-1])
+        if passable is not None:
+            np.logical_not(passable, out=self._blocked[1:-1, 1:-1])
         W = self.shape[1]
         Wp = W + 2
         ray = np.asarray(ray, np.int64)
@@ -778,3 +810,52 @@ def _distances(blocked, W, start, queries, limit, g, closed, touched):
         g[i] = np.inf
         closed[i] = False
     return out
+
+
+@nb.njit(cache=True)
+def _new_obstacle_near(logodds, logit, bumps, known, cells, radius):
+    H, W = logodds.shape
+    for i in range(cells.shape[0]):
+        r0, c0 = cells[i] // W, cells[i] % W
+        for dr in range(-radius, radius + 1):
+            for dc in range(-radius, radius + 1):
+                if dr * dr + dc * dc > radius * radius:
+                    continue
+                r, c = r0 + dr, c0 + dc
+                if r < 0 or r >= H or c < 0 or c >= W or known[r, c]:
+                    continue
+                if logodds[r, c] > logit or bumps[r, c]:
+                    return True
+    return False
+
+
+def new_obstacle_near(logodds, logit: float, bumps, known, cells, radius_cells: int) -> bool:
+    """True when a cell within ``radius_cells`` of the flat ``cells`` is an obstacle now
+    (log-odds above ``logit`` or a bump cell) that ``known`` did not hold: the local test of
+    "a newly mapped obstacle blocks the path", without thresholding the whole map."""
+    return bool(
+        _new_obstacle_near(
+            logodds, float(logit), bumps, known, np.asarray(cells, np.int64), int(radius_cells)
+        )
+    )
+
+
+@nb.njit(cache=True)
+def _prepare(obstacles, inflated, narrow, r0, c0, blocked, penalty):
+    H, W = obstacles.shape
+    for r in range(H):
+        for c in range(W):
+            near = abs(r - r0) <= 1 and abs(c - c0) <= 1
+            if obstacles[r, c] and not (r == r0 and c == c0):
+                blocked[r + 1, c + 1] = True
+                penalty[r + 1, c + 1] = 0.0
+            elif inflated[r, c] and not near:
+                if narrow > 0:
+                    blocked[r + 1, c + 1] = False
+                    penalty[r + 1, c + 1] = narrow
+                else:
+                    blocked[r + 1, c + 1] = True
+                    penalty[r + 1, c + 1] = 0.0
+            else:
+                blocked[r + 1, c + 1] = False
+                penalty[r + 1, c + 1] = 0.0
