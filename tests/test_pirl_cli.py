@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -76,27 +77,33 @@ def test_train_needs_a_data_source(cli, tmp_path):
     assert r.exit_code == 2 and "wdtgen build" in r.output
 
 
-def test_study_comparison_states_the_goal_check():
-    from wdtgen.pirl.results import study_comparison
+def test_goal_check_and_training_seed_spread():
+    from wdtgen.study.pirl_report import goal_check, over_training_seeds
 
-    def row(npl, succ=1.0):
-        return {"npl_mean": npl, "success_mean": succ}
+    def st(npl, succ=1.0):
+        return {
+            "npl": (npl, 0.1, 20),
+            "success": (succ, 0.0, 20),
+            "npl_success": (npl, 0.1, 20),
+            "spl": (0.5, 0.0, 20),
+            "episodes": 100,
+            "pose_error_m": 0.1,
+        }
 
-    get = {
-        ("pirl", "all", "all"): row(2.0, 0.9),
-        ("pirl", "all", "LOS"): row(1.1),
-        ("pirl", "all", "NLOS2"): row(3.0),
-        ("wan", "all", "NLOS2"): row(4.0),
-        ("nprl", "all", "NLOS2"): row(2.5),
-        ("oracle", "all", "NLOS2"): row(1.0),
-        ("pirl-s1", "all", "all"): row(2.2, 0.8),
-        ("pirl-s1", "all", "NLOS2"): row(3.5),
-    }
-    text = "\n".join(study_comparison(get, ["oracle", "pirl", "wan", "nprl", "pirl-s1"]))
-    assert "| pirl-s1 (measured here) | - | - | 3.50 | 0.80 |" in text
-    assert "(3.50)" not in text  # seed reruns are not compared with pirl
-    assert "| study (reported) | 1.01 | 1.40 | 2.60 | 1.00 |" in text
-    assert "| pirl (measured here) | 1.10 | - | 3.00 | 0.90 |" in text
-    assert "is better than wan (4.00)" in text and "is not better than nprl (2.50)" in text
-    assert "oracle" not in text.split("(the goal)")[1]
-    assert study_comparison({}, ["wan"]) == []
+    summary = {}
+    for seed, v in ((0, 2.0), (1, 2.4), (2, 2.2)):
+        for c in ("LOS", "NLOS1", "NLOS2", "all"):
+            summary[(f"pirl-s{seed}", "all", c)] = st(v if c == "NLOS2" else 1.0)
+    for c in ("LOS", "NLOS1", "NLOS2", "all"):
+        summary[("wan", "all", c)] = st(3.0 if c == "NLOS2" else 1.0)
+        summary[("no-ls", "all", c)] = st(2.3 if c == "NLOS2" else 1.0)
+    groups = over_training_seeds(summary)
+    mean, std, n = groups[("pirl (3 seeds)", "all", "NLOS2")]["npl"]
+    assert n == 3 and mean == pytest.approx(2.2) and std == pytest.approx(np.std([2.0, 2.4, 2.2]))
+    summary.update(groups)
+    text = "\n".join(goal_check(summary))
+    row = "| pirl (3 seeds) | 1.00 (<= 1.02) | 1.00 (<= 1.35) | 2.20 (<= 2.20) | 1.00 (>= 0.99) |"
+    assert f"{row} yes |" in text
+    assert "pirl (3 seeds) NPL 2.20 is better than wan 3.00" in text
+    # 2.3 is within PIRL's training-seed spread (2.2 +- 0.16): not a clear ablation effect
+    assert "ablation no-ls NPL 2.30 is not worse" in text

@@ -211,6 +211,13 @@ def train_pirl_cmd(
     "tables; repeat to merge several.",
 )
 @click.option(
+    "--secondary-eval",
+    "secondary_dirs",
+    multiple=True,
+    type=click.Path(file_okay=False, exists=True),
+    help="Evaluation folders of the second, larger test (the procedural catalogue); repeat.",
+)
+@click.option(
     "--stores",
     "stores_dir",
     type=click.Path(file_okay=False),
@@ -240,12 +247,20 @@ def train_pirl_cmd(
     help="Provenance remark printed with the "
     "zero-shot tables (e.g. where an evaluation folder came from); repeatable.",
 )
-def pirl_results_cmd(runs, eval_dirs, stores_dir, map_name, out, notes):
-    """Write the PIRL experiment tables (docs/results.md) from training runs and an evaluation."""
+def pirl_results_cmd(runs, eval_dirs, secondary_dirs, stores_dir, map_name, out, notes):
+    """Write the PIRL experiment tables (docs/results.md) from training runs and evaluations:
+    the Gibson split as the main tables (--eval), the procedural catalogue second
+    (--secondary-eval)."""
     _need_torch()
-    from ..pirl.results import write_results
+    from ..study.pirl_report import write_results
 
     path = write_results(
-        list(runs), list(eval_dirs), out, stores_dir=stores_dir, map_name=map_name, notes=notes
+        list(runs),
+        list(eval_dirs),
+        out,
+        stores_dir=stores_dir,
+        map_name=map_name,
+        notes=notes,
+        secondary_dirs=list(secondary_dirs),
     )
     click.echo(f"wrote {path}")

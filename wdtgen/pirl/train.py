@@ -108,6 +108,8 @@ class TrainConfig:
     success_window / success_needed  the task-end criterion (6 of the last 10)
     n_envs             robots per batch (episodes of one task run side by side)
     rotation           rotation training; None = on for ``nprl`` only
+    rotation_max       cap on the tasks revisited after each main task (None: the study's
+                       floor((k + 1) / 2), quadratic in the number of tasks)
     random_start       episodes start at a seeded random free position and heading (True;
                        from the map's fixed start the recurrent policy memorises one trajectory
                        per task instead of reading W(p))
@@ -128,6 +130,7 @@ class TrainConfig:
     success_needed: int = 6
     n_envs: int = 8
     rotation: bool | None = None
+    rotation_max: int | None = None
     random_start: bool = True
     seed: int = 0
     checkpoint_every: int = 10
@@ -214,14 +217,20 @@ def task_order(scene, limit: int) -> list[tuple[int, int]]:
     return [(t, c) for c, t in cats]
 
 
-def build_schedule(n_tasks: int, rotation: bool, seed: int) -> list[tuple[int, str]]:
-    """[(task index, phase 'main' | 'rotation')] of the whole run (deterministic in ``seed``)."""
+def build_schedule(
+    n_tasks: int, rotation: bool, seed: int, rotation_max: int | None = None
+) -> list[tuple[int, str]]:
+    """[(task index, phase 'main' | 'rotation')] of the whole run (deterministic in ``seed``).
+    After task k, rotation revisits floor((k + 1) / 2) finished tasks (at most
+    ``rotation_max`` when given: the study's schedule grows quadratically, 5,775 stages for 150
+    tasks)."""
     out: list[tuple[int, str]] = []
     for k in range(n_tasks):
         out.append((k, "main"))
         if rotation and k >= 1:
             rng = np.random.default_rng(np.random.SeedSequence([seed, k, 0x0207]))
-            pick = rng.choice(k + 1, size=(k + 1) // 2, replace=False)
+            n = (k + 1) // 2 if rotation_max is None else min((k + 1) // 2, int(rotation_max))
+            pick = rng.choice(k + 1, size=n, replace=False)
             out += [(int(j), "rotation") for j in pick]
     return out
 
@@ -274,7 +283,8 @@ class Trainer:
         for m in cfg.maps:
             sc = self._scene(m)
             self.tasks += [(m, t, c) for t, c in task_order(sc, cfg.targets_per_map)]
-        self.schedule = build_schedule(len(self.tasks), cfg.use_rotation, cfg.seed)
+        self.schedule = build_schedule(len(self.tasks), cfg.use_rotation, cfg.seed,
+                                       cfg.rotation_max)
         self.state = {
             "stage": 0,
             "episodes": 0,

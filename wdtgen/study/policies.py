@@ -126,6 +126,8 @@ def policy_spec(
     except ImportError as exc:  # torch (the `pirl` extra) is missing
         raise ConfigError(f"{path}: a PIRL policy needs the `pirl` extra (PyTorch): {exc}") from exc
     load_policy(path, seed=0)  # fail now, before any episode, on an unreadable file
+    # the run folder names the policy (runs/pirl-s1/pirl.pt -> pirl-s1)
+    name = path.parent.name if path.parent.name not in ("", ".") else path.stem
     return PolicySpec(
-        path.stem, lambda s: load_policy(path, seed=s, deterministic=deterministic), kind="learned"
+        name, lambda s: load_policy(path, seed=s, deterministic=deterministic), kind="learned"
     )

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 import subprocess
 import time
 from pathlib import Path
@@ -20,9 +21,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from .features import N_PATHS, PATH_FEATURES, encode_wireless, strongest_aoa_deg
-from .policy import load_network
-from .rewards import best_snr_direction
+from ..pirl.features import N_PATHS, PATH_FEATURES, encode_wireless, strongest_aoa_deg
+from ..pirl.policy import load_network
+from ..pirl.rewards import best_snr_direction
 
 FEATURE_NAMES = ("SNR", "sin AoA", "cos AoA", "sin AoD", "cos AoD", "valid")
 CATEGORIES = ("LOS", "NLOS1", "NLOS2")
@@ -45,11 +46,11 @@ def _run_info(run: Path) -> dict:
         seconds = float(st["seconds"])
     else:
         seconds = float(logs["updates"][-1]["seconds"]) if logs["updates"] else 0.0
-    from .train import TrainConfig, build_schedule
+    from ..pirl.train import TrainConfig, build_schedule
 
     tc = TrainConfig.from_dict(cfg)
     n_tasks = len(tc.maps) * tc.targets_per_map  # maps carry 10 targets each
-    total = len(build_schedule(n_tasks, tc.use_rotation, tc.seed))
+    total = len(build_schedule(n_tasks, tc.use_rotation, tc.seed, tc.rotation_max))
     done = stages if stages is not None else "?"
     return {
         "path": run,
@@ -139,151 +140,224 @@ def sample_efficiency(infos: list[dict], out_dir: Path) -> list[str]:
     return md
 
 
-#: The study's reported zero-shot PIRL figures (NPL per category, success rate): the goal.
-STUDY_PIRL = {"LOS": 1.01, "NLOS1": 1.4, "NLOS2": 2.6, "success": 1.0}
+#: The study's reported zero-shot figures on its Gibson test maps (NPL per category, success).
+STUDY_REPORTED = {
+    "pirl": {"LOS": 1.01, "NLOS1": 1.41, "NLOS2": 2.60, "success": 1.0},
+    "wan": {"LOS": 1.01, "NLOS1": 1.45, "NLOS2": 3.83, "success": 1.0},
+}
+#: The figures the product must reach (issues 11 and 12): NPL (all episodes) at most, success at
+#: least, per policy.
+TARGETS = {
+    "heading-oracle (diagnostic)": {"LOS": 1.15, "NLOS1": 1.30, "NLOS2": 1.50, "success": 1.0},
+    "wan": {"LOS": 1.05, "NLOS1": 1.45, "NLOS2": 3.0, "success": 0.98},
+    "vslam": {"success": 0.95},
+    "pirl": {"LOS": 1.02, "NLOS1": 1.35, "NLOS2": 2.2, "success": 0.99},
+}
+SEED_RUN = re.compile(r"^(?P<base>.+)-s(?P<seed>\d+)$")
 
 
-def study_comparison(get: dict, policies: list[str]) -> list[str]:
-    """The goal check: measured PIRL (and its training-seed reruns ``pirl-s<k>``) against the
-    study's figures, and ``pirl`` against every other policy in higher-order NLOS (NPL, lower is
-    better)."""
-    if ("pirl", "all", "all") not in get:
-        return []
-    md = [
-        "### PIRL against the study's reported figures (the goal)\n",
-        "| | NPL LOS | NPL NLOS1 | NPL NLOS2 | success (all) |",
-        "|---|---|---|---|---|",
-        f"| study (reported) | {STUDY_PIRL['LOS']:.2f} | {STUDY_PIRL['NLOS1']:.2f} | "
-        f"{STUDY_PIRL['NLOS2']:.2f} | {STUDY_PIRL['success']:.2f} |",
-    ]
-    runs = [q for q in policies if q == "pirl" or q.startswith("pirl-s")]  # + seed reruns
-    for name in runs:
-        if (name, "all", "all") not in get:
-            continue
-        cells = [
-            _fmt(float(get[(name, "all", c)]["npl_mean"])) if (name, "all", c) in get else "-"
-            for c in CATEGORIES
-        ]
-        succ = float(get[(name, "all", "all")]["success_mean"])
-        md.append(f"| {name} (measured here) | {' | '.join(cells)} | {succ:.2f} |")
-    md.append("")
-    ref = get.get(("pirl", "all", "NLOS2"))
-    if ref is not None:
-        mine = float(ref["npl_mean"])
-        for p in policies:
-            o = get.get((p, "all", "NLOS2"))
-            if p in runs or p == "oracle" or o is None:
-                continue
-            other = float(o["npl_mean"])
-            word = "better than" if mine < other else "not better than"
-            md.append(f"- higher-order NLOS: pirl NPL {mine:.2f} is {word} {p} ({other:.2f})")
-        md.append("")
-    return md
+def _episodes(eval_dirs: list[Path]) -> list[dict]:
+    """Episode rows of ``wdtgen evaluate`` folders; an episode (policy, map, target, seed) read
+    from an earlier folder is not read again (the oracle comes with every folder)."""
+    from .metrics import read_csv
 
-
-def zero_shot(eval_dirs: list[Path], out_dir: Path | None = None) -> list[str]:
-    """Zero-shot tables from the ``episodes.csv`` of one or more ``wdtgen evaluate`` folders
-    (an episode already read from an earlier folder is not read again); with ``out_dir``, also
-    the NPL / SPL bar plot of the merged episodes (``pirl_zero_shot.png``)."""
-    md = ["## Zero-shot navigation on the test maps\n"]
-    from ..study.metrics import FIGURES, read_csv, summarise
-
-    episodes, seen = [], set()
-    for d in eval_dirs:  # episode rows of all folders, first occurrence wins
-        path = d / "episodes.csv"
+    out, seen = [], set()
+    for d in eval_dirs:
+        path = Path(d) / "episodes.csv"
         for r in read_csv(path) if path.exists() else []:
             key = (r["policy"], r["map"], r["target"], r["seed"])
             if key not in seen:
                 seen.add(key)
-                episodes.append(r)
-    rows = []
-    merged = summarise(episodes)
-    for (p, m, c), st in merged.items():
-        row = {"policy": p, "map": m, "category": c, "episodes": st["episodes"]}
-        for metric in FIGURES:
-            mean, std, _ = st[metric]
-            row[f"{metric}_mean"], row[f"{metric}_std"] = mean, std
-        rows.append(row)
-    if not rows:
-        return md + ["(no evaluation given: run `wdtgen evaluate` and pass `--eval DIR`)\n"]
-    md.append(
-        "From the episodes of `wdtgen evaluate` in "
-        + ", ".join(f"`{d}`" for d in eval_dirs)
-        + " (merged; each policy x map x target x seed once).\n"
-    )
-    policies = list(dict.fromkeys(r["policy"] for r in rows))
-    maps = [m for m in dict.fromkeys(r["map"] for r in rows) if m != "all"]
-    plot = ""
-    if out_dir is not None:
-        try:
-            from ..study.plots import plot_bars
+                out.append(r)
+    return out
 
-            png = plot_bars(merged, out_dir / "pirl_zero_shot.png")
-            plot = f"\n![NPL and SPL per category]({png.name})\n"
-        except ImportError:  # matplotlib is optional
-            pass
-    get = {(r["policy"], r["map"], r["category"]): r for r in rows}
-    n_ep = {p: get.get((p, "all", "all"), {}).get("episodes", "?") for p in policies}
+
+def over_training_seeds(summary: dict) -> dict:
+    """Summary entries ``<base> (k seeds)`` for policies named ``<base>-s<k>``: per figure the
+    mean and std over the training seeds of each seed's mean (``n`` = training seeds)."""
+    from .metrics import FIGURES
+
+    groups: dict = {}
+    for (p, m, c), st in summary.items():
+        mt = SEED_RUN.match(p)
+        if mt:
+            groups.setdefault((mt["base"], m, c), []).append(st)
+    out = {}
+    for (base, m, c), sts in groups.items():
+        if len(sts) < 2:
+            continue
+        entry = {
+            "episodes": sum(s["episodes"] for s in sts),
+            "pose_error_m": float(np.median([s["pose_error_m"] for s in sts])),
+        }
+        for fig in FIGURES:
+            vals = [s[fig][0] for s in sts if np.isfinite(s[fig][0])]
+            entry[fig] = (
+                (float(np.mean(vals)), float(np.std(vals)), len(vals))
+                if vals
+                else (float("nan"), float("nan"), 0)
+            )
+        out[(f"{base} ({len(sts)} seeds)", m, c)] = entry
+    return out
+
+
+def _cell(st, fig) -> str:
+    if st is None or not np.isfinite(st[fig][0]):
+        return "-"
+    return f"{st[fig][0]:.2f} ± {st[fig][1]:.2f}"
+
+
+def _order(policies) -> list[str]:
+    def key(p):
+        if p == "oracle":
+            return (0, p)
+        if "(diagnostic)" in p:
+            return (3, p)
+        if p.startswith("pirl"):
+            return (1, p)
+        return (2, p)
+
+    return sorted(set(policies), key=key)
+
+
+def zero_shot(
+    eval_dirs: list[Path], title: str, out_dir: Path | None = None, plot_name: str = ""
+) -> tuple[list[str], dict]:
+    """Tables of a zero-shot evaluation (merged episodes of ``eval_dirs``): per figure (success,
+    NPL over all episodes, NPL over successful episodes, SPL) a table of policies x categories,
+    the per-training-seed spread of ``*-s<k>`` runs, NPL and success per map, and the plot.
+    Returns (markdown lines, the summary with the seed groups)."""
+    from .metrics import CATEGORY_ORDER, summarise
+    from .plots import plot_bars
+    from .report import DEFINITIONS
+
+    md = [f"## {title}\n"]
+    episodes = _episodes(eval_dirs)
+    if not episodes:
+        return md + ["(no evaluation given: run `wdtgen evaluate` and pass its folder)\n"], {}
+    summary = summarise(episodes)
+    summary.update(over_training_seeds(summary))
+    policies = _order(k[0] for k in summary)
+    maps = sorted({k[1] for k in summary if k[1] != "all"})
+    n_ep = {
+        p: summary[(p, "all", "all")]["episodes"] for p in policies if (p, "all", "all") in summary
+    }
     md.append(
         f"Maps {', '.join(maps)}; episodes per policy: "
         + ", ".join(f"{p} {n}" for p, n in n_ep.items())
         + ".\n"
     )
-    for metric, title in (
-        ("npl", "NPL (lower is better)"),
+    md.append(DEFINITIONS)
+    for fig, head in (
         ("success", "Success rate"),
+        ("npl", "NPL, all episodes (a failure counts its actions; lower is better)"),
+        ("npl_success", "NPL, successful episodes"),
         ("spl", "SPL (higher is better)"),
     ):
         md += [
-            f"### {title}, all test maps\n",
-            "| policy | " + " | ".join(CATEGORIES) + " | all |",
-            "|---|" + "---|" * (len(CATEGORIES) + 1),
+            f"### {head}\n",
+            "| policy | " + " | ".join(CATEGORY_ORDER) + " |",
+            "|---|" + "---|" * len(CATEGORY_ORDER),
         ]
         for p in policies:
-            cells = []
-            for c in (*CATEGORIES, "all"):
-                r = get.get((p, "all", c))
-                cells.append(
-                    f"{float(r[metric + '_mean']):.2f} ± {float(r[metric + '_std']):.2f}"
-                    if r
-                    else "-"
-                )
-            md.append(f"| {p} | " + " | ".join(cells) + " |")
+            md.append(
+                f"| {p} | "
+                + " | ".join(_cell(summary.get((p, "all", c)), fig) for c in CATEGORY_ORDER)
+                + " |"
+            )
         md.append("")
-    if plot:
-        md.append(plot)
-    md += ["### NPL per map and category\n"]
-    cols = [(m, c) for m in maps for c in CATEGORIES if any((p, m, c) in get for p in policies)]
+    pe = [
+        f"{p} {summary[(p, 'all', 'all')]['pose_error_m']:.2f}"
+        for p in policies
+        if (p, "all", "all") in summary and p != "oracle"
+    ]
+    md.append("Median end-of-episode pose error [m]: " + ", ".join(pe) + ".\n")
     md += [
-        "| policy | " + " | ".join(f"{m} {c}" for m, c in cols) + " |",
-        "|---|" + "---|" * len(cols),
+        "### Per map: NPL (all episodes) / success\n",
+        "| policy | " + " | ".join(maps) + " |",
+        "|---|" + "---|" * len(maps),
     ]
     for p in policies:
-        cells = [
-            f"{float(get[(p, m, c)]['npl_mean']):.2f}" if (p, m, c) in get else "-" for m, c in cols
-        ]
+        cells = []
+        for m in maps:
+            st = summary.get((p, m, "all"))
+            cells.append("-" if st is None else f"{st['npl'][0]:.2f} / {st['success'][0]:.2f}")
         md.append(f"| {p} | " + " | ".join(cells) + " |")
     md.append("")
-    md += study_comparison(get, policies)
-    abl = [p for p in policies if p in ("pirl", "no-snr", "no-ls", "pirl-printed", "nprl")]
-    if not any(p in ("no-snr", "no-ls") for p in abl):
-        md += [
-            "## Ablations\n",
-            "(no `no-snr` / `no-ls` policy in the evaluation given; the "
-            "training-side comparison is in the sample-efficiency table)\n",
-        ]
-    else:
-        md += [
-            "## Ablations (NPL per category, all test maps)\n",
-            "| reward | " + " | ".join(CATEGORIES) + " | all |",
-            "|---|" + "---|" * (len(CATEGORIES) + 1),
-        ]
-        for p in abl:
-            cells = [
-                _fmt(float(get[(p, "all", c)]["npl_mean"])) if (p, "all", c) in get else "-"
-                for c in (*CATEGORIES, "all")
-            ]
-            md.append(f"| {p} | " + " | ".join(cells) + " |")
+    if out_dir is not None and plot_name:
+        try:
+            plain = {k: v for k, v in summary.items() if " seeds)" not in k[0]}
+            png = plot_bars(plain, out_dir / plot_name, title=f"{title}: {', '.join(maps)}")
+            md.append(f"![success, NPL and SPL per category]({png.name})\n")
+        except ImportError:  # matplotlib is optional
+            pass
+    return md, summary
+
+
+def goal_check(summary: dict) -> list[str]:
+    """The figures the issues ask for, met or not, and the study's reported figures."""
+    if not summary:
+        return []
+    md = [
+        "### The numbers the product must reach (NPL over all episodes)\n",
+        "| policy | NPL LOS | NPL NLOS1 | NPL NLOS2 | success | met |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, want in TARGETS.items():
+        cands = [p for p in {k[0] for k in summary} if p == name or p.startswith(f"{name} (")]
+        if name == "pirl":
+            cands = sorted(
+                p for p in {k[0] for k in summary} if p.startswith("pirl (") or p == "pirl"
+            ) or sorted(
+                p for p in {k[0] for k in summary} if SEED_RUN.match(p) and p.startswith("pirl")
+            )
+        for p in cands[:1]:
+            cells, ok = [], True
+            for c in ("LOS", "NLOS1", "NLOS2"):
+                st = summary.get((p, "all", c))
+                v = st["npl"][0] if st else float("nan")
+                if c in want:
+                    ok &= bool(np.isfinite(v) and v <= want[c] + 1e-9)
+                    cells.append(f"{v:.2f} (<= {want[c]:.2f})")
+                else:
+                    cells.append(f"{v:.2f}")
+            st = summary.get((p, "all", "all"))
+            sv = st["success"][0] if st else float("nan")
+            ok &= bool(np.isfinite(sv) and sv >= want["success"] - 1e-9)
+            cells.append(f"{sv:.2f} (>= {want['success']:.2f})")
+            md.append(f"| {p} | " + " | ".join(cells) + f" | {'yes' if ok else '**no**'} |")
+    md.append("")
+    md += [
+        "The study's reported zero-shot figures on its Gibson test maps: "
+        + "; ".join(
+            f"{p} NPL {v['LOS']:.2f} / {v['NLOS1']:.2f} / {v['NLOS2']:.2f}, success "
+            f"{v['success']:.2f}"
+            for p, v in STUDY_REPORTED.items()
+        )
+        + ".\n"
+    ]
+    pirl = next((p for p in (k[0] for k in summary) if p.startswith("pirl (")), None)
+    pirl = pirl or ("pirl-s0" if ("pirl-s0", "all", "NLOS2") in summary else None)
+    if pirl and (pirl, "all", "NLOS2") in summary:
+        mine, spread = summary[(pirl, "all", "NLOS2")]["npl"][:2]
+        for other in ("wan", "vslam", "nprl", "no-snr", "no-ls"):
+            st = summary.get((other, "all", "NLOS2"))
+            if st is None:
+                continue
+            v = st["npl"][0]
+            if other in ("no-snr", "no-ls"):
+                word = (
+                    "worse than"
+                    if v > mine + spread
+                    else "not worse (by more than the training-seed spread) than"
+                )
+                md.append(
+                    f"- higher-order NLOS: ablation {other} NPL {v:.2f} is {word} {pirl} "
+                    f"{mine:.2f} ± {spread:.2f}"
+                )
+            else:
+                word = "better than" if mine < v else "not better than"
+                md.append(f"- higher-order NLOS: {pirl} NPL {mine:.2f} is {word} {other} {v:.2f}")
         md.append("")
     return md
 
@@ -431,10 +505,15 @@ def write_results(
     stores_dir: str | None = None,
     map_name: str = "synth-P",
     notes: list[str] | None = None,
+    secondary_dirs=(),
+    title: str = "Gibson split: trained on A..O, zero-shot on P..U",
+    secondary_title: str = "Procedural catalogue: trained on synth-A..O, zero-shot on synth-P..U",
 ) -> Path:
-    """Write the report to ``out`` (plots beside it); ``notes`` (provenance remarks) go under
-    the zero-shot heading. Returns the path."""
-    from .train import load_scene
+    """Write the report to ``out`` (plots beside it): the runs, the main zero-shot evaluation
+    (``eval_dirs``) with the goal check and the ablations, the secondary one
+    (``secondary_dirs``), sample efficiency and interpretability. ``notes`` (provenance
+    remarks) go under the main heading. Returns the path."""
+    from ..pirl.train import load_scene
 
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -449,28 +528,46 @@ def write_results(
         "# PIRL experiment results\n",
         f"Generated {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} by `wdtgen "
         f"pirl-results` (commit {commit or '?'}). Every number below is measured by the runs "
-        "listed here; budgets much smaller than the study's are labelled as such.\n",
+        "listed here.\n",
         "## Runs\n",
-        "| run | reward | actions/episode | data | maps | targets/map | episode cap/task | "
-        "stages done / scheduled | episodes | updates | train time [s] |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| run | reward | seed | data | maps | targets/map | episode cap/task | actions/episode "
+        "| rotation | stages done / scheduled | episodes | updates | train time [s] |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for i in infos:
         c = i["cfg"]
-        data = "geometric TEST field" if c["test_field"] else f"stores {c['stores_dir']}"
+        data = "geometric TEST field" if c["test_field"] else "stores"
+        maps = c["maps"]
+        maps = f"{maps[0]}..{maps[-1]} ({len(maps)})" if len(maps) > 3 else ", ".join(maps)
+        rot = c.get("rotation")
+        rot = "on" if (rot or (rot is None and c["reward"]["kind"] == "nprl")) else "off"
+        if rot == "on" and c.get("rotation_max") is not None:
+            rot += f" (<= {c['rotation_max']} per task)"
         md.append(
-            f"| {i['path'].name} | {i['kind']} | {c['nav']['max_actions']} | {data} | "
-            f"{', '.join(c['maps'])} | {c['targets_per_map']} | {c['max_episodes']} | "
+            f"| {i['path'].name} | {i['kind']} | {c['seed']} | {data} | {maps} | "
+            f"{c['targets_per_map']} | {c['max_episodes']} | {c['nav']['max_actions']} | {rot} | "
             f"{i['stages_done']} | {len(i['episodes'])} | {len(i['updates'])} | "
             f"{i['seconds']:.0f} |"
         )
     md.append("")
-    md += sample_efficiency(infos, out.parent)
-    md.append("")
     if isinstance(eval_dirs, str | Path):
         eval_dirs = [eval_dirs]
-    zs = zero_shot([Path(d) for d in eval_dirs or []], out.parent)
-    md += zs[:1] + [f"Note: {n}\n" for n in notes or []] + zs[1:]
+    main, summary = zero_shot(
+        [Path(d) for d in eval_dirs or []], title, out.parent, "pirl_zero_shot.png"
+    )
+    md += main[:1] + [f"Note: {n}\n" for n in notes or []] + main[1:]
+    md += goal_check(summary)
+    md += ablations(summary)
+    if secondary_dirs:
+        sec, _ = zero_shot(
+            [Path(d) for d in secondary_dirs],
+            secondary_title,
+            out.parent,
+            "pirl_zero_shot_procedural.png",
+        )
+        md += sec
+    md += sample_efficiency(infos, out.parent)
+    md.append("")
     pirl = [i for i in infos if i["kind"] == "pirl"] or infos
     scene = None
     if pirl:
@@ -498,3 +595,29 @@ def write_results(
         md.append("")
     out.write_text("\n".join(md) + "\n")
     return out
+
+
+def ablations(summary: dict) -> list[str]:
+    """NPL (all episodes) and success of PIRL, NPRL and the ablations per category."""
+    from .metrics import CATEGORY_ORDER
+
+    names = [
+        p
+        for p in _order(k[0] for k in summary)
+        if p.startswith(("pirl", "nprl", "no-snr", "no-ls"))
+    ]
+    if not any(p.startswith(("no-snr", "no-ls")) for p in names):
+        return ["### Ablations\n", "(no `no-snr` / `no-ls` evaluation given)\n"]
+    md = [
+        "### Ablations: NPL (all episodes) per category\n",
+        "| reward | " + " | ".join(CATEGORY_ORDER) + " | success |",
+        "|---|" + "---|" * (len(CATEGORY_ORDER) + 1),
+    ]
+    for p in names:
+        cells = [_cell(summary.get((p, "all", c)), "npl") for c in CATEGORY_ORDER]
+        md.append(
+            f"| {p} | "
+            + " | ".join(cells)
+            + f" | {_cell(summary.get((p, 'all', 'all')), 'success')} |"
+        )
+    return md + [""]
