@@ -23,10 +23,14 @@ EPS0 = 8.8541878128e-12
 
 @dataclass(frozen=True)
 class Material:
-    """A radio material evaluated at one carrier frequency (ITU-R P.2040 single layer).
+    """A radio material evaluated at one carrier frequency (ITU-R P.2040 single layer or a stack).
 
     ``relative_permittivity`` is the real part eta' and ``conductivity_s_per_m`` sigma; the complex
-    relative permittivity is ``eta' - j sigma / (eps0 omega)``.
+    relative permittivity is ``eta' - j sigma / (eps0 omega)``. A layered material (a stud
+    partition: plasterboard, air, plasterboard) lists its layers in ``layers`` (outermost first,
+    each a single-layer :class:`Material`); then ``thickness_m`` is the total thickness and the
+    permittivity fields are those of the face layer. :meth:`layer_stack` gives the stack the
+    tracer's transfer-matrix coefficients use (one layer for a homogeneous slab).
     """
 
     name: str
@@ -34,20 +38,30 @@ class Material:
     conductivity_s_per_m: float
     thickness_m: float
     frequency_hz: float
+    layers: tuple[Material, ...] = ()
 
     def complex_permittivity(self) -> complex:
         """Complex relative permittivity eta' - j sigma / (eps0 2 pi f), e^{jwt} convention."""
         omega = 2.0 * np.pi * self.frequency_hz
         return complex(self.relative_permittivity, -self.conductivity_s_per_m / (EPS0 * omega))
 
+    def layer_stack(self) -> tuple[np.ndarray, np.ndarray]:
+        """(complex permittivities (n,) complex128, thicknesses (n,) [m]) of the layers, n >= 1."""
+        layers = self.layers or (self,)
+        eta = np.array([m.complex_permittivity() for m in layers], dtype=np.complex128)
+        return eta, np.array([m.thickness_m for m in layers], dtype=np.float64)
+
     def to_dict(self) -> dict:
-        return {
+        out = {
             "name": self.name,
             "relative_permittivity": self.relative_permittivity,
             "conductivity_s_per_m": self.conductivity_s_per_m,
             "thickness_m": self.thickness_m,
             "frequency_hz": self.frequency_hz,
         }
+        if self.layers:
+            out["layers"] = [m.to_dict() for m in self.layers]
+        return out
 
 
 @dataclass(frozen=True, eq=False)

@@ -45,6 +45,9 @@ SPEED_OF_LIGHT = 299_792_458.0
 _F_ASYMPTOTIC_X = 100.0
 _F_ASYMPTOTIC_TERMS = 8
 
+#: Smallest incidence cosine of the transfer-matrix coefficients (grazing limit).
+_GRAZING_COS = 1e-12
+
 _SQRT_HALF_PI = np.sqrt(np.pi / 2.0)
 _SQRT_2_OVER_PI = np.sqrt(2.0 / np.pi)
 _E_MJ_PI4 = np.exp(-0.25j * np.pi)
@@ -147,6 +150,67 @@ def slab_coefficients(
     return r_te, r_tm, t_te, t_tm
 
 
+def layered_coefficients(
+    eta_layers, thickness_layers, frequency_hz, cos_theta_i
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(r_te, r_tm, t_te, t_tm) of a stack of homogeneous layers in air (transfer matrix).
+
+    eta_layers        (n,) complex relative permittivities, face layer first
+    thickness_layers  (n,) thicknesses [m] (finite)
+    frequency_hz      carrier [Hz]; cos_theta_i  incidence cosines in [0, 1], any shape
+    Returns four complex128 arrays of the shape of ``cos_theta_i`` in the basis of the module
+    docstring, with the phase references of :func:`slab_coefficients` (``r`` on the illuminated
+    face, ``t`` the insertion coefficient referenced to the straight free-space ray through the
+    whole stack, factor ``e^{+j k D cos theta_i}`` with D the total thickness).
+
+    Characteristic (Abeles) matrices: per layer ``q = sqrt(eta - sin^2 theta)`` (branch
+    Im <= 0), ``delta = k d q``, admittance ``Y = q`` (TE) or ``eta / q`` (TM),
+    ``M_l = [[cos delta, j sin delta / Y], [j Y sin delta, cos delta]]``, ``M = M_1 ... M_n``.
+    With air on both sides (``Y_0 = cos theta`` TE, ``1 / cos theta`` TM, scaled by cos theta so
+    grazing incidence stays finite): ``B = M11 + M12 Y_0``, ``C = M21 + M22 Y_0`` and
+    ``r = (Y_0 B - C) / (Y_0 B + C)``, ``t = 2 Y_0 / (Y_0 B + C)``; in this module's TM basis
+    (``e_par = e_perp x k``) ``r_tm`` is the negative of the admittance-ratio coefficient.
+    One layer gives :func:`slab_coefficients` to rounding (tested), every internal reflection of
+    every layer included.
+    """
+    eta_l = np.atleast_1d(np.asarray(eta_layers, dtype=np.complex128))
+    d_l = np.atleast_1d(np.asarray(thickness_layers, dtype=np.float64))
+    if eta_l.shape != d_l.shape or eta_l.ndim != 1 or not np.all(np.isfinite(d_l)):
+        raise ValueError("eta_layers and thickness_layers must be equal-length 1-D, finite")
+    # An air layer has q = cos: at exact grazing incidence its admittance diverges; the limit
+    # (r -> -1, t -> 0) is reached continuously from cos = 1e-12.
+    c = np.clip(np.asarray(cos_theta_i, dtype=np.float64), _GRAZING_COS, 1.0)
+    k = 2.0 * np.pi * float(frequency_hz) / SPEED_OF_LIGHT
+    out = {}
+    for pol in ("te", "tm"):
+        m11 = np.ones(c.shape, np.complex128)
+        m12 = np.zeros(c.shape, np.complex128)
+        m21 = np.zeros(c.shape, np.complex128)
+        m22 = np.ones(c.shape, np.complex128)
+        for eta, d in zip(eta_l, d_l, strict=True):
+            q = _cos_t(eta, c)
+            y = q if pol == "te" else eta / q
+            delta = k * d * q
+            cs, sn = np.cos(delta), np.sin(delta)
+            a12, a21 = 1j * sn / y, 1j * y * sn
+            m11, m12, m21, m22 = (
+                m11 * cs + m12 * a21,
+                m11 * a12 + m12 * cs,
+                m21 * cs + m22 * a21,
+                m21 * a12 + m22 * cs,
+            )
+        if pol == "te":  # Y_0 = cos
+            b, cc = m11 + m12 * c, m21 + m22 * c
+            den = c * b + cc
+            r, t = (c * b - cc) / den, 2.0 * c / den
+        else:  # Y_0 = 1 / cos, numerator and denominator times cos
+            b, cc = c * m11 + m12, c * m21 + m22
+            den = b + c * cc
+            r, t = (c * cc - b) / den, 2.0 * c / den
+        out[pol] = (r, t * np.exp(1j * k * d_l.sum() * c))
+    return out["te"][0], out["tm"][0], out["te"][1], out["tm"][1]
+
+
 # --------------------------------------------------------------------------------------------------
 # UTD wedge diffraction
 # --------------------------------------------------------------------------------------------------
@@ -192,7 +256,9 @@ def utd_transition_function(x) -> np.ndarray:
     return u * _fresnel_tail_g(u)
 
 
-def _wedge_term(beta: np.ndarray, sign: int, n: np.ndarray, two_kl: np.ndarray) -> np.ndarray:
+def _wedge_term(
+    beta: np.ndarray, sign: int, n: np.ndarray, two_kl: np.ndarray, shadow=False
+) -> np.ndarray:
     """cot((pi + sign beta) / (2n)) F(kL a^sign(beta)) of [KP74], exact at the boundaries.
 
     With N = N^sign the integer nearest to satisfying 2 pi n N - beta = sign pi ([KP74]),
@@ -200,7 +266,9 @@ def _wedge_term(beta: np.ndarray, sign: int, n: np.ndarray, two_kl: np.ndarray) 
     eps > 0 on its lit side), cot(.) = cot(eps / 2n) and a = 2 sin^2(eps / 2), so the term equals
     sgn(eps) cos(eps/2n) [sin(|eps|/2) / sin(|eps|/2n)] sqrt(2kL) G(sqrt(2kL) sin(|eps|/2)),
     a finite expression. On the boundary itself (eps = 0) the lit-side limit is returned
-    (sgn(0) = +1): the tracer must then include the geometrical-optics ray.
+    (sgn(0) = +1): the tracer must then include the geometrical-optics ray. ``shadow`` (bool,
+    broadcast) takes the shadow-side branch (sgn = -1) on both sides: continuous across the
+    boundary, for terms whose geometrical-optics ray the tracer does not trace.
     """
     two_pi_n = 2.0 * np.pi * n
     if sign > 0:
@@ -210,7 +278,7 @@ def _wedge_term(beta: np.ndarray, sign: int, n: np.ndarray, two_kl: np.ndarray) 
         big_n = np.round((beta - np.pi) / two_pi_n)
         eps = np.pi - beta + two_pi_n * big_n
     abs_eps = np.abs(eps)
-    sgn = np.where(eps >= 0.0, 1.0, -1.0)
+    sgn = np.where((eps >= 0.0) & ~np.asarray(shadow, dtype=bool), 1.0, -1.0)
     half = 0.5 * abs_eps
     den = np.sin(abs_eps / (2.0 * n))
     tiny = abs_eps < 1e-12
@@ -237,6 +305,8 @@ def utd_wedge_coefficients(
     eta_nface=None,
     *,
     face_angle: Literal["luebbers", "reciprocal"] = "reciprocal",
+    face_reflection=None,
+    shadow_reflection_terms=False,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(d_soft, d_hard) UTD diffraction coefficients [sqrt(m)] of a wedge of exterior angle n pi.
 
@@ -276,6 +346,12 @@ def utd_wedge_coefficients(
     (phi_i, phi_d) in the spirit of [S07]; it coincides with the Luebbers choice on each face's
     reflection boundary (where R D3 / R D4 dominate), so both heuristics agree where it matters.
     A face given as None is a perfect conductor.
+
+    ``face_reflection(face, cos_theta) -> (r_te, r_tm)`` (face 0 or 1 for the 0- and n-face)
+    replaces the half-space coefficients of the permittivities by any reflection coefficient, e.g.
+    the slab or layer-stack coefficient the tracer gives the face's reflected ray, so the
+    reflection boundary is exactly continuous. ``shadow_reflection_terms`` (bool, broadcast) takes
+    D3 and D4 on their shadow branch (``_wedge_term``).
     """
     if face_angle not in ("luebbers", "reciprocal"):
         raise ValueError(f"face_angle must be 'luebbers' or 'reciprocal', got {face_angle!r}")
@@ -292,11 +368,11 @@ def utd_wedge_coefficients(
     b_plus = phi_d + phi_i
     d1 = _wedge_term(b_minus, +1, n, two_kl)
     d2 = _wedge_term(b_minus, -1, n, two_kl)
-    d3 = _wedge_term(b_plus, +1, n, two_kl)
-    d4 = _wedge_term(b_plus, -1, n, two_kl)
+    d3 = _wedge_term(b_plus, +1, n, two_kl, shadow_reflection_terms)
+    d4 = _wedge_term(b_plus, -1, n, two_kl, shadow_reflection_terms)
     pref = -_E_MJ_PI4 / (2.0 * n * np.sqrt(2.0 * np.pi * k) * np.sin(beta0))
 
-    if eta_0face is None and eta_nface is None:
+    if eta_0face is None and eta_nface is None and face_reflection is None:
         return pref * (d1 + d2 - (d3 + d4)), pref * (d1 + d2 + (d3 + d4))
 
     sin_b = np.abs(np.sin(beta0))
@@ -309,13 +385,15 @@ def utd_wedge_coefficients(
             sin_b * 0.5 * (np.abs(np.sin(n * np.pi - phi_i)) + np.abs(np.sin(n * np.pi - phi_d)))
         )
 
-    def face_r(eta, cos_t):
+    def face_r(face, eta, cos_t):
+        if face_reflection is not None:
+            return face_reflection(face, cos_t)
         if eta is None:
             return -np.ones_like(cos_t), np.ones_like(cos_t)
         return fresnel_halfspace(eta, cos_t)
 
-    r0_te, r0_tm = face_r(eta_0face, cos_0)
-    rn_te, rn_tm = face_r(eta_nface, cos_n)
+    r0_te, r0_tm = face_r(0, eta_0face, cos_0)
+    rn_te, rn_tm = face_r(1, eta_nface, cos_n)
     d_soft = pref * (d1 + d2 + rn_te * d3 + r0_te * d4)
     d_hard = pref * (d1 + d2 + rn_tm * d3 + r0_tm * d4)
     return d_soft, d_hard

@@ -20,8 +20,34 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .coefficients import slab_coefficients
+from .coefficients import layered_coefficients, slab_coefficients
 from .geometry import Geometry
+
+
+def material_coefficients(
+    geom: Geometry, mat: np.ndarray, cos_i: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(r_te, r_tm, t_te, t_tm) complex128 of materials ``mat`` (N,) of the scene's material
+    table at incidence cosines ``cos_i`` (N,): the single-layer slab formula, or the transfer
+    matrix of a layer stack (``coefficients.layered_coefficients``)."""
+    mat = np.asarray(mat, dtype=np.int64)
+    cos_i = np.broadcast_to(np.asarray(cos_i, dtype=np.float64), mat.shape)
+    if mat.size and np.all(geom.mat_nl[mat] == 1):
+        return slab_coefficients(geom.mat_eta[mat, 0], geom.mat_d[mat, 0], geom.frequency_hz, cos_i)
+    out = [np.zeros(mat.shape, dtype=np.complex128) for _ in range(4)]
+    for m in np.unique(mat):
+        sel = mat == m
+        n_l = geom.mat_nl[m]
+        if n_l == 1:
+            eta, d = geom.mat_eta[m, 0], geom.mat_d[m, 0]
+            res = slab_coefficients(eta, d, geom.frequency_hz, cos_i[sel])
+        else:
+            res = layered_coefficients(
+                geom.mat_eta[m, :n_l], geom.mat_d[m, :n_l], geom.frequency_hz, cos_i[sel]
+            )
+        for o, r in zip(out, res, strict=True):
+            o[sel] = r
+    return out[0], out[1], out[2], out[3]
 
 
 def free_space(geom: Geometry, length_m: np.ndarray) -> np.ndarray:
@@ -34,28 +60,26 @@ def wall_reflection(geom: Geometry, walls: np.ndarray, cos_i: np.ndarray) -> np.
     """TE slab reflection coefficients (complex128, shape of ``walls``) at incidence cosines."""
     if walls.size == 0:
         return np.ones(walls.shape, dtype=np.complex128)
-    return slab_coefficients(
-        geom.wall_eta[walls], geom.wall_thickness[walls], geom.frequency_hz, cos_i
-    )[0]
+    return material_coefficients(geom, geom.wall_mat[walls], cos_i)[0]
 
 
 def wall_transmission(geom: Geometry, walls: np.ndarray, cos_i: np.ndarray) -> np.ndarray:
     """TE slab (insertion) transmission coefficients (complex128) at incidence cosines ``cos_i``."""
     if walls.size == 0:
         return np.ones(walls.shape, dtype=np.complex128)
-    return slab_coefficients(
-        geom.wall_eta[walls], geom.wall_thickness[walls], geom.frequency_hz, cos_i
-    )[2]
+    return material_coefficients(geom, geom.wall_mat[walls], cos_i)[2]
 
 
 def floor_reflection(geom: Geometry, cos_i: np.ndarray) -> np.ndarray:
     """TM slab reflection coefficient of the floor (complex128) at incidence cosines ``cos_i``."""
-    return slab_coefficients(geom.floor_eta, geom.floor_thickness, geom.frequency_hz, cos_i)[1]
+    cos_i = np.asarray(cos_i, dtype=np.float64)
+    return material_coefficients(geom, np.full(cos_i.shape, geom.floor_mat), cos_i)[1]
 
 
 def ceiling_reflection(geom: Geometry, cos_i: np.ndarray) -> np.ndarray:
     """TM slab reflection coefficient of the ceiling (complex128) at incidence cosines ``cos_i``."""
-    return slab_coefficients(geom.ceiling_eta, geom.ceiling_thickness, geom.frequency_hz, cos_i)[1]
+    cos_i = np.asarray(cos_i, dtype=np.float64)
+    return material_coefficients(geom, np.full(cos_i.shape, geom.ceiling_mat), cos_i)[1]
 
 
 def product(coef: np.ndarray) -> np.ndarray:
@@ -168,19 +192,14 @@ def jones_gain(
     wall = active & (codes >= 0)
     if wall.any():
         w = codes[wall]
-        te, tm, t_te, t_tm = slab_coefficients(
-            geom.wall_eta[w], geom.wall_thickness[w], geom.frequency_hz, cos[wall]
-        )
+        te, tm, t_te, t_tm = material_coefficients(geom, geom.wall_mat[w], cos[wall])
         refl = kinds[wall] == 0
         r_s[wall] = np.where(refl, te, t_te)
         r_p[wall] = np.where(refl, tm, t_tm)
-    for fc, eta, thick in (
-        (-1, geom.floor_eta, geom.floor_thickness),
-        (-2, geom.ceiling_eta, geom.ceiling_thickness),
-    ):
+    for fc, mat in ((-1, geom.floor_mat), (-2, geom.ceiling_mat)):
         sel = active & (codes == fc)
         if sel.any():
-            te, tm, _, _ = slab_coefficients(eta, thick, geom.frequency_hz, cos[sel])
+            te, tm, _, _ = material_coefficients(geom, np.full(int(sel.sum()), mat), cos[sel])
             r_s[sel], r_p[sel] = te, tm
     received = _jones_kernel(
         dirs, np.ascontiguousarray(normals, dtype=np.float64), active, r_s, r_p

@@ -33,8 +33,11 @@ class Geometry:
 
     a, b          (W, 2) float64 [m] wall start / end; u (W, 2) unit direction a -> b;
     n             (W, 2) unit normal into the free side; length (W,) [m]
-    wall_eta      (W,) complex128 relative permittivity; wall_thickness (W,) [m]
+    wall_eta      (W,) complex128 relative permittivity (face layer); wall_thickness (W,) [m]
     floor_eta, ceiling_eta, floor_thickness, ceiling_thickness   the horizontal facets
+    Material table (every interaction coefficient comes from it, layer stacks included):
+    mat_eta (M, Lmax) complex128 layer permittivities, mat_d (M, Lmax) [m] layer thicknesses,
+    mat_nl (M,) int64 layers per material; wall_mat (W,) int64, floor_mat, ceiling_mat indices
     height_m      ceiling height H [m]; frequency_hz, wavelength_m, wavenumber (k [rad/m])
     Wedges (vertical edges where the free-space angle exceeds pi, see ``wedges``):
     wedge_pos     (E, 2) [m] edge position; wedge_u0 (E, 2) unit direction of the 0-face
@@ -62,6 +65,12 @@ class Geometry:
     wedge_n: np.ndarray
     wedge_wall0: np.ndarray
     wedge_walln: np.ndarray
+    mat_eta: np.ndarray
+    mat_d: np.ndarray
+    mat_nl: np.ndarray
+    wall_mat: np.ndarray
+    floor_mat: int
+    ceiling_mat: int
 
     @property
     def n_walls(self) -> int:
@@ -82,6 +91,12 @@ class Geometry:
         freq = float(scene.frequency_hz)
         lam = SPEED_OF_LIGHT / freq
         pos, u0, nw, w0, wn = wedges(a, b, u, np.asarray(scene.wall_next, dtype=np.int64))
+        stacks = [m.layer_stack() for m in mats]
+        n_l = max(len(e) for e, _ in stacks)
+        mat_eta = np.ones((len(mats), n_l), dtype=np.complex128)
+        mat_d = np.zeros((len(mats), n_l))
+        for i, (e, t) in enumerate(stacks):
+            mat_eta[i, : len(e)], mat_d[i, : len(t)] = e, t
         return cls(
             a=a,
             b=b,
@@ -103,6 +118,12 @@ class Geometry:
             wedge_n=nw,
             wedge_wall0=w0,
             wedge_walln=wn,
+            mat_eta=mat_eta,
+            mat_d=mat_d,
+            mat_nl=np.array([len(e) for e, _ in stacks], dtype=np.int64),
+            wall_mat=wm,
+            floor_mat=int(scene.floor_material),
+            ceiling_mat=int(scene.ceiling_material),
         )
 
 
