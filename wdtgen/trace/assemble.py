@@ -10,8 +10,11 @@ for the paths that are kept. Steps:
 3. Scatter into the preallocated (L, K) / (L, K, D) arrays of :class:`Output` (rows of the
    block), angles from the direction vectors (world frame).
 4. Link states with :func:`wdtgen.trace.paths.link_states` over *all* candidates of a link (not
-   only the kept ones, so ``max_paths=1`` still tells NLOS1 from NLOS2), via a two-column summary
-   per link: the strongest path and the counting path with the fewest interactions.
+   only the kept ones), via a two-column summary per link: the strongest counting path and
+   the counting path with the fewest interactions (LOS when that is 0).
+
+Step 1b: diffracted paths (``PathGroup.diffracted``) weaker than the link's strongest candidate
+by more than ``diffraction_range_db`` are dropped before ranking.
 """
 
 from __future__ import annotations
@@ -42,22 +45,32 @@ class Detail:
 class PathGroup:
     """Candidate paths of one kind: link (N,) int64 receiver index in the block, gain (N,)
     complex128 field transfer, length_m (N,) float64 [m], n_interactions (N,) int8;
-    ``materialize(idx)`` -> Detail."""
+    ``materialize(idx)`` -> Detail; ``diffracted``: the group's paths are subject to
+    ``TraceConfig.diffraction_range_db``."""
 
     link: np.ndarray
     gain: np.ndarray
     length_m: np.ndarray
     n_interactions: np.ndarray
     materialize: Callable[[np.ndarray], Detail]
+    diffracted: bool = False
 
 
 class Output:
     """Preallocated output arrays of one TX to ``n_links`` receivers (padding values filled)."""
 
-    def __init__(self, n_links: int, max_paths: int, depth: int, threshold_db: float) -> None:
+    def __init__(
+        self,
+        n_links: int,
+        max_paths: int,
+        depth: int,
+        threshold_db: float,
+        diffraction_range_db: float | None = None,
+    ) -> None:
         k = max_paths
         self.max_paths = k
         self.threshold_db = threshold_db
+        self.range_db = diffraction_range_db
         # Link-state summary over *all* candidates (not only the kept ones): the strongest path
         # and the fewest interactions of any path above the threshold.
         self.best_db = np.full(n_links, -np.inf)
@@ -84,6 +97,13 @@ class Output:
         )
         local = np.concatenate([np.arange(len(g.link), dtype=np.int64) for g in groups])
         n_int = np.concatenate([g.n_interactions for g in groups])
+        if self.range_db is not None and any(g.diffracted for g in groups):
+            # Step 1b: diffracted paths far below their link's strongest path are dropped.
+            diff = np.concatenate([np.full(len(g.link), g.diffracted) for g in groups])
+            best = np.zeros(n_block)
+            np.maximum.at(best, link, power)
+            keep = ~diff | (power >= best[link] * 10.0 ** (-self.range_db / 10.0))
+            link, power, gid, local, n_int = (x[keep] for x in (link, power, gid, local, n_int))
         order = np.lexsort((-power, link))  # stable: ties keep generation order
         link_s = link[order]
         starts = np.searchsorted(link_s, np.arange(n_block))
@@ -151,8 +171,9 @@ def assemble(
     max_paths: int,
     depth: int,
     threshold_db: float,
+    diffraction_range_db: float | None = None,
 ) -> Paths:
     """Paths of one TX to the receivers ``rx (L, 3)`` from candidate ``groups`` (one block)."""
-    out = Output(len(rx), max_paths, depth, threshold_db)
+    out = Output(len(rx), max_paths, depth, threshold_db, diffraction_range_db)
     out.fill(groups, 0, len(rx))
     return out.paths(tx, rx)

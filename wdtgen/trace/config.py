@@ -31,8 +31,15 @@ STRICT_ANGLE_TOL = 1e-6
 class TraceConfig:
     """What the tracer traces and how.
 
-    max_reflections      specular reflections per path on walls, floor and ceiling (0..6, default 3)
-    diffraction          first-order UTD edge diffraction on vertical wedges (default True)
+    max_reflections      reflections per path on walls, floor and ceiling (0..6, default 3), also
+                         on diffracted paths (a diffraction anywhere in the chain of reflections)
+    diffraction          UTD edge diffraction on the vertical wedges (default True)
+    max_diffractions     diffractions per path when ``diffraction``: 1 (default) or 2 (D-D)
+    diffraction_range_db diffracted paths more than this below the strongest path of their link
+                         are dropped [dB] (default 60; None keeps all); it also prunes the
+                         candidate search exactly (``diffraction.py``)
+    n_edge_discovery_rays  azimuths each lit edge shoots into its free angle to discover the wall
+                         sequences after a diffraction (2^8..2^20, default 2^12, bisection-refined)
     transmission         legs may cross walls, multiplied by the slab transmission coefficient
                          (default False)
     max_transmissions    at most this many wall crossings per path when ``transmission`` (1..4)
@@ -50,6 +57,9 @@ class TraceConfig:
 
     max_reflections: int = 3
     diffraction: bool = True
+    max_diffractions: int = 1
+    diffraction_range_db: float | None = 60.0
+    n_edge_discovery_rays: int = 1 << 12
     transmission: bool = False
     max_transmissions: int = 1
     max_paths: int = 250
@@ -67,6 +77,15 @@ class TraceConfig:
                 raise ConfigError(f"TraceConfig.{name} must be an integer in {lo}..{hi}, got {v!r}")
 
         _int("max_reflections", 0, 6)
+        _int("max_diffractions", 1, 2)
+        _int("n_edge_discovery_rays", 1 << 8, 1 << 20)
+        rng = self.diffraction_range_db
+        if rng is not None and (
+            isinstance(rng, bool) or not isinstance(rng, int | float) or not 0.0 < rng <= 400.0
+        ):
+            raise ConfigError(
+                f"TraceConfig.diffraction_range_db must be in (0, 400] dB or None, got {rng!r}"
+            )
         _int("max_transmissions", 1, 4)
         _int("max_paths", 1, 10000)
         _int("rx_block_size", 1, 1 << 20)
@@ -89,9 +108,9 @@ class TraceConfig:
 
     @property
     def max_depth(self) -> int:
-        """D: interactions a path can hold (reflections, one diffraction, transmissions)."""
-        # A diffracted path carries the edge plus up to max_reflections floor/ceiling bounces.
-        d = max(self.max_reflections + (1 if self.diffraction else 0), 1)
+        """D: interactions a path can hold (reflections, diffractions, transmissions)."""
+        # A diffracted path carries its edges plus up to max_reflections reflections.
+        d = max(self.max_reflections + (self.max_diffractions if self.diffraction else 0), 1)
         return d + (self.max_transmissions if self.transmission else 0)
 
     def to_dict(self) -> dict:

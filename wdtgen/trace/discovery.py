@@ -143,24 +143,36 @@ def discover_sequences(
     n_rays: int,
     max_transmissions: int = 0,
     refine_levels: int = REFINE_LEVELS,
+    sector: tuple[float, float] | None = None,
 ) -> list[np.ndarray]:
-    """Candidate wall sequences from ``tx_xy`` (2,): item m-1 is (S_m, m) int32, sorted, unique."""
+    """Candidate wall sequences from ``tx_xy`` (2,): item m-1 is (S_m, m) int32, sorted, unique.
+
+    ``sector = (start, span)`` [rad] shoots only azimuths start + (0, span) (a diffracting edge
+    radiates into its free angle only); the bisection then pairs neighbours inside the sector
+    only. Default: the full circle (cyclic neighbours).
+    """
     if max_order == 0:
         return []
-    az = (np.arange(n_rays, dtype=np.float64) + 0.5) * (2.0 * np.pi / n_rays)
+    start, span = (0.0, 2.0 * np.pi) if sector is None else (float(sector[0]), float(sector[1]))
+    cyclic = sector is None
+    az = start + (np.arange(n_rays, dtype=np.float64) + 0.5) * (span / n_rays)
     leaf_seq, _, sig = shoot(rays, geom, tx_xy, az, max_order, max_transmissions)
     all_seq = [leaf_seq]
     for _ in range(refine_levels):
-        # Neighbours (cyclic) whose ray trees disagree -> shoot the mid azimuth.
+        # Neighbours (cyclic on the full circle) whose ray trees disagree -> shoot the mid azimuth.
         order = np.argsort(az, kind="stable")
         az, sig = az[order], sig[order]
         nxt = np.roll(np.arange(len(az)), -1)
         differ = sig != sig[nxt]
+        if not cyclic:
+            differ[-1] = False
         if not differ.any():
             break
         a0, a1 = az[differ], az[nxt[differ]]
         a1 = np.where(a1 < a0, a1 + 2.0 * np.pi, a1)
-        mid = np.mod(0.5 * (a0 + a1), 2.0 * np.pi)
+        mid = 0.5 * (a0 + a1)
+        if cyclic:
+            mid = np.mod(mid, 2.0 * np.pi)
         new_seq, _, new_sig = shoot(rays, geom, tx_xy, mid, max_order, max_transmissions)
         az = np.concatenate([az, mid])
         sig = np.concatenate([sig, new_sig])

@@ -25,13 +25,14 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..scene.model import Scene
-from .assemble import Output
+from .assemble import Output, PathGroup
 from .config import TraceConfig
-from .diffraction import diffraction_groups, visible_wedges
+from .diffraction import Joins
 from .discovery import discover_sequences
 from .geometry import Geometry, WallRays
 from .paths import Paths
 from .specular import specular_groups
+from .wedges import EdgeCache, concat, extend_heads, tails, tx_heads
 
 
 def _check_points(scene: Scene, tx_position, rx_positions) -> tuple[np.ndarray, np.ndarray]:
@@ -64,12 +65,18 @@ class Tracer:
         self.geometry = Geometry.from_scene(scene)
         self.rays = WallRays(scene) if config.engine == "embree" else None
         self.stats: dict[str, float] = {}
-        # TX-only work (discovery, lit wedges) of the last few TXs: the pipeline traces one TX
+        # TX-only work (discovery, lit edges) of the last few TXs: the pipeline traces one TX
         # in several receiver slices, each a separate call.
         self._tx_cache: dict[bytes, tuple] = {}
+        # Scene-only work of the diffraction (edge discovery, edge -> edge chains).
+        self.edges = None
+        if self.rays is not None:
+            self.edges = EdgeCache(
+                self.geometry, self.rays, config.max_reflections, config.n_edge_discovery_rays
+            )
 
     def _tx_work(self, tx: np.ndarray) -> tuple:
-        """Step 2 for ``tx``: (wall sequences, lit wedge indices, their phi_i), memoised."""
+        """Step 2 for ``tx``: (wall sequences, heads by diffraction count), memoised."""
         key = tx.tobytes()
         if key not in self._tx_cache:
             cfg, geom, rays = self.config, self.geometry, self.rays
@@ -77,14 +84,45 @@ class Tracer:
             sequences = discover_sequences(
                 rays, geom, tx[:2], cfg.max_reflections, cfg.n_discovery_rays, n_tr
             )
+            heads = []
             if cfg.diffraction:
-                wedge_idx, phi_i = visible_wedges(geom, tx, rays.occluded)
-            else:
-                wedge_idx, phi_i = np.zeros(0, np.int64), np.zeros(0)
+                q = cfg.max_reflections + 1
+                plain = tx_heads(geom, rays, tx, sequences, q)
+                heads.append(plain)
+                if cfg.max_diffractions >= 2 and len(plain):
+                    heads.append(extend_heads(geom, plain, self.edges, cfg.max_reflections, q))
             if len(self._tx_cache) >= _TX_CACHE_SIZE:
                 self._tx_cache.pop(next(iter(self._tx_cache)))
-            self._tx_cache[key] = (sequences, wedge_idx, phi_i)
+            self._tx_cache[key] = (sequences, heads)
         return self._tx_cache[key]
+
+    def _diffraction_groups(
+        self, tx: np.ndarray, block: np.ndarray, heads: list, groups: list[PathGroup]
+    ) -> list[PathGroup]:
+        """Step 3b: diffracted path groups of one block, by class (``diffraction.py``)."""
+        cfg, geom = self.config, self.geometry
+        every = concat(heads, cfg.max_reflections + 1)
+        if len(every) == 0:
+            return []
+        m = cfg.max_reflections
+        edges = np.unique(every.edge)
+        fewest = np.full(len(geom.wedge_pos), m + 1, dtype=np.int64)
+        np.minimum.at(fewest, every.edge, every.n_walls)
+        tl = tails(geom, self.rays, self.edges, edges, m - fewest[edges], block[:, :2], max(m, 1))
+        best = np.zeros(len(block))
+        for g in groups:
+            np.maximum.at(best, g.link, np.abs(g.gain))
+        rng = cfg.diffraction_range_db
+        scale = 0.0 if rng is None else 10.0 ** (-rng / 20.0)
+        out = []
+        for hs in heads:
+            joins = Joins(geom, tx, block, hs, tl, m, cfg.max_depth, cfg.strict)
+            for walls in range(m + 1):
+                g = joins.group(walls, best * scale)
+                if g is not None:
+                    out.append(g)
+                    np.maximum.at(best, g.link, np.abs(g.gain))
+        return out
 
     def trace(self, tx_position, rx_positions) -> Paths:
         """Paths from ``tx_position (3,)`` to ``rx_positions (L, 3)`` [m]."""
@@ -98,9 +136,11 @@ class Tracer:
         n_rays0, sec0, t0 = rays.n_rays, rays.seconds, time.perf_counter()
         depth = cfg.max_depth
         n_tr = cfg.max_transmissions if cfg.transmission else 0
-        sequences, wedge_idx, phi_i = self._tx_work(tx)
+        sequences, heads = self._tx_work(tx)
         n_rays_disc = rays.n_rays - n_rays0
-        out = Output(len(rx), cfg.max_paths, depth, cfg.outage_threshold_db)
+        out = Output(
+            len(rx), cfg.max_paths, depth, cfg.outage_threshold_db, cfg.diffraction_range_db
+        )
         for start in range(0, max(len(rx), 1), cfg.rx_block_size):
             block = rx[start : start + cfg.rx_block_size]
             groups = specular_groups(
@@ -115,18 +155,8 @@ class Tracer:
                 cfg.strict,
                 cfg.polarization,
             )
-            if cfg.diffraction and len(wedge_idx):
-                groups += diffraction_groups(
-                    geom,
-                    tx,
-                    block,
-                    wedge_idx,
-                    phi_i,
-                    rays.occluded,
-                    depth,
-                    cfg.max_reflections,
-                    cfg.strict,
-                )
+            if cfg.diffraction and heads:
+                groups += self._diffraction_groups(tx, block, heads, groups)
             out.fill(groups, start, len(block))
         paths = out.paths(tx, rx)
         self.stats = {

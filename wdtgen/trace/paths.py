@@ -79,18 +79,20 @@ def link_states(
     """Link state and strongest-path interaction count per link.
 
     gain_db (L, K), n_interactions (L, K), valid (L, K). A path counts when valid and its gain is
-    above ``threshold_db``. LOS when a zero-interaction path counts; otherwise NLOS1 / NLOS2 by the
-    fewest interactions of any counting path; OUTAGE when none counts.
+    above ``threshold_db``. LOS when a zero-interaction path counts; otherwise first-order NLOS
+    when the strongest counting path has one interaction and higher-order NLOS when it has two or
+    more (a reflection-diffraction, double diffraction, ...); OUTAGE when no path counts.
     Returns ``link_state (L,) int8`` and ``strongest_n_interactions (L,) int8`` (-1 in outage).
     """
     counts = valid & (gain_db > threshold_db)
     fewest = np.where(counts, n_interactions, np.iinfo(np.int8).max).min(axis=1, initial=127)
-    state = np.full(gain_db.shape[0], OUTAGE, dtype=np.int8)
-    state[fewest == 0] = LOS
-    state[fewest == 1] = NLOS1
-    state[(fewest >= 2) & (fewest < 127)] = NLOS2
     masked = np.where(counts, gain_db, -np.inf)
     best = np.argmax(masked, axis=1)
     strongest = np.take_along_axis(n_interactions, best[:, None], axis=1)[:, 0].astype(np.int8)
+    state = np.full(gain_db.shape[0], OUTAGE, dtype=np.int8)
+    reached = fewest < 127
+    state[reached & (strongest == 1)] = NLOS1
+    state[reached & (strongest >= 2)] = NLOS2
+    state[reached & (fewest == 0)] = LOS
     strongest[state == OUTAGE] = -1
     return state, strongest

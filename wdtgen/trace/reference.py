@@ -13,8 +13,9 @@ vertical unfolding; the tests check that both engines agree. Steps, per TX:
    wall segment (walls span floor to ceiling). With ``transmission``, crossings of a wall's free
    face count as transmissions (at most ``max_transmissions`` per path) instead.
 5. Field from the 3D points (``field.jones_gain``, or the scalar TE-on-walls / TM-on-floor model
-   with ``polarization="te-tm"``; slab coefficients at the 3D incidence angles); first-order
-   diffraction as in ``diffraction.py`` with brute-force visibility.
+   with ``polarization="te-tm"``; slab coefficients at the 3D incidence angles).
+6. Diffracted paths (one or two edges anywhere in the chain of facets) by the exhaustive search
+   of ``reference_diffraction.py``: numeric Fermat roots on the edges, numpy field.
 """
 
 from __future__ import annotations
@@ -33,9 +34,9 @@ from .checks import (
     inside_free_region,
 )
 from .config import CONTAINMENT_EPS_M, OCCLUSION_EPS_M, SIDE_EPS_M, TraceConfig
-from .diffraction import diffraction_groups, visible_wedges
 from .geometry import Geometry
 from .paths import REFLECTION, TRANSMISSION, Paths
+from .reference_diffraction import diffraction_groups_reference
 
 
 def segment_crossings(
@@ -104,13 +105,13 @@ def trace_reference(
             if g is not None:
                 groups.append(g)
     if cfg.diffraction:
-        occ = lambda p, q: occluded_brute(geom, p, q)  # noqa: E731
-        wedge_idx, phi_i = visible_wedges(geom, tx, occ)
-        if len(wedge_idx):
-            groups += diffraction_groups(
-                geom, tx, rx, wedge_idx, phi_i, occ, depth, cfg.max_reflections, cfg.strict
-            )
-    return assemble(groups, tx, rx, cfg.max_paths, depth, cfg.outage_threshold_db)
+        groups += diffraction_groups_reference(
+            geom, tx, rx, cfg.max_reflections, cfg.max_diffractions, depth, codes, p0, nrm,
+            lambda p, q: occluded_brute(geom, p, q), cfg.strict,
+        )  # fmt: skip
+    return assemble(
+        groups, tx, rx, cfg.max_paths, depth, cfg.outage_threshold_db, cfg.diffraction_range_db
+    )
 
 
 def _sequence_group(geom, tx, rx, seq, codes, p0, nrm, n_tr, depth, polarization, strict):
