@@ -43,8 +43,7 @@ import numpy as np
 from .assemble import Detail, PathGroup
 from .checks import check_reflection_paths
 from .geometry import Geometry
-from .kernels import material_coefficients, utd_bound, wedge_term
-from .paths import DIFFRACTION, REFLECTION
+from .kernels import table_reflection, utd_bound, wedge_term
 from .wedges import Chains
 
 _E_MJ_PI4 = np.exp(-0.25j * np.pi)
@@ -53,35 +52,68 @@ _E_MJ_PI4 = np.exp(-0.25j * np.pi)
 EDGE_CODE = -9
 
 
+@nb.njit(cache=True, inline="always")
+def _push(heap, size, best, r, p):
+    """Offer power p to link r's min-heap of its K strongest candidate powers so far; keep
+    ``best[r]`` the strongest. Returns False if p cannot be among the K strongest."""
+    if p > best[r]:
+        best[r] = p
+    kk = heap.shape[1]
+    hp = heap[r]
+    n = size[r]
+    if n < kk:
+        i = n
+        size[r] = n + 1
+    elif p > hp[0]:
+        # Replace the root (the K-th strongest) and sift down.
+        i = 0
+        while True:
+            a = 2 * i + 1
+            if a >= kk:
+                break
+            b = a + 1
+            m = b if b < kk and hp[b] < hp[a] else a
+            if hp[m] >= p:
+                break
+            hp[i] = hp[m]
+            i = m
+        hp[i] = p
+        return True
+    else:
+        return False
+    while i > 0:
+        par = (i - 1) // 2
+        if hp[par] <= p:
+            break
+        hp[i] = hp[par]
+        i = par
+    hp[i] = p
+    return True
+
+
 @nb.njit(cache=True)
-def _enumerate(
-    e_list, h_lo, h_hi, t_lo, t_hi, h_walls, h_len, h_ls, h_phi, h_bound, t_walls, t_len,
-    t_phi, t_end, wedge_n, k, want_walls, thr, fill, out_h, out_t,
-):  # fmt: skip
-    """Step 1: joins (head, tail) per edge with ``want_walls`` walls whose bound >= thr[rx].
-    ``fill``: write them into out_h / out_t (else count only). Returns the number of joins."""
-    count = 0
-    for i in range(len(e_list)):
-        n = wedge_n[e_list[i]]
-        for h in range(h_lo[i], h_hi[i]):
-            need = want_walls - h_walls[h]
-            if need < 0:
-                continue
-            rho, ls, inc = h_len[h], h_ls[h], h_bound[h]
-            for t in range(t_lo[i], t_hi[i]):
-                if t_walls[t] != need:
-                    continue
-                s = t_len[t]
-                big_l = ls * s / (ls + s)
-                a = np.sqrt(rho / (s * (rho + s)))
-                b = inc * a * utd_bound(n, k, big_l, h_phi[h], t_phi[t])
-                if b < thr[t_end[t]]:
-                    continue
-                if fill:
-                    out_h[count] = h
-                    out_t[count] = t
-                count += 1
-    return count
+def push_all(heap, size, best, link, power):
+    """``_push`` for every (link, power) pair, in order."""
+    for i in range(len(link)):
+        _push(heap, size, best, link[i], power[i])
+
+
+@nb.njit(cache=True, inline="always")
+def _limit(heap, size, best, r, range_factor):
+    """Power below which a candidate of link r can no longer be kept: the K-th strongest so
+    far (once K are known) or the strongest times the diffraction range factor."""
+    lim = best[r] * range_factor
+    if size[r] == heap.shape[1] and heap[r, 0] > lim:
+        return heap[r, 0]
+    return lim
+
+
+@nb.njit(cache=True)
+def limits(heap, size, best, range_factor):
+    out = np.empty(len(best))
+    for r in range(len(best)):
+        out[r] = _limit(heap, size, best, r, range_factor)
+    return out
 
 
 @nb.njit(cache=True, inline="always")
@@ -91,9 +123,9 @@ def _ccw(ux, uy, dx, dy):
 
 
 @nb.njit(cache=True, inline="always")
-def _reflect(e, d, nx, ny, nz, o, r_s, r_p):
-    """Jones update of ``e`` (3,) complex at a facet of normal n: d -> o, TE/TM r_s, r_p."""
-    dx, dy, dz = d[0], d[1], d[2]
+def _reflect(e0, e1, e2, dx, dy, dz, nx, ny, nz, ox, oy, oz, r_s, r_p):
+    """Jones update of the field (e0, e1, e2) at a facet of normal n, direction d -> o, TE/TM
+    coefficients r_s, r_p (the basis of ``field.jones_gain``). Returns the new field."""
     sx, sy, sz = dy * nz - dz * ny, dz * nx - dx * nz, dx * ny - dy * nx
     sn = np.sqrt(sx * sx + sy * sy + sz * sz)
     if sn < 1e-12:
@@ -106,33 +138,22 @@ def _reflect(e, d, nx, ny, nz, o, r_s, r_p):
         sn = np.sqrt(sx * sx + sy * sy + sz * sz)
     sx, sy, sz = sx / sn, sy / sn, sz / sn
     pix, piy, piz = sy * dz - sz * dy, sz * dx - sx * dz, sx * dy - sy * dx
-    ox, oy, oz = o[0], o[1], o[2]
     pox, poy, poz = sy * oz - sz * oy, sz * ox - sx * oz, sx * oy - sy * ox
-    a_s = (e[0] * sx + e[1] * sy + e[2] * sz) * r_s
-    a_p = (e[0] * pix + e[1] * piy + e[2] * piz) * r_p
-    e[0] = a_s * sx + a_p * pox
-    e[1] = a_s * sy + a_p * poy
-    e[2] = a_s * sz + a_p * poz
+    a_s = (e0 * sx + e1 * sy + e2 * sz) * r_s
+    a_p = (e0 * pix + e1 * piy + e2 * piz) * r_p
+    return a_s * sx + a_p * pox, a_s * sy + a_p * poy, a_s * sz + a_p * poz
 
 
 @nb.njit(cache=True)
-def _walk(
-    h, t, kb, up, write, h_nv, h_kind, h_ident, h_xy, h_cum, h_len, h_edge, t_end, t_nv, t_ident,
-    t_xy, t_cum, t_len, tx, rx, wedge_pos, wedge_u0, wedge_n, wedge_w0, wedge_wn, wall_n,
-    wall_mat, mat_eta, mat_d, mat_nl, floor_mat, ceil_mat, height, k, max_refl, pts, kinds,
-    codes, dirs,
+def _setup(
+    h, t, h_nv, h_kind, h_ident, h_xy, h_cum, h_len, h_edge, t_end, t_nv, t_ident, t_xy, t_cum,
+    t_len, tx, rx, wedge_pos, wall_n, vx, vy, vc, vk, vi, ux, uy, wc,
 ):  # fmt: skip
-    """Steps 2-4 for one candidate (join h, t; kb bounces, ceiling first if ``up``).
-
-    Returns (gain complex128, unfolded length [m], interactions). With ``write`` it fills
-    pts (q, 3), kinds (q,), codes (q,) in path order and dirs (2, 3) = departure, arrival-from.
-    """
+    """The 2D polyline of join (h, t): points 0 (TX) .. nv + 1 (RX) in vx, vy, their arclength
+    vc, kinds vk (0 wall, 1 edge) and ids vi of the vertices 1..nv, unit segment directions
+    ux, uy (nv + 1,) and the 2D incidence cosine wc of each wall vertex.
+    Returns (nv, walls, 2D length)."""
     nv = h_nv[h] + 1 + t_nv[t]
-    vx = np.empty(nv + 2)
-    vy = np.empty(nv + 2)
-    vc = np.empty(nv + 2)  # 2D arclength from the TX
-    vk = np.empty(nv + 2, np.int64)  # 0 wall, 1 edge
-    vi = np.empty(nv + 2, np.int64)
     r = t_end[t]
     vx[0], vy[0], vc[0] = tx[0], tx[1], 0.0
     j = 1
@@ -154,35 +175,55 @@ def _walk(
         j += 1
     l2 = h_len[h] + t_len[t]
     vx[j], vy[j], vc[j] = rx[r, 0], rx[r, 1], l2
-    # Step 2: unfolded line.
-    zt, zr = tx[2], rx[r, 2]
-    if kb == 0:
-        z_img = zr
-    elif up:
-        z_img = kb * height + zr if kb % 2 == 0 else (kb + 1) * height - zr
-    else:
-        z_img = -kb * height + zr if kb % 2 == 0 else -(kb - 1) * height - zr
-    dz = z_img - zt
-    s_tot = np.sqrt(l2 * l2 + dz * dz)
-    c = l2 / s_tot
-    sz = dz / s_tot
-    shadow = n_walls + kb >= max_refl
-    # Segment directions (2D unit).
-    ux = np.empty(nv + 1)
-    uy = np.empty(nv + 1)
     for a in range(nv + 1):
         ddx, ddy = vx[a + 1] - vx[a], vy[a + 1] - vy[a]
         nn = np.sqrt(ddx * ddx + ddy * ddy)
         ux[a], uy[a] = ddx / nn, ddy / nn
-    # Step 3: walk the interactions in arclength order.
-    d = np.empty(3)
-    o = np.empty(3)
-    d[0], d[1], d[2] = c * ux[0], c * uy[0], sz
+    for a in range(1, nv + 1):
+        if vk[a] == 0:
+            w = vi[a]
+            wc[a] = abs(ux[a - 1] * wall_n[w, 0] + uy[a - 1] * wall_n[w, 1])
+    return nv, n_walls, l2
+
+
+@nb.njit(cache=True, inline="always")
+def _rx_image(zr, kb, up, height):
+    if kb == 0:
+        return zr
+    if up:
+        return kb * height + zr if kb % 2 == 0 else (kb + 1) * height - zr
+    return -kb * height + zr if kb % 2 == 0 else -(kb - 1) * height - zr
+
+
+@nb.njit(cache=True, inline="always")
+def _env(table, mat, c):
+    """Upper bound of max(|r_te|, |r_tm|) of material ``mat`` at incidence cosine c."""
+    g = table.shape[1] - 1
+    x = min(max(c, 0.0), 1.0) * g
+    i = min(int(x), g - 1)
+    return max(table[mat, i], table[mat, i + 1])
+
+
+@nb.njit(cache=True)
+def _walk(
+    kb, up, write, nv, n_walls, l2, vx, vy, vc, vk, vi, ux, uy, zt, zr, wedge_u0, wedge_n,
+    wedge_w0, wedge_wn, wall_n, wall_mat, coef, floor_mat, ceil_mat, height,
+    k, max_refl, pts, kinds, codes, dirs,
+):  # fmt: skip
+    """Steps 2-4 for one vertical variant (kb bounces, ceiling first if ``up``) of a join set
+    up by ``_setup``. Returns (gain complex128, unfolded length [m], interactions). With
+    ``write`` it fills pts (q, 3), kinds (q,), codes (q,) in path order and dirs (2, 3) =
+    departure, arrival-from."""
+    dz = _rx_image(zr, kb, up, height) - zt
+    s_tot = np.sqrt(l2 * l2 + dz * dz)
+    c = l2 / s_tot
+    sz = dz / s_tot
+    shadow = n_walls + kb >= max_refl
+    dx, dy, dd = c * ux[0], c * uy[0], sz
     if write:
-        dirs[0, 0], dirs[0, 1], dirs[0, 2] = d[0], d[1], d[2]
-    ef = np.empty(3, np.complex128)
+        dirs[0, 0], dirs[0, 1], dirs[0, 2] = dx, dy, dd
     hh = np.sqrt(max(1.0 - sz * sz, 0.0))
-    ef[0], ef[1], ef[2] = -sz * d[0] / hh, -sz * d[1] / hh, hh
+    e0, e1, e2 = -sz * dx / hh + 0j, -sz * dy / hh + 0j, hh + 0j
     amp = 1.0
     first = True
     prev_c = 0.0
@@ -199,13 +240,13 @@ def _walk(
         if iv <= nv and vc[iv] <= s_b:
             # A wall or an edge at vertex iv.
             seg += 1
-            o[0], o[1], o[2] = c * ux[seg], c * uy[seg], vz
+            ox, oy, oz = c * ux[seg], c * uy[seg], vz
             if vk[iv] == 0:
                 w = vi[iv]
                 nx, ny = wall_n[w, 0], wall_n[w, 1]
-                cos = abs(d[0] * nx + d[1] * ny)
-                r_s, r_p, _, _ = material_coefficients(wall_mat[w], cos, mat_eta, mat_d, mat_nl, k)
-                _reflect(ef, d, nx, ny, 0.0, o, r_s, r_p)
+                cos = abs(dx * nx + dy * ny)
+                r_s, r_p = table_reflection(coef, wall_mat[w], cos)
+                e0, e1, e2 = _reflect(e0, e1, e2, dx, dy, dd, nx, ny, 0.0, ox, oy, oz, r_s, r_p)
                 code = w
             else:
                 ed = vi[iv]
@@ -233,27 +274,21 @@ def _walk(
                 pref = -_E_MJ_PI4 / (2.0 * n * np.sqrt(2.0 * np.pi * k) * c)
                 cos0 = c * 0.5 * (abs(np.sin(phi_i)) + abs(np.sin(phi_d)))
                 cosn = c * 0.5 * (abs(np.sin(n * np.pi - phi_i)) + abs(np.sin(n * np.pi - phi_d)))
-                r0_te, r0_tm, _, _ = material_coefficients(
-                    wall_mat[wedge_w0[ed]], cos0, mat_eta, mat_d, mat_nl, k
-                )
-                rn_te, rn_tm, _, _ = material_coefficients(
-                    wall_mat[wedge_wn[ed]], cosn, mat_eta, mat_d, mat_nl, k
-                )
+                r0_te, r0_tm = table_reflection(coef, wall_mat[wedge_w0[ed]], cos0)
+                rn_te, rn_tm = table_reflection(coef, wall_mat[wedge_wn[ed]], cosn)
                 d_s = pref * (d1 + d2 + rn_te * d3 + r0_te * d4)
                 d_h = pref * (d1 + d2 + rn_tm * d3 + r0_tm * d4)
                 # Edge-fixed bases: phi' = -(z x d)/|z x d|, beta0' = phi' x d; phi = (z x o)/|.|,
                 # beta0 = phi x o.
-                hi = np.sqrt(d[0] * d[0] + d[1] * d[1])
-                fpx, fpy = d[1] / hi, -d[0] / hi
-                bpx, bpy, bpz = fpy * d[2], -fpx * d[2], fpx * d[1] - fpy * d[0]
-                ho = np.sqrt(o[0] * o[0] + o[1] * o[1])
-                fx, fy = -o[1] / ho, o[0] / ho
-                bx, by, bz = fy * o[2], -fx * o[2], fx * o[1] - fy * o[0]
-                a_b = (ef[0] * bpx + ef[1] * bpy + ef[2] * bpz) * d_s
-                a_f = (ef[0] * fpx + ef[1] * fpy) * d_h
-                ef[0] = -a_b * bx - a_f * fx
-                ef[1] = -a_b * by - a_f * fy
-                ef[2] = -a_b * bz
+                hi = np.sqrt(dx * dx + dy * dy)
+                fpx, fpy = dy / hi, -dx / hi
+                bpx, bpy, bpz = fpy * dd, -fpx * dd, fpx * dy - fpy * dx
+                ho = np.sqrt(ox * ox + oy * oy)
+                fx, fy = -oy / ho, ox / ho
+                bx, by, bz = fy * oz, -fx * oz, fx * oy - fy * ox
+                a_b = (e0 * bpx + e1 * bpy + e2 * bpz) * d_s
+                a_f = (e0 * fpx + e1 * fpy) * d_h
+                e0, e1, e2 = -a_b * bx - a_f * fx, -a_b * by - a_f * fy, -a_b * bz
                 prev_c = vc[iv]
                 code = -9
             if write:
@@ -268,11 +303,11 @@ def _walk(
         else:
             # Floor (even crossings) or ceiling bounce ib.
             floor = ((ib + 1) % 2 == 0) if up else (ib % 2 == 0)
-            o[0], o[1], o[2] = d[0], d[1], -d[2]
+            ox, oy, oz = dx, dy, -dd
             nz = 1.0 if floor else -1.0
             mat = floor_mat if floor else ceil_mat
-            r_s, r_p, _, _ = material_coefficients(mat, abs(d[2]), mat_eta, mat_d, mat_nl, k)
-            _reflect(ef, d, 0.0, 0.0, nz, o, r_s, r_p)
+            r_s, r_p = table_reflection(coef, mat, abs(dd))
+            e0, e1, e2 = _reflect(e0, e1, e2, dx, dy, dd, 0.0, 0.0, nz, ox, oy, oz, r_s, r_p)
             vz = -vz
             if write:
                 f = (s_b - vc[seg]) / (vc[seg + 1] - vc[seg])
@@ -282,66 +317,206 @@ def _walk(
                 kinds[q] = 0
                 codes[q] = -1 if floor else -2
             ib += 1
-        d[0], d[1], d[2] = o[0], o[1], o[2]
+        dx, dy, dd = ox, oy, oz
         q += 1
-    hh = np.sqrt(max(1.0 - d[2] * d[2], 0.0))
-    proj = ef[0] * (-d[2] * d[0] / hh) + ef[1] * (-d[2] * d[1] / hh) + ef[2] * hh
+    hh = np.sqrt(max(1.0 - dd * dd, 0.0))
+    proj = e0 * (-dd * dx / hh) + e1 * (-dd * dy / hh) + e2 * hh
     if write:
-        dirs[1, 0], dirs[1, 1], dirs[1, 2] = -d[0], -d[1], -d[2]
+        dirs[1, 0], dirs[1, 1], dirs[1, 2] = -dx, -dy, -dd
     gain = amp * np.exp(-1j * k * s_tot) * proj
     return gain, s_tot, q
 
 
 @nb.njit(cache=True)
-def _evaluate(
-    jh, jt, var_off, h_nv, h_kind, h_ident, h_xy, h_cum, h_len, h_edge, t_end, t_nv, t_ident,
-    t_xy, t_cum, t_len, tx, rx, wedge_pos, wedge_u0, wedge_n, wedge_w0, wedge_wn, wall_n,
-    wall_mat, mat_eta, mat_d, mat_nl, floor_mat, ceil_mat, height, k, max_refl, gain, length,
-    n_int,
+def _search(
+    t_off, t_idx, h_off, heap, size, best, range_factor, h_nv, h_kind, h_ident, h_xy, h_cum,
+    h_len, h_edge, h_ls, h_phi, h_bound, h_ndiff, h_walls, h_wcos, t_edge, t_end, t_nv, t_ident,
+    t_xy, t_cum, t_len, t_phi, t_walls, t_wcos, tx, rx, wedge_pos, wedge_u0, wedge_n, wedge_w0,
+    wedge_wn, wall_n, wall_mat, coef, floor_mat, ceil_mat, height, k,
+    max_refl, env, depth,
 ):  # fmt: skip
-    """Step 3 for every vertical variant of every join (candidate var_off[j] + v)."""
-    pts = np.empty((1, 3))
-    kinds = np.empty(1, np.int8)
-    codes = np.empty(1, np.int64)
+    """Steps 1-4 per link r, best first: every (head, tail of r at the head's edge, vertical
+    variant) with at most ``max_refl`` reflections gets an upper bound of its field (step 1, per
+    variant: the UTD bound at horizontal incidence times sqrt(c) (single diffraction), the
+    reflection envelopes of its walls at the variant's 3D incidence and of its bounces);
+    candidates are walked in decreasing bound until the bound falls below the link's limit
+    (``_limit``: the K-th strongest power so far, or the strongest times the range factor), and
+    a walked path is kept when it can still be among the K strongest (``_push``), with its
+    interaction points, kinds, facet codes and directions (step 4, written by the same walk).
+    Returns the kept candidates: link, head, tail, variant (int64), gain, length, n_int, points
+    (N, depth, 3), kinds (N, depth), codes (N, depth), dirs (N, 2, 3), and counts."""
+    n_links = len(t_off) - 1
+    cap = 4096
+    o_r = np.empty(cap, np.int64)
+    o_h = np.empty(cap, np.int64)
+    o_t = np.empty(cap, np.int64)
+    o_v = np.empty(cap, np.int64)
+    o_g = np.empty(cap, np.complex128)
+    o_s = np.empty(cap)
+    o_n = np.empty(cap, np.int64)
+    o_p = np.full((cap, depth, 3), np.nan)
+    o_k = np.full((cap, depth), -1, np.int8)
+    o_c = np.full((cap, depth), -9, np.int64)
+    o_d = np.empty((cap, 2, 3))
+    bcap = 4096
+    b_val = np.empty(bcap)
+    b_h = np.empty(bcap, np.int64)
+    b_t = np.empty(bcap, np.int64)
+    b_v = np.empty(bcap, np.int64)
+    q = h_kind.shape[1] + 1 + t_ident.shape[1] + 2
+    vx, vy, vc = np.empty(q), np.empty(q), np.empty(q)
+    vk, vi = np.empty(q, np.int64), np.empty(q, np.int64)
+    ux, uy, wc = np.empty(q), np.empty(q), np.empty(q)
+    pts = np.full((depth, 3), np.nan)
+    kinds = np.full(depth, -1, np.int8)
+    codes = np.full(depth, -9, np.int64)
     dirs = np.empty((2, 3))
-    for j in range(len(jh)):
-        h, t = jh[j], jt[j]
-        n_var = var_off[j + 1] - var_off[j]
-        for v in range(n_var):
+    zt = tx[2]
+    qh = h_wcos.shape[1]
+    cnt = 0
+    n_bound = 0
+    n_walk = 0
+    for r in range(n_links):
+        zr = rx[r, 2]
+        lim = _limit(heap, size, best, r, range_factor)
+        nbuf = 0
+        # Step 1: bounds of every candidate of link r.
+        for ti in range(t_off[r], t_off[r + 1]):
+            t = t_idx[ti]
+            e = t_edge[t]
+            s2 = t_len[t]
+            n = wedge_n[e]
+            for h in range(h_off[e], h_off[e + 1]):
+                walls = h_walls[h] + t_walls[t]
+                if walls > max_refl:
+                    continue
+                rho, ls = h_len[h], h_ls[h]
+                u1 = h_bound[h] * np.sqrt(rho / (s2 * (rho + s2)))
+                u1 *= utd_bound(n, k, ls * s2 / (ls + s2), h_phi[h], t_phi[t])
+                if u1 * u1 < lim:
+                    continue
+                l2 = rho + s2
+                for v in range(1 + 2 * (max_refl - walls)):
+                    kb = (v + 1) // 2
+                    up = v > 0 and v % 2 == 0
+                    dz = _rx_image(zr, kb, up, height) - zt
+                    st = np.sqrt(l2 * l2 + dz * dz)
+                    c = l2 / st
+                    b = u1 if h_ndiff[h] else u1 * np.sqrt(c)
+                    for a in range(qh):
+                        if h_kind[h, a] == 0:
+                            b *= _env(env, wall_mat[h_ident[h, a]], h_wcos[h, a] * c)
+                    for a in range(t_nv[t]):
+                        b *= _env(env, wall_mat[t_ident[t, a]], t_wcos[t, a] * c)
+                    if kb:
+                        cz = abs(dz) / st
+                        n_c = (kb + 1) // 2 if up else kb // 2  # ceiling bounces
+                        b *= _env(env, floor_mat, cz) ** (kb - n_c)
+                        b *= _env(env, ceil_mat, cz) ** n_c
+                    n_bound += 1
+                    if b * b < lim:
+                        continue
+                    if nbuf == bcap:
+                        bcap *= 2
+                        b_val = _grow_f(b_val, bcap)
+                        b_h, b_t, b_v = _grow_i(b_h, bcap), _grow_i(b_t, bcap), _grow_i(b_v, bcap)
+                    b_val[nbuf], b_h[nbuf], b_t[nbuf], b_v[nbuf] = -b, h, t, v
+                    nbuf += 1
+        if nbuf == 0:
+            continue
+        # Steps 2-3, best first.
+        order = np.argsort(b_val[:nbuf], kind="mergesort")
+        for oi in range(nbuf):
+            i = order[oi]
+            b = -b_val[i]
+            if b * b < _limit(heap, size, best, r, range_factor):
+                break
+            h, t, v = b_h[i], b_t[i], b_v[i]
+            nv, n_walls, l2 = _setup(
+                h, t, h_nv, h_kind, h_ident, h_xy, h_cum, h_len, h_edge, t_end, t_nv, t_ident,
+                t_xy, t_cum, t_len, tx, rx, wedge_pos, wall_n, vx, vy, vc, vk, vi, ux, uy, wc,
+            )  # fmt: skip
             kb = (v + 1) // 2
             up = v > 0 and v % 2 == 0
-            g, s, q = _walk(
-                h, t, kb, up, False, h_nv, h_kind, h_ident, h_xy, h_cum, h_len, h_edge, t_end,
-                t_nv, t_ident, t_xy, t_cum, t_len, tx, rx, wedge_pos, wedge_u0, wedge_n, wedge_w0,
-                wedge_wn, wall_n, wall_mat, mat_eta, mat_d, mat_nl, floor_mat, ceil_mat, height,
+            n_walk += 1
+            g, sl, nq = _walk(
+                kb, up, True, nv, n_walls, l2, vx, vy, vc, vk, vi, ux, uy, zt, zr, wedge_u0,
+                wedge_n, wedge_w0, wedge_wn, wall_n, wall_mat, coef, floor_mat, ceil_mat, height,
                 k, max_refl, pts, kinds, codes, dirs,
             )  # fmt: skip
-            gain[var_off[j] + v] = g
-            length[var_off[j] + v] = s
-            n_int[var_off[j] + v] = q
+            p = g.real * g.real + g.imag * g.imag
+            if p < best[r] * range_factor or not _push(heap, size, best, r, p):
+                continue
+            if cnt == cap:
+                cap *= 2
+                o_r, o_h, o_t, o_v = _grow_i(o_r, cap), _grow_i(o_h, cap), _grow_i(o_t, cap), \
+                    _grow_i(o_v, cap)  # fmt: skip
+                o_g, o_s, o_n = _grow_c(o_g, cap), _grow_f(o_s, cap), _grow_i(o_n, cap)
+                o_p, o_d = _grow_p(o_p, cap), _grow_p(o_d, cap)
+                o_k, o_c = _grow_k(o_k, cap, -1), _grow_k(o_c, cap, -9)
+            o_r[cnt], o_h[cnt], o_t[cnt], o_v[cnt] = r, h, t, v
+            o_g[cnt], o_s[cnt], o_n[cnt] = g, sl, nq
+            o_p[cnt, :nq] = pts[:nq]
+            o_k[cnt, :nq] = kinds[:nq]
+            o_c[cnt, :nq] = codes[:nq]
+            o_d[cnt] = dirs
+            cnt += 1
+    counts = np.array([n_bound, n_walk, cnt], np.int64)
+    return (
+        o_r[:cnt], o_h[:cnt], o_t[:cnt], o_v[:cnt], o_g[:cnt], o_s[:cnt], o_n[:cnt], o_p[:cnt],
+        o_k[:cnt], o_c[:cnt], o_d[:cnt], counts,
+    )  # fmt: skip
 
 
 @nb.njit(cache=True)
-def _details(
-    cj, cv, jh, jt, h_nv, h_kind, h_ident, h_xy, h_cum, h_len, h_edge, t_end, t_nv, t_ident,
-    t_xy, t_cum, t_len, tx, rx, wedge_pos, wedge_u0, wedge_n, wedge_w0, wedge_wn, wall_n,
-    wall_mat, mat_eta, mat_d, mat_nl, floor_mat, ceil_mat, height, k, max_refl, pts, kinds,
-    codes, aod, aoa,
-):  # fmt: skip
-    """Step 4 for the candidates (join cj[i], variant cv[i])."""
-    dirs = np.empty((2, 3))
-    for i in range(len(cj)):
-        j, v = cj[i], cv[i]
-        kb = (v + 1) // 2
-        up = v > 0 and v % 2 == 0
-        _walk(
-            jh[j], jt[j], kb, up, True, h_nv, h_kind, h_ident, h_xy, h_cum, h_len, h_edge, t_end,
-            t_nv, t_ident, t_xy, t_cum, t_len, tx, rx, wedge_pos, wedge_u0, wedge_n, wedge_w0,
-            wedge_wn, wall_n, wall_mat, mat_eta, mat_d, mat_nl, floor_mat, ceil_mat, height, k,
-            max_refl, pts[i], kinds[i], codes[i], dirs,
-        )  # fmt: skip
-        aod[i] = dirs[0]
-        aoa[i] = dirs[1]
+def _grow_i(a, n):
+    out = np.empty(n, np.int64)
+    out[: len(a)] = a
+    return out
+
+
+@nb.njit(cache=True)
+def _grow_f(a, n):
+    out = np.empty(n)
+    out[: len(a)] = a
+    return out
+
+
+@nb.njit(cache=True)
+def _grow_p(a, n):
+    out = np.full((n, *a.shape[1:]), np.nan)
+    out[: len(a)] = a
+    return out
+
+
+@nb.njit(cache=True)
+def _grow_k(a, n, fill):
+    out = np.full((n, a.shape[1]), fill, a.dtype)
+    out[: len(a)] = a
+    return out
+
+
+@nb.njit(cache=True)
+def _grow_c(a, n):
+    out = np.empty(n, np.complex128)
+    out[: len(a)] = a
+    return out
+
+
+def reflection_envelope(geom: Geometry, grid: int = 4096) -> np.ndarray:
+    """(M, grid + 1) upper bounds of max(|r_te|, |r_tm|) per material at cos = i / grid: the
+    exact value at the grid point and its neighbours, times 1.01 (the coefficients are smooth
+    on this scale; tested against a 16x finer grid)."""
+    c = np.linspace(0.0, 1.0, grid + 1)
+    out = np.empty((len(geom.mat_nl), grid + 1))
+    from .field import material_coefficients as coef
+
+    for m in range(len(geom.mat_nl)):
+        r_te, r_tm, _, _ = coef(geom, np.full(c.shape, m), c)
+        a = np.maximum(np.abs(r_te), np.abs(r_tm))
+        a = np.maximum(a, np.maximum(np.r_[a[1:], a[-1]], np.r_[a[0], a[:-1]]))
+        out[m] = np.minimum(a * 1.01, 1.0)
+    return out
 
 
 def _csr(edge_h: np.ndarray, edge_t: np.ndarray):
@@ -354,85 +529,86 @@ def _csr(edge_h: np.ndarray, edge_t: np.ndarray):
     return e_list, h_lo, h_hi, t_lo, t_hi
 
 
+class TopK:
+    """Per link of a block: the powers of its K strongest candidates so far (min-heaps) and the
+    strongest; ``range_factor`` = 10^(-diffraction_range_db / 10) (0 keeps every range).
+
+    A diffracted candidate below ``limits`` can neither be among the K paths a link keeps nor be
+    its strongest path, so skipping it leaves the output bitwise unchanged."""
+
+    def __init__(self, n_links: int, k: int, range_db: float | None) -> None:
+        self.heap = np.zeros((n_links, k))
+        self.size = np.zeros(n_links, np.int64)
+        self.best = np.zeros(n_links)
+        self.range_factor = 0.0 if range_db is None else 10.0 ** (-range_db / 10.0)
+
+    def offer(self, link: np.ndarray, gain: np.ndarray) -> None:
+        push_all(self.heap, self.size, self.best, link.astype(np.int64), np.abs(gain) ** 2)
+
+
 class Joins:
-    """The heads and tails of one TX and receiver block, and the candidates built from them."""
+    """The heads and tails of one TX and receiver block, and the diffracted paths built from
+    them (``_search``)."""
 
     def __init__(
         self, geom: Geometry, tx: np.ndarray, rx: np.ndarray, heads: Chains, tails: Chains,
-        max_reflections: int, depth: int, strict: bool,
+        max_reflections: int, depth: int, strict: bool, env: np.ndarray, coef: np.ndarray,
     ) -> None:  # fmt: skip
         self.geom, self.tx, self.rx = geom, np.asarray(tx, np.float64), np.asarray(rx, np.float64)
-        self.heads, self.tails = heads, tails
-        self.max_refl, self.depth, self.strict = max_reflections, depth, strict
-        self.csr = _csr(heads.edge, tails.edge)
+        self.max_refl, self.depth, self.strict, self.env = max_reflections, depth, strict, env
+        self.coef = coef
+        order = np.argsort(heads.edge, kind="stable")
+        self.heads = heads.take(order)
+        self.h_off = np.searchsorted(
+            self.heads.edge, np.arange(len(geom.wedge_pos) + 1), "left"
+        ).astype(np.int64)
+        self.tails = tails
+        self.t_idx = np.argsort(tails.end, kind="stable").astype(np.int64)
+        self.counts = np.zeros(3, np.int64)
+        self.t_off = np.searchsorted(tails.end[self.t_idx], np.arange(len(rx) + 1), "left").astype(
+            np.int64
+        )
 
-    def _geom_args(self):
-        g, h, t = self.geom, self.heads, self.tails
+    def _scene_args(self):
+        g = self.geom
         return (
-            h.nv, h.kind, h.ident, h.xy, h.cum, h.length, h.edge, t.end, t.nv, t.ident, t.xy,
-            t.cum, t.length, self.tx, self.rx, g.wedge_pos, g.wedge_u0, g.wedge_n,
-            g.wedge_wall0.astype(np.int64), g.wedge_walln.astype(np.int64), g.n,
-            g.wall_mat.astype(np.int64), g.mat_eta, g.mat_d, g.mat_nl, g.floor_mat,
+            g.wedge_u0, g.wedge_n, g.wedge_wall0.astype(np.int64), g.wedge_walln.astype(np.int64),
+            g.n, g.wall_mat.astype(np.int64), self.coef, g.floor_mat,
             g.ceiling_mat, g.height_m, g.wavenumber, self.max_refl,
         )  # fmt: skip
 
-    def group(self, walls: int, thr: np.ndarray) -> PathGroup | None:
-        """Steps 1-3 for the joins with ``walls`` walls in total whose bound reaches ``thr``
-        (L,) (the per-link amplitude threshold); None if there are none."""
+    def group(self, top: TopK) -> PathGroup | None:
+        """Steps 1-3 for every link of the block (``top`` is updated); None if no path."""
         h, t = self.heads, self.tails
-        e_list, h_lo, h_hi, t_lo, t_hi = self.csr
-        if len(e_list) == 0:
+        if len(h) == 0 or len(t) == 0:
             return None
-        args = (
-            e_list, h_lo, h_hi, t_lo, t_hi, h.n_walls, h.length, h.ls, h.phi, h.bound,
-            t.n_walls, t.length, t.phi, t.end, self.geom.wedge_n, self.geom.wavenumber, walls,
-            np.ascontiguousarray(thr, dtype=np.float64),
+        link, ch, ct, cv, gain, length, n_int, pts, kinds, codes, dirs, counts = _search(
+            self.t_off, self.t_idx, self.h_off, top.heap, top.size, top.best, top.range_factor,
+            h.nv, h.kind, h.ident, h.xy, h.cum, h.length, h.edge, h.ls, h.phi, h.bound, h.n_diff,
+            h.n_walls, h.wcos, t.edge, t.end, t.nv, t.ident, t.xy, t.cum, t.length, t.phi,
+            t.n_walls, t.wcos, self.tx, self.rx, self.geom.wedge_pos, *self._scene_args(),
+            self.env, self.depth,
         )  # fmt: skip
-        dummy = np.zeros(0, np.int64)
-        n = _enumerate(*args, False, dummy, dummy)
-        if n == 0:
+        self.counts = counts  # candidates bounded, walked, kept
+        if len(link) == 0:
             return None
-        jh, jt = np.empty(n, np.int64), np.empty(n, np.int64)
-        _enumerate(*args, True, jh, jt)
-        n_var = 1 + 2 * (self.max_refl - walls)
-        var_off = np.arange(n + 1, dtype=np.int64) * n_var
-        total = n * n_var
-        gain = np.empty(total, np.complex128)
-        length = np.empty(total)
-        n_int = np.empty(total, np.int64)
-        _evaluate(jh, jt, var_off, *self._geom_args(), gain, length, n_int)
-        cj = np.repeat(np.arange(n, dtype=np.int64), n_var)
-        cv = np.tile(np.arange(n_var, dtype=np.int64), n)
 
         def materialize(idx: np.ndarray) -> Detail:
-            pts, kinds, _, aod, aoa = self._details(jh, jt, cj[idx], cv[idx])
-            return Detail(n_int[idx].astype(np.int8), kinds, pts, aod, aoa)
+            return Detail(n_int[idx].astype(np.int8), kinds[idx], pts[idx], dirs[idx, 0],
+                          dirs[idx, 1])  # fmt: skip
 
         if self.strict:
-            pts, kinds, codes, _, _ = self._details(jh, jt, cj, cv)
-            rxp = self.rx[t.end[jt[cj]]]
-            pts = np.where((kinds < 0)[:, :, None], rxp[:, None, :], pts)
+            total = len(link)
+            rxp = self.rx[link]
+            pp = np.where((kinds < 0)[:, :, None], rxp[:, None, :], pts)
             chain = np.concatenate(
-                [np.broadcast_to(self.tx, (total, 1, 3)), pts, rxp[:, None]], axis=1
+                [np.broadcast_to(self.tx, (total, 1, 3)), pp, rxp[:, None]], axis=1
             )
             check_reflection_paths(self.geom, chain, np.where(kinds >= 0, codes, -9), kinds)
         return PathGroup(
-            link=t.end[jt[cj]], gain=gain, length_m=length, n_interactions=n_int.astype(np.int8),
+            link=link, gain=gain, length_m=length, n_interactions=n_int.astype(np.int8),
             materialize=materialize, diffracted=True,
         )  # fmt: skip
-
-    def _details(self, jh, jt, cj, cv):
-        n = len(cj)
-        q = self.depth
-        pts = np.full((n, q, 3), np.nan)
-        kinds = np.full((n, q), -1, np.int8)
-        codes = np.full((n, q), -9, np.int64)
-        aod, aoa = np.empty((n, 3)), np.empty((n, 3))
-        _details(cj, cv, jh, jt, *self._geom_args(), pts, kinds, codes, aod, aoa)
-        kinds = np.where(kinds == 1, DIFFRACTION, np.where(kinds == 0, REFLECTION, -1)).astype(
-            np.int8
-        )
-        return pts, kinds, codes, aod, aoa
 
 
 __all__ = ["EDGE_CODE", "Joins"]

@@ -27,9 +27,10 @@ from ..errors import ConfigError
 from ..scene.model import Scene
 from .assemble import Output, PathGroup
 from .config import TraceConfig
-from .diffraction import Joins
+from .diffraction import Joins, TopK, reflection_envelope
 from .discovery import discover_sequences
 from .geometry import Geometry, WallRays
+from .kernels import coefficient_table
 from .paths import Paths
 from .specular import specular_groups
 from .wedges import EdgeCache, concat, extend_heads, tails, tx_heads
@@ -70,6 +71,8 @@ class Tracer:
         self._tx_cache: dict[bytes, tuple] = {}
         # Scene-only work of the diffraction (edge discovery, edge -> edge chains).
         self.edges = None
+        self.envelope = reflection_envelope(self.geometry)
+        self.coefficients = coefficient_table(self.geometry)
         if self.rays is not None:
             self.edges = EdgeCache(
                 self.geometry, self.rays, config.max_reflections, config.n_edge_discovery_rays
@@ -109,20 +112,17 @@ class Tracer:
         fewest = np.full(len(geom.wedge_pos), m + 1, dtype=np.int64)
         np.minimum.at(fewest, every.edge, every.n_walls)
         tl = tails(geom, self.rays, self.edges, edges, m - fewest[edges], block[:, :2], max(m, 1))
-        best = np.zeros(len(block))
+        top = TopK(len(block), cfg.max_paths, cfg.diffraction_range_db)
         for g in groups:
-            np.maximum.at(best, g.link, np.abs(g.gain))
-        rng = cfg.diffraction_range_db
-        scale = 0.0 if rng is None else 10.0 ** (-rng / 20.0)
-        out = []
-        for hs in heads:
-            joins = Joins(geom, tx, block, hs, tl, m, cfg.max_depth, cfg.strict)
-            for walls in range(m + 1):
-                g = joins.group(walls, best * scale)
-                if g is not None:
-                    out.append(g)
-                    np.maximum.at(best, g.link, np.abs(g.gain))
-        return out
+            top.offer(g.link, g.gain)
+        joins = Joins(
+            geom, tx, block, every, tl, m, cfg.max_depth, cfg.strict, self.envelope,
+            self.coefficients,
+        )  # fmt: skip
+        g = joins.group(top)
+        for name, v in zip(("diff_bounded", "diff_walked", "diff_kept"), joins.counts, strict=True):
+            self._counts[name] = self._counts.get(name, 0.0) + float(v)
+        return [] if g is None else [g]
 
     def trace(self, tx_position, rx_positions) -> Paths:
         """Paths from ``tx_position (3,)`` to ``rx_positions (L, 3)`` [m]."""
@@ -136,6 +136,7 @@ class Tracer:
         n_rays0, sec0, t0 = rays.n_rays, rays.seconds, time.perf_counter()
         depth = cfg.max_depth
         n_tr = cfg.max_transmissions if cfg.transmission else 0
+        self._counts: dict[str, float] = {}
         sequences, heads = self._tx_work(tx)
         n_rays_disc = rays.n_rays - n_rays0
         out = Output(
@@ -165,6 +166,7 @@ class Tracer:
             "embree_rays": float(rays.n_rays - n_rays0),
             "embree_seconds": rays.seconds - sec0,
             "seconds": time.perf_counter() - t0,
+            **self._counts,
         }
         return paths
 

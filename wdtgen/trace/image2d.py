@@ -13,6 +13,12 @@ For one wall sequence ``(w_1 .. w_m)`` and the TX at ``p_0``:
    numba's OpenMP/workqueue layers are not fork-safe.
 
 Occlusion of the legs is tested afterwards with Embree (``specular.py``).
+
+``solve_sources`` does the same for sequences with one source each (the diffracting edges of
+``wedges.py``), with a spatial pre-filter: receivers are binned on a grid and a cell is skipped
+when all its corners lie outside the last wall's reflection beam (behind the wall, or outside
+one of the two rays from the last image through the wall's ends). The beam is convex, so a
+skipped cell holds no valid receiver; the result equals ``solve`` per sequence.
 """
 
 from __future__ import annotations
@@ -26,7 +32,8 @@ from .config import CONTAINMENT_EPS_M, SIDE_EPS_M
 def images(
     tx_xy: np.ndarray, seq: np.ndarray, a: np.ndarray, n: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Image sources ``(S, m, 2)`` float64 of ``seq (S, m)`` and (S,) bool "possible at all"."""
+    """Image sources ``(S, m, 2)`` float64 of ``seq (S, m)`` and (S,) bool "possible at all";
+    ``tx_xy`` (2,) one source, or (S, 2) one per sequence."""
     s_count, m = seq.shape
     img = np.empty((s_count, m, 2))
     ok = np.ones(s_count, dtype=bool)
@@ -132,4 +139,115 @@ def solve(
     out_pts = np.empty((total, m, 2))
     if total:
         _fill(*args, rx, offsets, out_seq, out_rx, out_pts)
+    return out_seq, out_rx, out_pts
+
+
+#: Receiver grid cell of ``solve_sources`` [m].
+CELL_M = 1.0
+
+
+@nb.njit(cache=True, inline="always")
+def _outside(px, py, ox, oy, dx, dy, sgn):
+    """Point p strictly on the negative side (times sgn) of the line through o along d."""
+    return sgn * (dx * (py - oy) - dy * (px - ox)) < -1e-9
+
+
+@nb.njit(cache=True)
+def _cell_hit(s, seq, img, a, u, n, length, x0, y0, x1, y1):
+    """False if the rectangle [x0, x1] x [y0, y1] lies outside sequence s's last beam."""
+    m = seq.shape[1]
+    w = seq[s, m - 1]
+    ax, ay = a[w, 0], a[w, 1]
+    bx, by = ax + length[w] * u[w, 0], ay + length[w] * u[w, 1]
+    ix, iy = img[s, m - 1, 0], img[s, m - 1, 1]
+    cxs = (x0, x1, x1, x0)
+    cys = (y0, y0, y1, y1)
+    # Behind the wall line: (X - a) . n <= 0 for all corners.
+    behind = True
+    for c in range(4):
+        if (cxs[c] - ax) * n[w, 0] + (cys[c] - ay) * n[w, 1] > -1e-9:
+            behind = False
+    if behind:
+        return False
+    # Outside the ray I -> A (B's side is inside) and outside the ray I -> B.
+    for ox, oy, tx_, ty_ in ((ax, ay, bx, by), (bx, by, ax, ay)):
+        dx, dy = ox - ix, oy - iy
+        side = dx * (ty_ - iy) - dy * (tx_ - ix)
+        sgn = 1.0 if side > 0 else -1.0
+        out = True
+        for c in range(4):
+            if not _outside(cxs[c], cys[c], ix, iy, dx, dy, sgn):
+                out = False
+        if out:
+            return False
+    return True
+
+
+@nb.njit(cache=True)
+def _multi(seq, img, a, u, n, length, rx, cell_start, cell_rx, gx0, gy0, nx, ny, cell, offsets,
+           out_seq, out_rx, out_pts, fill):  # fmt: skip
+    s_count, m = seq.shape
+    counts = np.zeros(s_count, dtype=np.int64)
+    scratch = np.empty((m, 2))
+    for s in range(s_count):
+        k = offsets[s] if fill else 0
+        c = 0
+        for cy in range(ny):
+            y0 = gy0 + cy * cell
+            for cx in range(nx):
+                x0 = gx0 + cx * cell
+                ci = cy * nx + cx
+                if cell_start[ci] == cell_start[ci + 1]:
+                    continue
+                if not _cell_hit(s, seq, img, a, u, n, length, x0, y0, x0 + cell, y0 + cell):
+                    continue
+                for j in range(cell_start[ci], cell_start[ci + 1]):
+                    r = cell_rx[j]
+                    if _backtrack(rx[r, 0], rx[r, 1], s, seq, img, a, u, n, length, scratch, fill):
+                        if fill:
+                            out_pts[k] = scratch
+                            out_seq[k] = s
+                            out_rx[k] = r
+                            k += 1
+                        c += 1
+        counts[s] = c
+    return counts
+
+
+def solve_sources(
+    seq: np.ndarray,
+    img: np.ndarray,
+    a: np.ndarray,
+    u: np.ndarray,
+    n: np.ndarray,
+    length: np.ndarray,
+    rx_xy: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``solve`` for sequences with their own images ``img (S, m, 2)`` (one source each) and the
+    spatial pre-filter of the module docstring. Returns seq_index (N,), rx_index (N,), points
+    (N, m, 2), sequence-major; within a sequence receivers in grid-cell order."""
+    m = seq.shape[1]
+    rx = np.ascontiguousarray(rx_xy, dtype=np.float64)
+    if len(seq) == 0 or len(rx) == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, m, 2))
+    gx0, gy0 = rx[:, 0].min() - 1e-6, rx[:, 1].min() - 1e-6
+    nx = int((rx[:, 0].max() - gx0) // CELL_M) + 1
+    ny = int((rx[:, 1].max() - gy0) // CELL_M) + 1
+    cell_of = ((rx[:, 1] - gy0) // CELL_M).astype(np.int64) * nx + (
+        (rx[:, 0] - gx0) // CELL_M
+    ).astype(np.int64)
+    cell_rx = np.argsort(cell_of, kind="stable").astype(np.int64)
+    cell_start = np.searchsorted(cell_of[cell_rx], np.arange(nx * ny + 1)).astype(np.int64)
+    args = (np.ascontiguousarray(seq, dtype=np.int64), np.ascontiguousarray(img), a, u, n, length,
+            rx, cell_start, cell_rx, gx0, gy0, nx, ny, CELL_M)  # fmt: skip
+    dummy_i = np.zeros(0, np.int64)
+    counts = _multi(*args, dummy_i, dummy_i, dummy_i, np.zeros((0, m, 2)), False)
+    offsets = np.zeros(len(seq), dtype=np.int64)
+    np.cumsum(counts[:-1], out=offsets[1:])
+    total = int(counts.sum())
+    out_seq = np.empty(total, dtype=np.int64)
+    out_rx = np.empty(total, dtype=np.int64)
+    out_pts = np.empty((total, m, 2))
+    if total:
+        _multi(*args, offsets, out_seq, out_rx, out_pts, True)
     return out_seq, out_rx, out_pts

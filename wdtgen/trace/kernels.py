@@ -1,19 +1,20 @@
 """Scalar numba versions of the interaction physics, for the diffraction hot loops.
 
 Each function here mirrors a vectorised numpy reference of :mod:`wdtgen.trace.coefficients`
-(tests compare them to rounding); the numba versions exist so that ``diffraction.py`` can
-evaluate the field of millions of candidate paths in one compiled loop without temporaries.
+(tests compare them); the numba versions exist so that ``diffraction.py`` can evaluate the field
+of millions of candidate paths in one compiled loop without temporaries.
 
 * ``material_coefficients``: (r_te, r_tm, t_te, t_tm) of a material of the scene's material
-  table: the closed-form single-layer slab (``slab_coefficients``) or the transfer matrix of a
-  layer stack (``layered_coefficients``).
+  table, exactly: the closed-form single-layer slab (``slab_coefficients``) or the transfer
+  matrix of a layer stack (``layered_coefficients``).
+* ``coefficient_table`` / ``table_reflection``: the same reflection coefficients tabulated on
+  16,384 intervals of the incidence cosine and interpolated by 4-point Lagrange polynomials
+  (error < 1e-10, tested; the coefficients are analytic in cos theta): 10x faster, used by the
+  diffraction walk.
 * ``fresnel_tail_g``: G(u) = 2j e^{ju^2} int_u^inf e^{-jt^2} dt of the UTD transition function
-  F(x) = sqrt(x) G(sqrt x). For u^2 < 100, ``G(u) = sqrt(pi) e^{j pi/4} w(e^{j 3pi/4} u)`` with
-  the Faddeeva function ``w(z) = e^{-z^2} erfc(-jz)`` computed by Weideman's rational expansion
-  (J. A. C. Weideman, "Computation of the complex error function", SIAM J. Numer. Anal. 31(5),
-  1497-1518, 1994; N = 32 terms, coefficients from an FFT at import; relative error < 1e-13 on
-  this ray, tested against ``scipy.special.wofz``); above, the asymptotic series of
-  ``coefficients._fresnel_tail_g``.
+  F(x) = sqrt(x) G(sqrt x): for u^2 < 100 a table of ``coefficients._fresnel_tail_g`` (scipy's
+  Fresnel integrals) at spacing 1/512, 4-point Lagrange interpolation (relative error < 1e-11,
+  tested); above, the asymptotic series of ``coefficients._fresnel_tail_g``.
 * ``wedge_term``: one cot(.) F(.) term of the Kouyoumjian-Pathak coefficient in the
   boundary-safe form of ``coefficients._wedge_term``, with an optional *shadow branch* (below).
 * ``term_bound``: an upper bound of |wedge_term| from trigonometry only (path pruning).
@@ -29,41 +30,37 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from .coefficients import _fresnel_tail_g
 
-def _weideman(n: int = 32) -> tuple[float, np.ndarray]:
-    """Weideman's L and polynomial coefficients (highest degree first) for N = n terms."""
-    m = 2 * n
-    k = np.arange(-m + 1, m)
-    big_l = np.sqrt(n / np.sqrt(2.0))
-    t = big_l * np.tan(k * np.pi / m / 2.0)
-    f = np.concatenate([[0.0], np.exp(-(t**2)) * (big_l**2 + t**2)])
-    a = np.real(np.fft.fft(np.fft.fftshift(f))) / (2 * m)
-    return float(big_l), np.ascontiguousarray(a[1 : n + 1][::-1])
-
-
-_W_L, _W_A = _weideman(32)
-_SQRT_PI = np.sqrt(np.pi)
-_INV_SQRT_PI = 1.0 / np.sqrt(np.pi)
-_E_J_PI4 = np.exp(0.25j * np.pi)
-_E_MJ_PI4 = np.exp(-0.25j * np.pi)
-_E_J_3PI4 = np.exp(0.75j * np.pi)
 #: Above this argument x = u^2 the asymptotic series (as ``coefficients._F_ASYMPTOTIC_X``).
 _ASYMPTOTIC_X = 100.0
 _ASYMPTOTIC_TERMS = 8
+#: Table of G(u), u = 0 .. 10 + 3 steps, spacing 1 / _G_PER_UNIT.
+_G_PER_UNIT = 512
+_G_TABLE = _fresnel_tail_g(np.arange(0, 10 * _G_PER_UNIT + 4) / _G_PER_UNIT)
+#: Intervals of the tabulated reflection coefficients over cos theta in [0, 1].
+TABLE_GRID = 16384
+_SQRT_PI = np.sqrt(np.pi)
 #: sup_x |F(x)| of the UTD transition function (|F| rises monotonically to 1,
 #: |F|^2 ~ 1 - 5 / (4 x^2)); ``term_bound`` uses it (checked on a dense grid by the tests).
 F_ABS_MAX = 1.0
 
 
-@nb.njit(cache=True)
-def faddeeva(z: complex) -> complex:
-    """w(z) = e^{-z^2} erfc(-jz) for Im z >= 0 (Weideman, N = 32)."""
-    den = _W_L - 1j * z
-    zz = (_W_L + 1j * z) / den
-    p = 0j
-    for c in _W_A:
-        p = p * zz + c
-    return 2.0 * p / (den * den) + _INV_SQRT_PI / den
+@nb.njit(cache=True, inline="always")
+def _weights(x, g):
+    """Start node i (nodes i .. i + 3 around the fractional index x, shifted inside a table of
+    g + 1 nodes) and the 4-point Lagrange weights."""
+    i = int(x) - 1
+    if i < 0:
+        i = 0
+    elif i > g - 3:
+        i = g - 3
+    t = x - i
+    w0 = -(t - 1.0) * (t - 2.0) * (t - 3.0) / 6.0
+    w1 = t * (t - 2.0) * (t - 3.0) / 2.0
+    w2 = -t * (t - 1.0) * (t - 3.0) / 2.0
+    w3 = t * (t - 1.0) * (t - 2.0) / 6.0
+    return i, w0, w1, w2, w3
 
 
 @nb.njit(cache=True)
@@ -78,7 +75,9 @@ def fresnel_tail_g(u: float) -> complex:
             term = term * z * (2 * m - 1)
             f = f + term
         return f / np.sqrt(x)
-    return _SQRT_PI * _E_J_PI4 * faddeeva(_E_J_3PI4 * u)
+    i, w0, w1, w2, w3 = _weights(u * _G_PER_UNIT, len(_G_TABLE) - 1)
+    tab = _G_TABLE
+    return w0 * tab[i] + w1 * tab[i + 1] + w2 * tab[i + 2] + w3 * tab[i + 3]
 
 
 @nb.njit(cache=True)
@@ -91,7 +90,7 @@ def _eps(beta: float, sign: int, n: float) -> float:
     return np.pi - beta + two_pi_n * big_n
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def wedge_term(beta: float, sign: int, n: float, two_kl: float, shadow: bool) -> complex:
     """cot((pi + sign beta) / 2n) F(kL a^sign(beta)), as ``coefficients._wedge_term``;
     ``shadow``: the shadow-side branch on both sides of the boundary (module docstring)."""
@@ -139,6 +138,16 @@ def _cos_t(eta: complex, c: float) -> complex:
     return a
 
 
+@nb.njit(cache=True, inline="always")
+def _slab_pol(rp: complex, e1: complex, e2: complex):
+    rp2 = rp * rp
+    den = 1.0 - rp2 * e2
+    if den == 0:
+        return rp, 0j
+    inv = 1.0 / den
+    return rp * (1.0 - e2) * inv, (1.0 - rp2) * e1 * inv
+
+
 @nb.njit(cache=True)
 def slab(eta: complex, d: float, k: float, c: float):
     """(r_te, r_tm, t_te, t_tm) of a homogeneous slab of finite thickness ``d`` [m] in air at
@@ -152,20 +161,35 @@ def slab(eta: complex, d: float, k: float, c: float):
     kd = k * d
     e2 = np.exp(-2j * kd * a)
     e1 = np.exp(-1j * kd * (a - c))
-    out_r = np.empty(2, np.complex128)
-    out_t = np.empty(2, np.complex128)
-    for i in range(2):
-        rp = rp_te if i == 0 else rp_tm
-        rp2 = rp * rp
-        den = 1.0 - rp2 * e2
-        if den == 0:
-            out_r[i] = rp
-            out_t[i] = 0j
-        else:
-            inv = 1.0 / den
-            out_r[i] = rp * (1.0 - e2) * inv
-            out_t[i] = (1.0 - rp2) * e1 * inv
-    return out_r[0], out_r[1], out_t[0], out_t[1]
+    r_te, t_te = _slab_pol(rp_te, e1, e2)
+    r_tm, t_tm = _slab_pol(rp_tm, e1, e2)
+    return r_te, r_tm, t_te, t_tm
+
+
+@nb.njit(cache=True, inline="always")
+def _layered_pol(eta_l, d_l, n_l: int, k: float, c: float, total: float, tm: bool):
+    m11, m12, m21, m22 = 1.0 + 0j, 0j, 0j, 1.0 + 0j
+    for j in range(n_l):
+        q = _cos_t(eta_l[j], c)
+        y = eta_l[j] / q if tm else q
+        delta = k * d_l[j] * q
+        cs, sn = np.cos(delta), np.sin(delta)
+        a12, a21 = 1j * sn / y, 1j * y * sn
+        m11, m12, m21, m22 = (
+            m11 * cs + m12 * a21,
+            m11 * a12 + m12 * cs,
+            m21 * cs + m22 * a21,
+            m21 * a12 + m22 * cs,
+        )
+    if tm:
+        b, cc = c * m11 + m12, c * m21 + m22
+        den = b + c * cc
+        r, t = (c * cc - b) / den, 2.0 * c / den
+    else:
+        b, cc = m11 + m12 * c, m21 + m22 * c
+        den = c * b + cc
+        r, t = (c * b - cc) / den, 2.0 * c / den
+    return r, t * np.exp(1j * k * total * c)
 
 
 @nb.njit(cache=True)
@@ -173,43 +197,44 @@ def layered(eta_l, d_l, n_l: int, k: float, c: float):
     """(r_te, r_tm, t_te, t_tm) of the first ``n_l`` layers (transfer matrix,
     ``coefficients.layered_coefficients``)."""
     c = min(max(c, 1e-12), 1.0)
-    res = np.empty(4, np.complex128)
     total = 0.0
     for j in range(n_l):
         total += d_l[j]
-    for pol in range(2):
-        m11, m12, m21, m22 = 1.0 + 0j, 0j, 0j, 1.0 + 0j
-        for j in range(n_l):
-            q = _cos_t(eta_l[j], c)
-            y = q if pol == 0 else eta_l[j] / q
-            delta = k * d_l[j] * q
-            cs, sn = np.cos(delta), np.sin(delta)
-            a12, a21 = 1j * sn / y, 1j * y * sn
-            m11, m12, m21, m22 = (
-                m11 * cs + m12 * a21,
-                m11 * a12 + m12 * cs,
-                m21 * cs + m22 * a21,
-                m21 * a12 + m22 * cs,
-            )
-        if pol == 0:
-            b, cc = m11 + m12 * c, m21 + m22 * c
-            den = c * b + cc
-            r, t = (c * b - cc) / den, 2.0 * c / den
-        else:
-            b, cc = c * m11 + m12, c * m21 + m22
-            den = b + c * cc
-            r, t = (c * cc - b) / den, 2.0 * c / den
-        res[pol] = r
-        res[2 + pol] = t * np.exp(1j * k * total * c)
-    return res[0], res[1], res[2], res[3]
+    r_te, t_te = _layered_pol(eta_l, d_l, n_l, k, c, total, False)
+    r_tm, t_tm = _layered_pol(eta_l, d_l, n_l, k, c, total, True)
+    return r_te, r_tm, t_te, t_tm
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def material_coefficients(mat: int, c: float, mat_eta, mat_d, mat_nl, k: float):
     """(r_te, r_tm, t_te, t_tm) of material ``mat`` of the tables (``Geometry.mat_*``)."""
     if mat_nl[mat] == 1:
         return slab(mat_eta[mat, 0], mat_d[mat, 0], k, c)
     return layered(mat_eta[mat], mat_d[mat], mat_nl[mat], k, c)
+
+
+def coefficient_table(geom) -> np.ndarray:
+    """(M, 2, TABLE_GRID + 1) complex128: r_te, r_tm of every material of ``geom``'s table at
+    cos = i / TABLE_GRID (numpy references, ``field.material_coefficients``)."""
+    from .field import material_coefficients as coef
+
+    c = np.linspace(0.0, 1.0, TABLE_GRID + 1)
+    out = np.empty((len(geom.mat_nl), 2, TABLE_GRID + 1), dtype=np.complex128)
+    for m in range(len(geom.mat_nl)):
+        r_te, r_tm, _, _ = coef(geom, np.full(c.shape, m), c)
+        out[m, 0], out[m, 1] = r_te, r_tm
+    return out.reshape(len(geom.mat_nl) * 2, TABLE_GRID + 1)
+
+
+@nb.njit(cache=True, inline="always")
+def table_reflection(table, mat: int, c: float):
+    """(r_te, r_tm) of material ``mat`` at incidence cosine c from ``coefficient_table``."""
+    g = table.shape[1] - 1
+    i, w0, w1, w2, w3 = _weights(min(max(c, 0.0), 1.0) * g, g)
+    a, b = 2 * mat, 2 * mat + 1
+    r_te = w0 * table[a, i] + w1 * table[a, i + 1] + w2 * table[a, i + 2] + w3 * table[a, i + 3]
+    r_tm = w0 * table[b, i] + w1 * table[b, i + 1] + w2 * table[b, i + 2] + w3 * table[b, i + 3]
+    return r_te, r_tm
 
 
 @nb.njit(cache=True)

@@ -36,7 +36,7 @@ import numpy as np
 
 from .discovery import discover_sequences
 from .geometry import Geometry, WallRays, ccw_angle
-from .image2d import images, solve
+from .image2d import images, solve, solve_sources
 from .kernels import utd_bounds
 from .paths import DIFFRACTION, REFLECTION
 
@@ -69,6 +69,7 @@ class Chains:
     ls      (N,) float64 [m] heads: 2D length since the last diffraction (or the TX)
     bound   (N,) float64 heads: upper bound of the field amplitude arriving at the join edge for
             horizontal propagation (1 / (2 k length) without a diffraction; ``extend_heads``)
+    wcos    (N, Q) float64 |cos| of the 2D incidence angle at each wall vertex (NaN otherwise)
     """
 
     edge: np.ndarray
@@ -85,6 +86,7 @@ class Chains:
     n_diff: np.ndarray
     ls: np.ndarray
     bound: np.ndarray
+    wcos: np.ndarray
 
     def __len__(self) -> int:
         return int(self.edge.shape[0])
@@ -108,6 +110,7 @@ class Chains:
                 "ident": np.concatenate([self.ident, np.full((n, extra), -1, np.int64)], axis=1),
                 "xy": np.concatenate([self.xy, np.full((n, extra, 2), np.nan)], axis=1),
                 "cum": np.concatenate([self.cum, np.full((n, extra), np.nan)], axis=1),
+                "wcos": np.concatenate([self.wcos, np.full((n, extra), np.nan)], axis=1),
             }
         )
 
@@ -125,7 +128,7 @@ def empty(q: int) -> Chains:
     zi = np.zeros(0, np.int64)
     return Chains(
         zi, zi, zi, np.zeros((0, q), np.int8), np.zeros((0, q), np.int64), np.zeros((0, q, 2)),
-        np.zeros((0, q)), z, np.zeros((0, 2)), z, zi, zi, z, z,
+        np.zeros((0, q)), z, np.zeros((0, 2)), z, zi, zi, z, z, np.zeros((0, q)),
     )  # fmt: skip
 
 
@@ -193,10 +196,14 @@ def _from_chains(
     ident = np.full((n, q), -1, np.int64)
     xy = np.full((n, q, 2), np.nan)
     cum = np.full((n, q), np.nan)
+    wcos = np.full((n, q), np.nan)
     kind[:, :m] = REFLECTION
     ident[:, :m] = walls
     xy[:, :m] = chain[:, 1 : m + 1]
     cum[:, :m] = cum_all[:, :m]
+    if m:
+        unit_in = seg[:, :m] / leg[:, :m, None]
+        wcos[:, :m] = np.abs((unit_in * geom.n[walls]).sum(axis=2))
     length = cum_all[:, -1]
     if head:
         d, _ = _unit(chain[:, -1] - chain[:, -2])  # arriving at the edge
@@ -210,7 +217,7 @@ def _from_chains(
         edge=edge.astype(np.int64), end=end.astype(np.int64), nv=np.full(n, m, np.int64),
         kind=kind, ident=ident, xy=xy, cum=cum, length=length, dir=d, phi=phi,
         n_walls=np.full(n, m, np.int64), n_diff=np.zeros(n, np.int64), ls=length.copy(),
-        bound=bound,
+        bound=bound, wcos=wcos,
     )  # fmt: skip
 
 
@@ -284,13 +291,13 @@ class EdgeCache:
     def mids(self, e: int, q: int) -> Chains:
         if e not in self._mids:
             geom = self.geom
-            others = np.flatnonzero(np.arange(len(geom.wedge_pos)) != e)
-            ch = _tails_of_edge(geom, self.rays, e, self.sequences(e), geom.wedge_pos[others], q)
-            ch = Chains(**{**{f.name: getattr(ch, f.name) for f in fields(Chains)},
-                           "end": others[ch.end]})  # fmt: skip
-            # Arriving inside the target's free angle.
+            ch = _chains_from_edges(
+                geom, self.rays, self, np.array([e]), np.array([self.max_order]),
+                geom.wedge_pos, q,
+            )  # fmt: skip
+            # To another edge, arriving inside its free angle.
             _, ok = _in_wedge(geom, ch.end, -_arrival(ch, geom))
-            self._mids[e] = ch.take(np.flatnonzero(ok))
+            self._mids[e] = ch.take(np.flatnonzero(ok & (ch.end != e)))
         return self._mids[e].padded(q)
 
 
@@ -302,36 +309,54 @@ def _arrival(ch: Chains, geom: Geometry) -> np.ndarray:
     return d
 
 
-def _tails_of_edge(
-    geom: Geometry, rays: WallRays, e: int, seqs: list[np.ndarray], dst_xy: np.ndarray, q: int,
-    max_walls: int | None = None,
+def _chains_from_edges(
+    geom: Geometry, rays: WallRays, cache: EdgeCache, edges: np.ndarray, max_walls: np.ndarray,
+    dst_xy: np.ndarray, q: int,
 ) -> Chains:  # fmt: skip
-    """Visible chains from edge ``e`` through 0 .. ``max_walls`` walls to each of ``dst_xy``,
-    leaving inside the free angle; ordered by (walls, sequence, destination)."""
-    p = geom.wedge_pos[e]
+    """Visible chains from each of ``edges`` through 0 .. ``max_walls`` (per edge) walls to each
+    of ``dst_xy`` (D, 2), leaving inside the free angle; ordered by (walls, edge, sequence,
+    destination cell). All edges at once: one direct-leg pass, one multi-source image solve
+    (``image2d.solve_sources``) and one batch of Embree queries per wall count."""
     n_d = len(dst_xy)
     parts = []
-    d, dist = _unit(dst_xy - p)
-    phi_ok = _in_wedge(geom, np.full(n_d, e), d)[1] & (dist > MIN_EDGE_DISTANCE_M)
-    chain = np.empty((n_d, 2, 2))
-    chain[:, 0], chain[:, 1] = p, dst_xy
-    ok = _visible(rays, chain, phi_ok)
-    dst = np.flatnonzero(ok)
+    e_rep = np.repeat(edges, n_d)
+    d_rep = np.tile(np.arange(n_d, dtype=np.int64), len(edges))
+    p = geom.wedge_pos[e_rep]
+    d, dist = _unit(dst_xy[d_rep] - p)
+    ok = _in_wedge(geom, e_rep, d)[1] & (dist > MIN_EDGE_DISTANCE_M)
+    chain = np.stack([p, dst_xy[d_rep]], axis=1)
+    ok = _visible(rays, chain, ok)
     parts.append(
-        _from_chains(geom, np.full(len(dst), e), dst, np.zeros((len(dst), 0), np.int64),
-                     chain[ok], False, q)
+        _from_chains(geom, e_rep[ok], d_rep[ok], np.zeros((ok.sum(), 0), np.int64), chain[ok],
+                     False, q)
     )  # fmt: skip
-    for m, seq in enumerate(seqs, start=1):
-        if max_walls is not None and m > max_walls:
-            break
-        if len(seq) == 0:
+    for m in range(1, int(max_walls.max(initial=0)) + 1):
+        rows, src, eid = [], [], []
+        for e, mw in zip(edges, max_walls, strict=True):
+            seqs = cache.sequences(int(e))
+            if mw >= m and len(seqs) >= m and len(seqs[m - 1]):
+                rows.append(seqs[m - 1])
+                eid.append(np.full(len(seqs[m - 1]), e, np.int64))
+        if not rows:
             continue
-        d_idx, walls, chain = _specular_chains(geom, rays, p, seq, dst_xy)
+        seq = np.concatenate(rows)
+        eid = np.concatenate(eid)
+        src = geom.wedge_pos[eid]
+        img, good = images(src, seq, geom.a, geom.n)
+        seq, img, eid, src = seq[good], img[good], eid[good], src[good]
+        s_idx, d_idx, pts = solve_sources(seq, img, geom.a, geom.u, geom.n, geom.length, dst_xy)
+        chain = np.empty((len(s_idx), m + 2, 2))
+        chain[:, 0] = src[s_idx]
+        chain[:, 1 : m + 1] = pts
+        chain[:, m + 1] = dst_xy[d_idx]
+        e_of = eid[s_idx]
         d0, dist = _unit(chain[:, 1] - chain[:, 0])
-        ok = _in_wedge(geom, np.full(len(d_idx), e), d0)[1] & (dist > MIN_EDGE_DISTANCE_M)
+        ok = _in_wedge(geom, e_of, d0)[1] & (dist > MIN_EDGE_DISTANCE_M)
+        ok = _visible(rays, chain, ok)
         parts.append(
-            _from_chains(geom, np.full(ok.sum(), e), d_idx[ok], walls[ok], chain[ok], False, q)
-        )
+            _from_chains(geom, e_of[ok], d_idx[ok], seq[s_idx[ok]].astype(np.int64), chain[ok],
+                         False, q)
+        )  # fmt: skip
     return concat(parts, q)
 
 
@@ -339,13 +364,9 @@ def tails(
     geom: Geometry, rays: WallRays, cache: EdgeCache, edges: np.ndarray, max_walls: np.ndarray,
     rx_xy: np.ndarray, q: int,
 ) -> Chains:  # fmt: skip
-    """Step 3: tails of the ``edges`` (ascending) to the receivers ``rx_xy (L, 2)``, at most
-    ``max_walls`` (per edge) walls each; ordered by (edge, walls, sequence, receiver)."""
-    parts = [
-        _tails_of_edge(geom, rays, int(e), cache.sequences(int(e)), rx_xy, q, int(mw))
-        for e, mw in zip(edges, max_walls, strict=True)
-    ]
-    return concat(parts, q)
+    """Step 3: tails of the ``edges`` to the receivers ``rx_xy (L, 2)``, at most ``max_walls``
+    (per edge) walls each."""
+    return _chains_from_edges(geom, rays, cache, edges, max_walls, rx_xy, q)
 
 
 def extend_heads(geom: Geometry, heads: Chains, cache: EdgeCache, max_walls: int, q: int) -> Chains:
@@ -378,6 +399,9 @@ def extend_heads(geom: Geometry, heads: Chains, cache: EdgeCache, max_walls: int
         cat_cum = np.concatenate(
             [h.cum, h.length[:, None], h.length[:, None] + m.cum, np.full((n, 1), np.nan)], axis=1
         )
+        cat_wcos = np.concatenate(
+            [h.wcos, np.full((n, 1), np.nan), m.wcos, np.full((n, 1), np.nan)], axis=1
+        )
         j = np.arange(q)[None, :]
         nh = h.nv[:, None]
         src = np.where(j < nh, j, np.where(j == nh, q, q + j - nh))
@@ -396,7 +420,7 @@ def extend_heads(geom: Geometry, heads: Chains, cache: EdgeCache, max_walls: int
                 xy=np.take_along_axis(cat_xy, src[:, :, None], 1),
                 cum=np.take_along_axis(cat_cum, src, 1), length=s_in + d12, dir=arrive,
                 phi=phi_i2, n_walls=h.n_walls + m.n_walls, n_diff=np.ones(n, np.int64), ls=d12,
-                bound=amp,
+                bound=amp, wcos=np.take_along_axis(cat_wcos, src, 1),
             )
         )  # fmt: skip
     out = concat(parts, q)
