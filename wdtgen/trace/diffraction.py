@@ -43,7 +43,7 @@ import numpy as np
 from .assemble import Detail, PathGroup
 from .checks import check_reflection_paths
 from .geometry import Geometry
-from .kernels import table_reflection, utd_bound, wedge_term
+from .kernels import table_reflection, utd_term_bounds, wedge_term
 from .wedges import Chains
 
 _E_MJ_PI4 = np.exp(-0.25j * np.pi)
@@ -363,6 +363,7 @@ def _search(
     b_h = np.empty(bcap, np.int64)
     b_t = np.empty(bcap, np.int64)
     b_v = np.empty(bcap, np.int64)
+    b_idx = np.empty(bcap, np.int64)
     q = h_kind.shape[1] + 1 + t_ident.shape[1] + 2
     vx, vy, vc = np.empty(q), np.empty(q), np.empty(q)
     vk, vi = np.empty(q, np.int64), np.empty(q, np.int64)
@@ -376,6 +377,7 @@ def _search(
     cnt = 0
     n_bound = 0
     n_walk = 0
+    n_join = 0
     for r in range(n_links):
         zr = rx[r, 2]
         lim = _limit(heap, size, best, r, range_factor)
@@ -389,12 +391,19 @@ def _search(
             for h in range(h_off[e], h_off[e + 1]):
                 walls = h_walls[h] + t_walls[t]
                 if walls > max_refl:
-                    continue
+                    break  # heads of an edge are sorted by walls
                 rho, ls = h_len[h], h_ls[h]
-                u1 = h_bound[h] * np.sqrt(rho / (s2 * (rho + s2)))
-                u1 *= utd_bound(n, k, ls * s2 / (ls + s2), h_phi[h], t_phi[t])
+                pi_, pd_ = h_phi[h], t_phi[t]
+                n_join += 1
+                t12, t3, t4 = utd_term_bounds(n, k, ls * s2 / (ls + s2), pi_, pd_)
+                amp = h_bound[h] * np.sqrt(rho / (s2 * (rho + s2)))
+                u1 = amp * (t12 + t3 + t4)
                 if u1 * u1 < lim:
                     continue
+                # Face incidence cosines at horizontal propagation (times c per variant).
+                x0 = 0.5 * (abs(np.sin(pi_)) + abs(np.sin(pd_)))
+                xn = 0.5 * (abs(np.sin(n * np.pi - pi_)) + abs(np.sin(n * np.pi - pd_)))
+                m0, mn = wall_mat[wedge_w0[e]], wall_mat[wedge_wn[e]]
                 l2 = rho + s2
                 for v in range(1 + 2 * (max_refl - walls)):
                     kb = (v + 1) // 2
@@ -402,7 +411,9 @@ def _search(
                     dz = _rx_image(zr, kb, up, height) - zt
                     st = np.sqrt(l2 * l2 + dz * dz)
                     c = l2 / st
-                    b = u1 if h_ndiff[h] else u1 * np.sqrt(c)
+                    b = amp * (t12 + _env(env, mn, c * xn) * t3 + _env(env, m0, c * x0) * t4)
+                    if h_ndiff[h] == 0:
+                        b *= np.sqrt(c)
                     for a in range(qh):
                         if h_kind[h, a] == 0:
                             b *= _env(env, wall_mat[h_ident[h, a]], h_wcos[h, a] * c)
@@ -418,17 +429,25 @@ def _search(
                         continue
                     if nbuf == bcap:
                         bcap *= 2
-                        b_val = _grow_f(b_val, bcap)
+                        b_val, b_idx = _grow_f(b_val, bcap), _grow_i(b_idx, bcap)
                         b_h, b_t, b_v = _grow_i(b_h, bcap), _grow_i(b_t, bcap), _grow_i(b_v, bcap)
-                    b_val[nbuf], b_h[nbuf], b_t[nbuf], b_v[nbuf] = -b, h, t, v
+                    b_val[nbuf], b_h[nbuf], b_t[nbuf], b_v[nbuf] = b, h, t, v
                     nbuf += 1
         if nbuf == 0:
             continue
-        # Steps 2-3, best first.
-        order = np.argsort(b_val[:nbuf], kind="mergesort")
-        for oi in range(nbuf):
-            i = order[oi]
-            b = -b_val[i]
+        # Steps 2-3, best first: pop the candidates from a max-heap of their bounds (ties: the
+        # lower buffer index first), until the bound falls below the limit.
+        for a in range(nbuf):
+            b_idx[a] = a
+        for a in range(nbuf // 2 - 1, -1, -1):
+            _sift(b_val, b_idx, a, nbuf)
+        left = nbuf
+        while left > 0:
+            i = b_idx[0]
+            b = b_val[i]
+            left -= 1
+            b_idx[0] = b_idx[left]
+            _sift(b_val, b_idx, 0, left)
             if b * b < _limit(heap, size, best, r, range_factor):
                 break
             h, t, v = b_h[i], b_t[i], b_v[i]
@@ -461,11 +480,31 @@ def _search(
             o_c[cnt, :nq] = codes[:nq]
             o_d[cnt] = dirs
             cnt += 1
-    counts = np.array([n_bound, n_walk, cnt], np.int64)
+    counts = np.array([n_join, n_bound, n_walk, cnt], np.int64)
     return (
         o_r[:cnt], o_h[:cnt], o_t[:cnt], o_v[:cnt], o_g[:cnt], o_s[:cnt], o_n[:cnt], o_p[:cnt],
         o_k[:cnt], o_c[:cnt], o_d[:cnt], counts,
     )  # fmt: skip
+
+
+@nb.njit(cache=True, inline="always")
+def _sift(val, idx, i, n):
+    """Sift entry i of the max-heap ``idx[:n]`` (keys val[idx], ties: smaller idx first) down."""
+    while True:
+        a = 2 * i + 1
+        if a >= n:
+            return
+        b = a + 1
+        m = a
+        if b < n and (
+            val[idx[b]] > val[idx[a]] or (val[idx[b]] == val[idx[a]] and idx[b] < idx[a])
+        ):
+            m = b
+        x, y = idx[i], idx[m]
+        if val[x] > val[y] or (val[x] == val[y] and x < y):
+            return
+        idx[i], idx[m] = y, x
+        i = m
 
 
 @nb.njit(cache=True)
@@ -557,15 +596,18 @@ class Joins:
         self.geom, self.tx, self.rx = geom, np.asarray(tx, np.float64), np.asarray(rx, np.float64)
         self.max_refl, self.depth, self.strict, self.env = max_reflections, depth, strict, env
         self.coef = coef
-        order = np.argsort(heads.edge, kind="stable")
+        # Heads by edge, walls ascending within an edge (the search stops at the first head with
+        # too many walls).
+        order = np.lexsort((heads.n_walls, heads.edge))
         self.heads = heads.take(order)
         self.h_off = np.searchsorted(
             self.heads.edge, np.arange(len(geom.wedge_pos) + 1), "left"
         ).astype(np.int64)
-        self.tails = tails
-        self.t_idx = np.argsort(tails.end, kind="stable").astype(np.int64)
-        self.counts = np.zeros(3, np.int64)
-        self.t_off = np.searchsorted(tails.end[self.t_idx], np.arange(len(rx) + 1), "left").astype(
+        # Tails grouped by receiver, contiguous in memory (the search reads them link by link).
+        self.tails = tails.take(np.argsort(tails.end, kind="stable"))
+        self.t_idx = np.arange(len(tails), dtype=np.int64)
+        self.counts = np.zeros(4, np.int64)
+        self.t_off = np.searchsorted(self.tails.end, np.arange(len(rx) + 1), "left").astype(
             np.int64
         )
 
@@ -589,7 +631,7 @@ class Joins:
             t.n_walls, t.wcos, self.tx, self.rx, self.geom.wedge_pos, *self._scene_args(),
             self.env, self.depth,
         )  # fmt: skip
-        self.counts = counts  # candidates bounded, walked, kept
+        self.counts = counts  # joins bounded, candidates bounded, walked, kept
         if len(link) == 0:
             return None
 

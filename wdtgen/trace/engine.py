@@ -102,7 +102,7 @@ class Tracer:
     def _diffraction_groups(
         self, tx: np.ndarray, block: np.ndarray, heads: list, groups: list[PathGroup]
     ) -> list[PathGroup]:
-        """Step 3b: diffracted path groups of one block, by class (``diffraction.py``)."""
+        """Step 3b: the diffracted path group of one block (``wedges.py``, ``diffraction.py``)."""
         cfg, geom = self.config, self.geometry
         every = concat(heads, cfg.max_reflections + 1)
         if len(every) == 0:
@@ -111,7 +111,11 @@ class Tracer:
         edges = np.unique(every.edge)
         fewest = np.full(len(geom.wedge_pos), m + 1, dtype=np.int64)
         np.minimum.at(fewest, every.edge, every.n_walls)
+        c0 = time.process_time()
+        self.edges.prepare(edges)
+        c1 = time.process_time()
         tl = tails(geom, self.rays, self.edges, edges, m - fewest[edges], block[:, :2], max(m, 1))
+        c2 = time.process_time()
         top = TopK(len(block), cfg.max_paths, cfg.diffraction_range_db)
         for g in groups:
             top.offer(g.link, g.gain)
@@ -120,9 +124,17 @@ class Tracer:
             self.coefficients,
         )  # fmt: skip
         g = joins.group(top)
-        for name, v in zip(("diff_bounded", "diff_walked", "diff_kept"), joins.counts, strict=True):
-            self._counts[name] = self._counts.get(name, 0.0) + float(v)
+        self._add("cpu_edge_discovery", c1 - c0)
+        self._add("cpu_tails", c2 - c1)
+        self._add("cpu_search", time.process_time() - c2)
+        names = ("diff_joins", "diff_bounded", "diff_walked", "diff_kept")
+        for name, v in zip(names, joins.counts, strict=True):
+            self._add(name, float(v))
+        self._add("diff_tails", float(len(tl)))
         return [] if g is None else [g]
+
+    def _add(self, key: str, value: float) -> None:
+        self._counts[key] = self._counts.get(key, 0.0) + value
 
     def trace(self, tx_position, rx_positions) -> Paths:
         """Paths from ``tx_position (3,)`` to ``rx_positions (L, 3)`` [m]."""
@@ -137,13 +149,16 @@ class Tracer:
         depth = cfg.max_depth
         n_tr = cfg.max_transmissions if cfg.transmission else 0
         self._counts: dict[str, float] = {}
+        c0 = time.process_time()
         sequences, heads = self._tx_work(tx)
+        self._add("cpu_tx_work", time.process_time() - c0)
         n_rays_disc = rays.n_rays - n_rays0
         out = Output(
             len(rx), cfg.max_paths, depth, cfg.outage_threshold_db, cfg.diffraction_range_db
         )
         for start in range(0, max(len(rx), 1), cfg.rx_block_size):
             block = rx[start : start + cfg.rx_block_size]
+            c0 = time.process_time()
             groups = specular_groups(
                 geom,
                 rays,
@@ -156,9 +171,12 @@ class Tracer:
                 cfg.strict,
                 cfg.polarization,
             )
+            self._add("cpu_specular", time.process_time() - c0)
             if cfg.diffraction and heads:
                 groups += self._diffraction_groups(tx, block, heads, groups)
+            c0 = time.process_time()
             out.fill(groups, start, len(block))
+            self._add("cpu_assembly", time.process_time() - c0)
         paths = out.paths(tx, rx)
         self.stats = {
             "n_sequences": float(sum(len(s) for s in sequences)),

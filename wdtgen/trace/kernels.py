@@ -12,9 +12,9 @@ of millions of candidate paths in one compiled loop without temporaries.
   (error < 1e-10, tested; the coefficients are analytic in cos theta): 10x faster, used by the
   diffraction walk.
 * ``fresnel_tail_g``: G(u) = 2j e^{ju^2} int_u^inf e^{-jt^2} dt of the UTD transition function
-  F(x) = sqrt(x) G(sqrt x): for u^2 < 100 a table of ``coefficients._fresnel_tail_g`` (scipy's
+  F(x) = sqrt(x) G(sqrt x): for u^2 < 400 a table of ``coefficients._fresnel_tail_g`` (scipy's
   Fresnel integrals) at spacing 1/512, 4-point Lagrange interpolation (relative error < 1e-11,
-  tested); above, the asymptotic series of ``coefficients._fresnel_tail_g``.
+  tested); above, the asymptotic series (six terms).
 * ``wedge_term``: one cot(.) F(.) term of the Kouyoumjian-Pathak coefficient in the
   boundary-safe form of ``coefficients._wedge_term``, with an optional *shadow branch* (below).
 * ``term_bound``: an upper bound of |wedge_term| from trigonometry only (path pruning).
@@ -32,12 +32,12 @@ import numpy as np
 
 from .coefficients import _fresnel_tail_g
 
-#: Above this argument x = u^2 the asymptotic series (as ``coefficients._F_ASYMPTOTIC_X``).
-_ASYMPTOTIC_X = 100.0
-_ASYMPTOTIC_TERMS = 8
-#: Table of G(u), u = 0 .. 10 + 3 steps, spacing 1 / _G_PER_UNIT.
+#: Above this argument x = u^2 the asymptotic series F(x) = sum_m (2m-1)!! (j / 2x)^m, six terms
+#: (truncation < 3e-15 relative at x = 400).
+_ASYMPTOTIC_X = 400.0
+#: Table of G(u), u = 0 .. 20 + 3 steps, spacing 1 / _G_PER_UNIT.
 _G_PER_UNIT = 512
-_G_TABLE = _fresnel_tail_g(np.arange(0, 10 * _G_PER_UNIT + 4) / _G_PER_UNIT)
+_G_TABLE = _fresnel_tail_g(np.arange(0, 20 * _G_PER_UNIT + 4) / _G_PER_UNIT)
 #: Intervals of the tabulated reflection coefficients over cos theta in [0, 1].
 TABLE_GRID = 16384
 _SQRT_PI = np.sqrt(np.pi)
@@ -68,25 +68,28 @@ def fresnel_tail_g(u: float) -> complex:
     """G(u) = 2j e^{ju^2} int_u^inf e^{-jt^2} dt for u >= 0 (``coefficients._fresnel_tail_g``)."""
     x = u * u
     if x >= _ASYMPTOTIC_X:
-        z = 1j / (2.0 * x)
-        term = 1.0 + 0j
-        f = 1.0 + 0j
-        for m in range(1, _ASYMPTOTIC_TERMS + 1):
-            term = term * z * (2 * m - 1)
-            f = f + term
-        return f / np.sqrt(x)
+        # (j y)^m (2m-1)!!, y = 1 / 2x: real part 1 - 3 y^2 + 105 y^4 - 10395 y^6,
+        # imaginary part y - 15 y^3 + 945 y^5.
+        y = 0.5 / x
+        y2 = y * y
+        re = 1.0 + y2 * (-3.0 + y2 * (105.0 - 10395.0 * y2))
+        im = y * (1.0 + y2 * (-15.0 + 945.0 * y2))
+        return (re + 1j * im) / u
     i, w0, w1, w2, w3 = _weights(u * _G_PER_UNIT, len(_G_TABLE) - 1)
     tab = _G_TABLE
     return w0 * tab[i] + w1 * tab[i + 1] + w2 * tab[i + 2] + w3 * tab[i + 3]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _eps(beta: float, sign: int, n: float) -> float:
+    """eps = pi + sign (beta - 2 pi n N) with N the integer nearest to (beta + sign pi) / 2 pi n
+    (``coefficients._wedge_term``; at an exact half integer both choices give eps = +-n pi,
+    where every term vanishes)."""
     two_pi_n = 2.0 * np.pi * n
     if sign > 0:
-        big_n = np.round((beta + np.pi) / two_pi_n)
+        big_n = np.floor((beta + np.pi) / two_pi_n + 0.5)
         return np.pi + beta - two_pi_n * big_n
-    big_n = np.round((beta - np.pi) / two_pi_n)
+    big_n = np.floor((beta - np.pi) / two_pi_n + 0.5)
     return np.pi - beta + two_pi_n * big_n
 
 
@@ -96,33 +99,33 @@ def wedge_term(beta: float, sign: int, n: float, two_kl: float, shadow: bool) ->
     ``shadow``: the shadow-side branch on both sides of the boundary (module docstring)."""
     eps = _eps(beta, sign, n)
     abs_eps = abs(eps)
-    sgn = 1.0 if eps >= 0.0 else -1.0
-    if shadow:
-        sgn = -1.0
+    sgn = 1.0 if eps >= 0.0 and not shadow else -1.0
     half = 0.5 * abs_eps
+    x = eps / (2.0 * n)
+    s_half = np.sin(half)
     if abs_eps < 1e-12:
         ratio = n
     else:
-        ratio = np.sin(half) / np.sin(abs_eps / (2.0 * n))
+        ratio = s_half / abs(np.sin(x))
     root = np.sqrt(two_kl)
-    return sgn * np.cos(eps / (2.0 * n)) * ratio * root * fresnel_tail_g(root * np.sin(half))
+    return sgn * np.cos(x) * ratio * root * fresnel_tail_g(root * s_half)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def term_bound(beta: float, sign: int, n: float, two_kl: float) -> float:
     """Upper bound of |wedge_term(beta, sign, n, two_kl, .)| without Fresnel integrals:
     ``min(sqrt(pi) |cos(eps/2n)| ratio sqrt(2kL), F_ABS_MAX |cot(eps/2n)|)`` (|G| <= sqrt(pi),
     |F| <= F_ABS_MAX), non-decreasing in L."""
     eps = _eps(beta, sign, n)
     abs_eps = abs(eps)
-    half = 0.5 * abs_eps
-    c = abs(np.cos(eps / (2.0 * n)))
+    x = eps / (2.0 * n)
+    c = abs(np.cos(x))
+    s = abs(np.sin(x))
     if abs_eps < 1e-12:
         ratio = n
     else:
-        ratio = np.sin(half) / np.sin(abs_eps / (2.0 * n))
-    near = _SQRT_PI * c * abs(ratio) * np.sqrt(two_kl)
-    s = abs(np.sin(eps / (2.0 * n)))
+        ratio = np.sin(0.5 * abs_eps) / s
+    near = _SQRT_PI * c * ratio * np.sqrt(two_kl)
     if s > 0.0:
         far = F_ABS_MAX * c / s
         if far < near:
@@ -250,6 +253,17 @@ def utd_bound(n: float, k: float, big_l: float, phi_i: float, phi_d: float) -> f
         + term_bound(bp, -1, n, two_kl)
     )
     return s / (2.0 * n * np.sqrt(2.0 * np.pi * k)) * (1.0 + 1e-9)
+
+
+@nb.njit(cache=True, inline="always")
+def utd_term_bounds(n: float, k: float, big_l: float, phi_i: float, phi_d: float):
+    """(T12, T3, T4): bounds of |D1| + |D2|, |D3|, |D4| at sin beta0 = 1, each divided by
+    2 n sqrt(2 pi k) (so |D| <= T12 + |R_n| T3 + |R_0| T4), times (1 + 1e-9)."""
+    two_kl = 2.0 * k * big_l
+    bm, bp = phi_d - phi_i, phi_d + phi_i
+    f = (1.0 + 1e-9) / (2.0 * n * np.sqrt(2.0 * np.pi * k))
+    t12 = term_bound(bm, 1, n, two_kl) + term_bound(bm, -1, n, two_kl)
+    return t12 * f, term_bound(bp, 1, n, two_kl) * f, term_bound(bp, -1, n, two_kl) * f
 
 
 @nb.njit(cache=True)

@@ -280,6 +280,11 @@ class EdgeCache:
         self._seq: dict[int, list[np.ndarray]] = {}
         self._mids: dict[int, Chains] = {}
 
+    def prepare(self, edges: np.ndarray) -> None:
+        """Discover the sequences of every edge of ``edges`` not yet known."""
+        for e in edges:
+            self.sequences(int(e))
+
     def sequences(self, e: int) -> list[np.ndarray]:
         if e not in self._seq:
             origin, sector = edge_sector(self.geom, e)
@@ -311,27 +316,35 @@ def _arrival(ch: Chains, geom: Geometry) -> np.ndarray:
 
 def _chains_from_edges(
     geom: Geometry, rays: WallRays, cache: EdgeCache, edges: np.ndarray, max_walls: np.ndarray,
-    dst_xy: np.ndarray, q: int,
+    dst_xy: np.ndarray, q: int, min_walls: int = 0, keep=None,
 ) -> Chains:  # fmt: skip
-    """Visible chains from each of ``edges`` through 0 .. ``max_walls`` (per edge) walls to each
-    of ``dst_xy`` (D, 2), leaving inside the free angle; ordered by (walls, edge, sequence,
-    destination cell). All edges at once: one direct-leg pass, one multi-source image solve
-    (``image2d.solve_sources``) and one batch of Embree queries per wall count."""
+    """Visible chains from each of ``edges`` through ``min_walls`` .. ``max_walls`` (per edge)
+    walls to each of ``dst_xy`` (D, 2), leaving inside the free angle; ordered by (walls, edge,
+    sequence, destination cell). All edges at once: one direct-leg pass, one multi-source image
+    solve (``image2d.solve_sources``) and one batch of Embree queries per wall count.
+    ``keep(chains) -> (N,) bool`` may discard candidates before their legs are tested."""
     n_d = len(dst_xy)
     parts = []
-    e_rep = np.repeat(edges, n_d)
-    d_rep = np.tile(np.arange(n_d, dtype=np.int64), len(edges))
-    p = geom.wedge_pos[e_rep]
-    d, dist = _unit(dst_xy[d_rep] - p)
-    ok = _in_wedge(geom, e_rep, d)[1] & (dist > MIN_EDGE_DISTANCE_M)
-    chain = np.stack([p, dst_xy[d_rep]], axis=1)
-    ok = _visible(rays, chain, ok)
-    parts.append(
-        _from_chains(geom, e_rep[ok], d_rep[ok], np.zeros((ok.sum(), 0), np.int64), chain[ok],
-                     False, q)
-    )  # fmt: skip
-    for m in range(1, int(max_walls.max(initial=0)) + 1):
-        rows, src, eid = [], [], []
+
+    def add(e_of, d_idx, walls, chain, ok):
+        cand = _from_chains(geom, e_of[ok], d_idx[ok], walls[ok], chain[ok], False, q)
+        chain = chain[ok]
+        if keep is not None and len(cand):
+            sel = np.flatnonzero(keep(cand))
+            cand, chain = cand.take(sel), chain[sel]
+        vis = _visible(rays, chain, np.ones(len(cand), dtype=bool))
+        parts.append(cand.take(np.flatnonzero(vis)))
+
+    if min_walls == 0:
+        e_rep = np.repeat(edges, n_d)
+        d_rep = np.tile(np.arange(n_d, dtype=np.int64), len(edges))
+        p = geom.wedge_pos[e_rep]
+        d, dist = _unit(dst_xy[d_rep] - p)
+        ok = _in_wedge(geom, e_rep, d)[1] & (dist > MIN_EDGE_DISTANCE_M)
+        chain = np.stack([p, dst_xy[d_rep]], axis=1)
+        add(e_rep, d_rep, np.zeros((len(e_rep), 0), np.int64), chain, ok)
+    for m in range(max(min_walls, 1), int(max_walls.max(initial=0)) + 1):
+        rows, eid = [], []
         for e, mw in zip(edges, max_walls, strict=True):
             seqs = cache.sequences(int(e))
             if mw >= m and len(seqs) >= m and len(seqs[m - 1]):
@@ -352,21 +365,17 @@ def _chains_from_edges(
         e_of = eid[s_idx]
         d0, dist = _unit(chain[:, 1] - chain[:, 0])
         ok = _in_wedge(geom, e_of, d0)[1] & (dist > MIN_EDGE_DISTANCE_M)
-        ok = _visible(rays, chain, ok)
-        parts.append(
-            _from_chains(geom, e_of[ok], d_idx[ok], seq[s_idx[ok]].astype(np.int64), chain[ok],
-                         False, q)
-        )  # fmt: skip
+        add(e_of, d_idx, seq[s_idx].astype(np.int64), chain, ok)
     return concat(parts, q)
 
 
 def tails(
     geom: Geometry, rays: WallRays, cache: EdgeCache, edges: np.ndarray, max_walls: np.ndarray,
-    rx_xy: np.ndarray, q: int,
+    rx_xy: np.ndarray, q: int, min_walls: int = 0, keep=None,
 ) -> Chains:  # fmt: skip
-    """Step 3: tails of the ``edges`` to the receivers ``rx_xy (L, 2)``, at most ``max_walls``
-    (per edge) walls each."""
-    return _chains_from_edges(geom, rays, cache, edges, max_walls, rx_xy, q)
+    """Step 3: tails of the ``edges`` to the receivers ``rx_xy (L, 2)`` with ``min_walls`` ..
+    ``max_walls`` (per edge) walls; ``keep`` as in ``_chains_from_edges``."""
+    return _chains_from_edges(geom, rays, cache, edges, max_walls, rx_xy, q, min_walls, keep)
 
 
 def extend_heads(geom: Geometry, heads: Chains, cache: EdgeCache, max_walls: int, q: int) -> Chains:
