@@ -95,11 +95,14 @@ def test_engines_agree_on_l_corridor_with_pillar():
         if region.contains(shapely.Point(p)) and region.boundary.distance(shapely.Point(p)) > 0.05:
             pts.append([*p, rng.uniform(0.3, 2.7)])
     tx = np.array([7.3, 1.1, 1.6])
-    cfg = dict(max_reflections=3, diffraction=True, strict=True)
-    _match(
-        trace(scene, tx, np.array(pts), TraceConfig(**cfg)),
-        trace(scene, tx, np.array(pts), TraceConfig(**cfg, engine="reference")),
-    )
+    # (Order 3 with diffraction anywhere in the chain costs the exhaustive oracle ~25 s here; the
+    # diffracted families are compared at order 2, the specular ones at order 3.)
+    for order, diffraction in ((3, False), (2, True)):
+        cfg = dict(max_reflections=order, diffraction=diffraction, strict=True)
+        _match(
+            trace(scene, tx, np.array(pts), TraceConfig(**cfg)),
+            trace(scene, tx, np.array(pts), TraceConfig(**cfg, engine="reference")),
+        )
 
 
 def test_transmission_through_a_wall_matches_reference():
