@@ -224,6 +224,8 @@ def build_cmd(
             progress=progress,
         )
         click.echo(summary.format())
+        for note in summary.extra.get("target_notes", []):
+            click.echo(f"warning: {floorplan.name} auto targets: {note}", err=True)
 
 
 @click.group("config")

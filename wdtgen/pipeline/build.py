@@ -130,7 +130,7 @@ def build_store(
     }
     store_config = {"build": config.to_dict(), "map": floorplan.source or floorplan.name}
     compute = BuildCompute(scene, rx.positions, targets.positions, config, layout, floorplan.name)
-    return run_build(
+    summary = run_build(
         out,
         layout,
         store_config,
@@ -143,6 +143,9 @@ def build_store(
         progress=progress,
         timings_s={"floorplan": t1 - t0, "scene_grids_targets": t2 - t1},
     )
+    # The target report's notes (e.g. a category filled from another) go to the caller too.
+    summary.extra["target_notes"] = list(targets.report.get("notes", []))
+    return summary
 
 
 def retrace_link(store_path, tx: int, rx: int, maps_dir=None):
