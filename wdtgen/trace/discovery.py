@@ -195,3 +195,58 @@ def _unique_rows(rows: np.ndarray, n_walls: int) -> np.ndarray:
         _, first = np.unique(key, return_index=True)
         return np.ascontiguousarray(rows[first], dtype=np.int32)
     return np.unique(rows, axis=0).astype(np.int32)
+
+
+def discover_sectors(
+    rays: WallRays,
+    geom: Geometry,
+    origins: np.ndarray,
+    sectors: np.ndarray,
+    max_order: int,
+    n_rays: int,
+    refine_levels: int = REFINE_LEVELS,
+) -> list[list[np.ndarray]]:
+    """``discover_sequences`` for many origins (E, 2) with azimuth sectors (E, 2) (start, span)
+    [rad] at once (the lit edges of ``wedges.EdgeCache``): one ``shoot`` per refinement level for
+    all of them. Ray i of origin e sits at the sector coordinate u = e + (az - start_e) / span_e
+    in [e, e + 1); bisection pairs neighbours of the same origin only. Returns, per origin, the
+    list of (S_m, m) int32 sorted unique sequences, m = 1 .. max_order."""
+    n_e = len(origins)
+    if max_order == 0 or n_e == 0:
+        return [[] for _ in range(n_e)]
+    start, span = sectors[:, 0], sectors[:, 1]
+
+    def az_of(u):
+        e = np.minimum(np.floor(u).astype(np.int64), n_e - 1)
+        return start[e] + (u - e) * span[e], e
+
+    u = np.repeat(np.arange(n_e), n_rays) + np.tile((np.arange(n_rays) + 0.5) / n_rays, n_e)
+    az, e_of = az_of(u)
+    leaf_seq, leaf_base, sig = shoot(rays, geom, origins[e_of], az, max_order)
+    all_seq, all_edge = [leaf_seq], [e_of[leaf_base]]
+    for _ in range(refine_levels):
+        order = np.argsort(u, kind="stable")
+        u, sig, e_of = u[order], sig[order], e_of[order]
+        differ = (sig[:-1] != sig[1:]) & (e_of[:-1] == e_of[1:])
+        if not differ.any():
+            break
+        mid = 0.5 * (u[:-1][differ] + u[1:][differ])
+        az_m, e_m = az_of(mid)
+        new_seq, new_base, new_sig = shoot(rays, geom, origins[e_m], az_m, max_order)
+        u = np.concatenate([u, mid])
+        sig = np.concatenate([sig, new_sig])
+        e_of = np.concatenate([e_of, e_m])
+        all_seq.append(new_seq)
+        all_edge.append(e_m[new_base])
+    seq = np.concatenate(all_seq)
+    edge = np.concatenate(all_edge)
+    order = np.argsort(edge, kind="stable")
+    seq, edge = seq[order], edge[order]
+    bounds = np.searchsorted(edge, np.arange(n_e + 1))
+    out = []
+    for i in range(n_e):
+        s = seq[bounds[i] : bounds[i + 1]]
+        out.append(
+            [_unique_rows(s[s[:, m - 1] >= 0, :m], geom.n_walls) for m in range(1, max_order + 1)]
+        )
+    return out

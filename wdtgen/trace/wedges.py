@@ -34,7 +34,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from .discovery import discover_sequences
+from .discovery import discover_sectors
 from .geometry import Geometry, WallRays, ccw_angle
 from .image2d import images, solve, solve_sources
 from .kernels import utd_bounds
@@ -281,16 +281,22 @@ class EdgeCache:
         self._mids: dict[int, Chains] = {}
 
     def prepare(self, edges: np.ndarray) -> None:
-        """Discover the sequences of every edge of ``edges`` not yet known."""
-        for e in edges:
-            self.sequences(int(e))
+        """Discover the sequences of every edge of ``edges`` not yet known, all at once
+        (``discovery.discover_sectors``)."""
+        new = [int(e) for e in edges if int(e) not in self._seq]
+        if not new:
+            return
+        origins, sectors = zip(*(edge_sector(self.geom, e) for e in new), strict=True)
+        found = discover_sectors(
+            self.rays, self.geom, np.array(origins), np.array(sectors), self.max_order,
+            self.n_rays,
+        )  # fmt: skip
+        for e, seqs in zip(new, found, strict=True):
+            self._seq[e] = seqs
 
     def sequences(self, e: int) -> list[np.ndarray]:
         if e not in self._seq:
-            origin, sector = edge_sector(self.geom, e)
-            self._seq[e] = discover_sequences(
-                self.rays, self.geom, origin, self.max_order, self.n_rays, sector=sector
-            )
+            self.prepare(np.array([e]))
         return self._seq[e]
 
     def mids(self, e: int, q: int) -> Chains:
@@ -327,13 +333,13 @@ def _chains_from_edges(
     parts = []
 
     def add(e_of, d_idx, walls, chain, ok):
-        cand = _from_chains(geom, e_of[ok], d_idx[ok], walls[ok], chain[ok], False, q)
-        chain = chain[ok]
-        if keep is not None and len(cand):
-            sel = np.flatnonzero(keep(cand))
-            cand, chain = cand.take(sel), chain[sel]
-        vis = _visible(rays, chain, np.ones(len(cand), dtype=bool))
-        parts.append(cand.take(np.flatnonzero(vis)))
+        if keep is not None and ok.any():
+            idx = np.flatnonzero(ok)
+            cand = _from_chains(geom, e_of[idx], d_idx[idx], walls[idx], chain[idx], False, q)
+            ok = np.zeros_like(ok)
+            ok[idx[keep(cand)]] = True
+        ok = _visible(rays, chain, ok)
+        parts.append(_from_chains(geom, e_of[ok], d_idx[ok], walls[ok], chain[ok], False, q))
 
     if min_walls == 0:
         e_rep = np.repeat(edges, n_d)
