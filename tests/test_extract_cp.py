@@ -206,3 +206,51 @@ def test_aoa_scan_is_non_coherent_across_rx_arrays() -> None:
     np.testing.assert_allclose(b.aoa_az_deg, a.aoa_az_deg, atol=1e-2)
     np.testing.assert_allclose(b.aod_az_deg, a.aod_az_deg, atol=1e-2)
     np.testing.assert_allclose(b.snr_db, a.snr_db, atol=1e-2)
+
+
+def _share_cell(est, cfg, i):
+    """Pairs of valid components of link i that lie within one resolution cell."""
+    v = np.flatnonzero(est.valid[i])
+    aoa, aod = est.aoa_az_deg[i][v], est.aod_az_deg[i][v]
+    dly = est.delay_s[i][v] * ChannelConfig().sample_rate_hz
+    out = 0
+    for a in range(len(v)):
+        for b in range(a + 1, len(v)):
+            out += (
+                _ang_err(aoa[a], aoa[b]) < cfg.merge_aoa_deg
+                and _ang_err(aod[a], aod[b]) < cfg.merge_aod_deg
+                and abs(dly[a] - dly[b]) < cfg.merge_delay_samples
+            )
+    return out
+
+
+@pytest.mark.parametrize("n_paths", [1, 2, 3, 4, 5])
+def test_no_duplicate_components_when_the_link_has_fewer_paths_than_the_rank(n_paths):
+    paths = planted_paths(80, np.random.default_rng(10 + n_paths), n_paths=n_paths)
+    ecfg = ExtractConfig()
+    for p_dbm in (23.0, -7.0):  # beamformed SNR about 60 and 30 dB
+        cfg = ChannelConfig(tx_power_dbm=p_dbm)
+        meas = synthesize(paths, RX, TX, cfg, link_seeds(4, "dup", n_paths, range(80)))
+        est = estimate(meas, RX, TX, ecfg)
+        # Planted paths are 360 / n apart in AoA and AoD: all resolvable.
+        assert (est.valid.sum(axis=1) <= n_paths).all()
+        assert sum(_share_cell(est, ecfg, i) for i in range(80)) == 0
+        if p_dbm > 10:
+            assert (est.valid.sum(axis=1) == n_paths).mean() >= 0.95
+    # Without the merge, rank 5 splits a lone path into copies: the criterion is not vacuous.
+    if n_paths == 1:
+        raw = ExtractConfig(merge_aoa_deg=0.0)
+        est = estimate(meas, RX, TX, raw)
+        assert (est.valid.sum(axis=1) > 1).mean() > 0.1
+
+
+def test_single_path_links_report_exactly_one_component():
+    paths = planted_paths(300, np.random.default_rng(21), n_paths=1)
+    for p_dbm in (23.0, -7.0):
+        cfg = ChannelConfig(tx_power_dbm=p_dbm)
+        meas = synthesize(paths, RX, TX, cfg, link_seeds(5, "one", 0, range(300)))
+        assert path_snr_db(paths, cfg).min() > 25.0
+        est = estimate(meas, RX, TX, ExtractConfig())
+        assert (est.valid.sum(axis=1) == 1).mean() >= 0.99
+        e_aoa = _ang_err(est.aoa_az_deg[:, 0], paths.aoa_az_deg[:, 0])
+        assert np.median(e_aoa) <= 0.1 if p_dbm > 10 else np.median(e_aoa) <= 0.3

@@ -24,11 +24,22 @@ class ExtractConfig:
                      pulse models, exceeds the noise power per sample by this much [dB]; the
                      default sits above what pure-noise tensors of the default size produce
                      (docs/antenna-channel.md)
+    min_snr_db       ... and its estimated beamformed SNR reaches this [dB] (default 10: weaker
+                     components are noise or leakage fits as often as paths)
     max_iter, tol    ALS iteration cap and relative fit-change tolerance
     ridge            Tikhonov term of the ALS normal equations, relative to their mean diagonal;
                      keeps nearly collinear components (unresolved multipath) from diverging
                      (0.03: best AoA/AoD tails on traced links, docs/antenna-channel.md)
     n_full_iter      extra ALS sweeps on the full (uncompressed) tensor after the compressed fit
+    merge_aoa_deg, merge_aod_deg, merge_delay_samples
+                     resolution cell: of two valid components closer than all three of these
+                     (AoA [deg], AoD [deg], delay [samples]) the weaker is a duplicate of the
+                     stronger (a rank-R fit splitting one path) and is dropped; the defaults are
+                     about the half-power beamwidths of the 1x8 RX and 2x4 TX arrays and one
+                     sample (docs/antenna-channel.md); 0 disables a criterion (never merge)
+    leakage_db       a valid component sharing two of the three cells with a stronger one and more
+                     than this much weaker [dB] is leakage of it (the residual a rank-R fit leaves
+                     in a sidelobe of the array, codebook or pulse) and is dropped (0: keep)
     chunk_links      links processed per batch (memory bound)
     """
 
@@ -39,10 +50,15 @@ class ExtractConfig:
     aod_grid_deg: float = 1.0
     delay_grid_samples: float = 0.1
     noise_floor_db: float = 12.0
+    min_snr_db: float = 10.0
     max_iter: int = 30
     tol: float = 1e-6
     ridge: float = 0.03
     n_full_iter: int = 1
+    merge_aoa_deg: float = 10.0
+    merge_aod_deg: float = 20.0
+    merge_delay_samples: float = 1.0
+    leakage_db: float = 10.0
     chunk_links: int = 512
 
     def __post_init__(self) -> None:
@@ -65,8 +81,16 @@ class ExtractConfig:
             raise ConfigError("ExtractConfig.delay_grid_samples must be in (0, 1]")
         if not math.isfinite(self.noise_floor_db):
             raise ConfigError("ExtractConfig.noise_floor_db must be finite")
+        if isinstance(self.min_snr_db, bool) or not isinstance(self.min_snr_db, int | float):
+            raise ConfigError("ExtractConfig.min_snr_db must be a number [dB]")
         if self.max_iter < 1 or self.tol <= 0 or self.ridge < 0 or self.n_full_iter < 0:
             raise ConfigError("ExtractConfig: max_iter >= 1, tol > 0, ridge >= 0, n_full_iter >= 0")
+        if not (isinstance(self.leakage_db, int | float) and 0 <= self.leakage_db <= 100):
+            raise ConfigError("ExtractConfig.leakage_db must be in [0, 100] dB")
+        for name in ("merge_aoa_deg", "merge_aod_deg", "merge_delay_samples"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not 0 <= v <= 360:
+                raise ConfigError(f"ExtractConfig.{name} must be a number in [0, 360], got {v!r}")
         if self.chunk_links < 1:
             raise ConfigError("ExtractConfig.chunk_links must be >= 1")
 

@@ -11,11 +11,18 @@ Per link (batched over links):
 2. Scan the factors (:mod:`wdtgen.extract.scan`): AoA from the RX factor, AoD from the codeword
    factor (``svd``: the codeword direction), delay from the delay factor.
 3. Model energy: the component energy times the scan scores (its part explained by the array and
-   pulse models). Valid when model energy / N >= ``noise_floor_db``.
+   pulse models). Valid when model energy / N >= ``noise_floor_db`` and the SNR of step 4 is at
+   least ``min_snr_db``.
 4. SNR = model energy x (best RX array share of the RX signature energy) x (best codeword share)
    / (pulse energy in the window) / N: the beamformed SNR of one path with the best RX array and
    the best codeword, the same definition as :func:`wdtgen.channel.path_snr_db`.
-5. Sort by SNR, keep E; invalid and outage entries are NaN.
+5. Duplicates: in decreasing SNR, a valid component whose AoA, AoD and delay all lie within
+   one resolution cell (``merge_aoa_deg``, ``merge_aod_deg``, ``merge_delay_samples``) of a
+   stronger valid component is a copy of it (a rank-R fit splitting one path when the link has
+   fewer than R resolvable paths) and becomes invalid; one that shares two of the three cells
+   and is more than ``leakage_db`` weaker is leakage of it (residual in a sidelobe) and becomes
+   invalid too.
+6. Sort by SNR, keep E; invalid and outage entries are NaN.
 """
 
 from __future__ import annotations
@@ -85,6 +92,44 @@ def estimate(
     )
 
 
+def _angle_diff(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.abs(np.mod(a - b + 180.0, 360.0) - 180.0)
+
+
+def merge_duplicates(
+    valid: np.ndarray,
+    snr: np.ndarray,
+    aoa: np.ndarray,
+    aod: np.ndarray,
+    delay: np.ndarray,
+    cfg: ExtractConfig,
+) -> np.ndarray:
+    """Step 5: ``valid (L, R)`` with duplicates dropped. Components are visited in decreasing
+    ``snr`` (ties: lower index); one whose AoA [deg], AoD [deg] and ``delay`` [samples] all lie
+    within the resolution cell of a stronger component that is still valid becomes invalid, and so
+    does one sharing two of the three cells and more than ``cfg.leakage_db`` weaker."""
+    cells = (cfg.merge_aoa_deg, cfg.merge_aod_deg, cfg.merge_delay_samples)
+    if min(cells) <= 0:
+        return valid
+    n, r = valid.shape
+    order = np.argsort(-np.where(valid, snr, -np.inf), axis=1, kind="stable")
+    take = lambda a: np.take_along_axis(a, order, axis=1)  # noqa: E731
+    v, a, d, t, s = take(valid).copy(), take(aoa), take(aod), take(delay), take(snr)
+    leak = 10.0 ** (cfg.leakage_db / 10.0) if cfg.leakage_db > 0 else np.inf
+    for i in range(r):
+        for j in range(i + 1, r):
+            shared = (
+                (_angle_diff(a[:, i], a[:, j]) < cells[0]).astype(np.int8)
+                + (_angle_diff(d[:, i], d[:, j]) < cells[1])
+                + (np.abs(t[:, i] - t[:, j]) < cells[2])
+            )
+            drop = (shared == 3) | ((shared == 2) & (s[:, i] > leak * s[:, j]))
+            v[:, j] &= ~(v[:, i] & drop)
+    out = np.empty_like(valid)
+    np.put_along_axis(out, order, v, axis=1)
+    return out
+
+
 def _estimate_chunk(x, meas, rx, tx, cfg, tables) -> dict[str, np.ndarray]:
     n, m, d, c = x.shape
     r = cfg.rank
@@ -126,8 +171,14 @@ def _estimate_chunk(x, meas, rx, tx, cfg, tables) -> dict[str, np.ndarray]:
     noise = meas.noise_power_w
     snr = model * share_rx * share_tx / np.maximum(pulse2, 1e-12) / noise
     valid = model >= noise * 10 ** (cfg.noise_floor_db / 10)
+    valid &= snr >= 10 ** (cfg.min_snr_db / 10)
+    valid = valid.reshape(n, r)
+    snr = snr.reshape(n, r)
+    valid = merge_duplicates(
+        valid, snr, aoa.reshape(n, r), aod.reshape(n, r), tau.reshape(n, r), cfg
+    )
     with np.errstate(divide="ignore"):
-        snr_db = np.where(valid, 10 * np.log10(np.maximum(snr, 1e-300)), -np.inf).reshape(n, r)
+        snr_db = np.where(valid, 10 * np.log10(np.maximum(snr, 1e-300)), -np.inf)
     order = np.argsort(-snr_db, axis=1, kind="stable")[:, : cfg.n_paths]
 
     def pick(a):
