@@ -32,7 +32,9 @@ def _floats(text: str, n: int, what: str) -> tuple[float, ...]:
     return vals
 
 
-def resolve_config(config_file, sets, seed, max_reflections, diffraction, tx, tx_file, start):
+def resolve_config(
+    config_file, sets, seed, max_reflections, diffraction, tx, tx_file, start, walls=None
+):
     """BuildConfig from --config, then --set overrides, then the dedicated flags."""
     from ..pipeline.config import BuildConfig, load_config_file
     from ..pipeline.targets import read_tx_csv
@@ -55,6 +57,11 @@ def resolve_config(config_file, sets, seed, max_reflections, diffraction, tx, tx
         overrides["trace.max_reflections"] = max_reflections
     if diffraction is not None:
         overrides["trace.diffraction"] = diffraction
+    if walls is not None:
+        from ..floorplan.walls import WALL_PRESETS
+
+        for key, value in WALL_PRESETS[walls].to_dict().items():
+            overrides[f"scene.walls.{key}"] = value
     positions = [_floats(t, 3, "--tx") for t in tx]
     if tx_file:
         positions += [tuple(p) for p in read_tx_csv(tx_file)]
@@ -147,6 +154,14 @@ def resolve_config(config_file, sets, seed, max_reflections, diffraction, tx, tx
     help="First-order UTD edge diffraction [default on].",
 )
 @click.option(
+    "--walls",
+    type=click.Choice(["simplified", "raster"]),
+    default=None,
+    help="Wall geometry preset: 'simplified' (default; Douglas-Peucker 5 cm, follows the "
+    "building) or 'raster' (the pixel-exact 5 cm outline of the map, as commercial reference "
+    "datasets trace it; a compatibility mode, see docs/physics.md).",
+)
+@click.option(
     "--workers",
     type=click.IntRange(min=1),
     default=None,
@@ -174,6 +189,7 @@ def build_cmd(
     seed,
     max_reflections,
     diffraction,
+    walls,
     workers,
     scheduler,
     overwrite,
@@ -196,7 +212,7 @@ def build_cmd(
     from ..pipeline.build import build_store
 
     config, extra = resolve_config(
-        config_file, sets, seed, max_reflections, diffraction, tx, tx_file, start
+        config_file, sets, seed, max_reflections, diffraction, tx, tx_file, start, walls
     )
     names = list(maps)
     if map_range:

@@ -42,6 +42,16 @@ class WallConfig:
         return asdict(self)
 
 
+#: Named wall presets (``wdtgen build --walls NAME``): ``simplified`` (default) follows the building
+#: (Douglas-Peucker at 5 cm); ``raster`` is the pixel-exact outline of the top-down map (5 cm
+#: staircase, 45 degree facets), the geometry commercial reference datasets trace. See
+#: docs/physics.md for what each is for.
+WALL_PRESETS = {
+    "simplified": WallConfig(),
+    "raster": WallConfig(simplify_tolerance_m=0.0),
+}
+
+
 def free_region(floorplan: Floorplan, config: WallConfig = WallConfig()) -> MultiPolygon:
     """The free floor as oriented world-frame polygons (exterior CCW, holes CW), specks removed."""
     from skimage.measure import find_contours
@@ -75,8 +85,9 @@ def free_region(floorplan: Floorplan, config: WallConfig = WallConfig()) -> Mult
             "(check the map's free-cell value 1, or lower min_region_area_m2)"
         )
     out = shapely.MultiPolygon(cleaned)
-    if config.simplify_tolerance_m > 0:
-        out = out.simplify(config.simplify_tolerance_m, preserve_topology=True)
+    # Tolerance 0 (the raster preset) still merges exactly collinear pixel edges into one wall:
+    # the outline stays pixel-exact, but no reflection point can fall on a split vertex.
+    out = out.simplify(config.simplify_tolerance_m, preserve_topology=True)
     polys = [g for g in getattr(out, "geoms", [out]) if isinstance(g, Polygon) and g.area > 0]
     return MultiPolygon([orient(p, sign=1.0) for p in polys])
 

@@ -23,6 +23,9 @@ SIDE_EPS_M = 1e-9
 #: Ring vertices whose free-space angle exceeds pi by more than this [rad] are diffracting wedges
 #: (convex corners, wall ends, door frames); near-flat vertices of simplified curved walls are not.
 MIN_WEDGE_TURN_RAD = 0.2618  # 15 degrees
+#: On raster (pixel-exact) wall outlines the diffracting wedges are the corners of the outline
+#: simplified at this tolerance [m]: the building's corners, not every 5 cm pixel step.
+RASTER_WEDGE_TOLERANCE_M = 0.05
 #: Strict-mode tolerance on the law of reflection (|cos in - cos out|, coplanarity).
 STRICT_ANGLE_TOL = 1e-6
 
@@ -36,8 +39,9 @@ class TraceConfig:
     diffraction          UTD edge diffraction on the vertical wedges (default True)
     max_diffractions     diffractions per path when ``diffraction``: 1 (default) or 2 (D-D)
     diffraction_range_db diffracted paths more than this below the strongest path of their link
-                         are dropped [dB] (default 60; None keeps all); it also prunes the
-                         candidate search exactly (``diffraction.py``)
+                         are dropped [dB] (default 40, below the noise of the beam-sweep
+                         measurement in all but the strongest links; None keeps all); it also
+                         prunes the candidate search exactly (``diffraction.py``)
     n_edge_discovery_rays  azimuths each lit edge shoots into its free angle to discover the wall
                          sequences after a diffraction (2^8..2^20, default 2^12, bisection-refined)
     transmission         legs may cross walls, multiplied by the slab transmission coefficient
@@ -58,7 +62,7 @@ class TraceConfig:
     max_reflections: int = 3
     diffraction: bool = True
     max_diffractions: int = 1
-    diffraction_range_db: float | None = 60.0
+    diffraction_range_db: float | None = 40.0
     n_edge_discovery_rays: int = 1 << 12
     transmission: bool = False
     max_transmissions: int = 1

@@ -43,10 +43,14 @@ import numpy as np
 from .assemble import Detail, PathGroup
 from .checks import check_reflection_paths
 from .geometry import Geometry
-from .kernels import table_reflection, utd_term_bounds, wedge_term
+from .kernels import table_reflection, utd_bound_interval, utd_term_bounds, wedge_term
 from .wedges import Chains
 
 _E_MJ_PI4 = np.exp(-0.25j * np.pi)
+#: Heads of an (edge, walls) group are binned by their incidence angle phi_i over the free angle;
+#: a bin with at least BIN_MIN_HEADS heads is first bounded as a whole (``utd_bound_interval``).
+N_BINS = 16
+BIN_MIN_HEADS = 4
 #: Facet code of a diffraction vertex in per-interaction code arrays (walls >= 0, -1 floor,
 #: -2 ceiling).
 EDGE_CODE = -9
@@ -329,11 +333,11 @@ def _walk(
 
 @nb.njit(cache=True)
 def _search(
-    t_off, t_idx, h_off, heap, size, best, range_factor, h_nv, h_kind, h_ident, h_xy, h_cum,
+    t_off, t_idx, h_off3, heap, size, best, range_factor, h_nv, h_kind, h_ident, h_xy, h_cum,
     h_len, h_edge, h_ls, h_phi, h_bound, h_ndiff, h_walls, h_wcos, t_edge, t_end, t_nv, t_ident,
     t_xy, t_cum, t_len, t_phi, t_walls, t_wcos, tx, rx, wedge_pos, wedge_u0, wedge_n, wedge_w0,
     wedge_wn, wall_n, wall_mat, coef, floor_mat, ceil_mat, height, k,
-    max_refl, env, depth,
+    max_refl, env, env_suf, depth,
 ):  # fmt: skip
     """Steps 1-4 per link r, best first: every (head, tail of r at the head's edge, vertical
     variant) with at most ``max_refl`` reflections gets an upper bound of its field (step 1, per
@@ -388,51 +392,84 @@ def _search(
             e = t_edge[t]
             s2 = t_len[t]
             n = wedge_n[e]
-            for h in range(h_off[e], h_off[e + 1]):
-                walls = h_walls[h] + t_walls[t]
-                if walls > max_refl:
-                    break  # heads of an edge are sorted by walls
-                rho, ls = h_len[h], h_ls[h]
-                pi_, pd_ = h_phi[h], t_phi[t]
-                n_join += 1
-                t12, t3, t4 = utd_term_bounds(n, k, ls * s2 / (ls + s2), pi_, pd_)
-                amp = h_bound[h] * np.sqrt(rho / (s2 * (rho + s2)))
-                u1 = amp * (t12 + t3 + t4)
-                if u1 * u1 < lim:
-                    continue
-                # Face incidence cosines at horizontal propagation (times c per variant).
-                x0 = 0.5 * (abs(np.sin(pi_)) + abs(np.sin(pd_)))
-                xn = 0.5 * (abs(np.sin(n * np.pi - pi_)) + abs(np.sin(n * np.pi - pd_)))
-                m0, mn = wall_mat[wedge_w0[e]], wall_mat[wedge_wn[e]]
-                l2 = rho + s2
-                for v in range(1 + 2 * (max_refl - walls)):
-                    kb = (v + 1) // 2
-                    up = v > 0 and v % 2 == 0
-                    dz = _rx_image(zr, kb, up, height) - zt
-                    st = np.sqrt(l2 * l2 + dz * dz)
-                    c = l2 / st
-                    b = amp * (t12 + _env(env, mn, c * xn) * t3 + _env(env, m0, c * x0) * t4)
-                    if h_ndiff[h] == 0:
-                        b *= np.sqrt(c)
-                    for a in range(qh):
-                        if h_kind[h, a] == 0:
-                            b *= _env(env, wall_mat[h_ident[h, a]], h_wcos[h, a] * c)
-                    for a in range(t_nv[t]):
-                        b *= _env(env, wall_mat[t_ident[t, a]], t_wcos[t, a] * c)
-                    if kb:
-                        cz = abs(dz) / st
-                        n_c = (kb + 1) // 2 if up else kb // 2  # ceiling bounces
-                        b *= _env(env, floor_mat, cz) ** (kb - n_c)
-                        b *= _env(env, ceil_mat, cz) ** n_c
-                    n_bound += 1
-                    if b * b < lim:
+            m2 = t_walls[t]
+            # Whatever the head: |a| <= 2 bound(head) (the UTD terms sum to at most 2 sqrt(L),
+            # against A <= 1 / sqrt(s)) times the tail walls' envelopes at the steepest variant.
+            c_lo = s2 / np.sqrt(s2 * s2 + ((max_refl - m2 + 1) * height) ** 2)
+            tail_env = 2.0 * (1.0 + 1e-9)
+            for a in range(t_nv[t]):
+                tail_env *= _env_suf(env_suf, wall_mat[t_ident[t, a]], t_wcos[t, a] * c_lo)
+            inv_s = 1.0 / np.sqrt(s2)
+            span = n * np.pi / N_BINS
+            for hw in range(max_refl - m2 + 1):
+                for hb in range(N_BINS):
+                    g0 = h_off3[e, hw, hb]
+                    g1 = h_off3[e, hw, hb + 1]
+                    if g0 == g1:
                         continue
-                    if nbuf == bcap:
-                        bcap *= 2
-                        b_val, b_idx = _grow_f(b_val, bcap), _grow_i(b_idx, bcap)
-                        b_h, b_t, b_v = _grow_i(b_h, bcap), _grow_i(b_t, bcap), _grow_i(b_v, bcap)
-                    b_val[nbuf], b_h[nbuf], b_t[nbuf], b_v[nbuf] = b, h, t, v
-                    nbuf += 1
+                    gb = h_bound[g0] * tail_env
+                    if gb * gb < lim:
+                        continue
+                    if g1 - g0 >= BIN_MIN_HEADS:
+                        # One bound for the whole bin: its strongest head, A <= 1 / sqrt(s), the
+                        # UTD terms over the bin's angles phi_i (``utd_bound_interval``).
+                        ub = h_bound[g0] * inv_s * 0.5 * tail_env
+                        ub *= utd_bound_interval(n, k, s2, hb * span, (hb + 1) * span, t_phi[t])
+                        if ub * ub < lim:
+                            continue
+                    for h in range(g0, g1):
+                        gb = h_bound[h] * tail_env
+                        if gb * gb < lim:
+                            break  # heads of a bin come by decreasing bound
+                        walls = hw + m2
+
+                        rho, ls = h_len[h], h_ls[h]
+                        pi_, pd_ = h_phi[h], t_phi[t]
+                        n_join += 1
+                        t12, t3, t4 = utd_term_bounds(n, k, ls * s2 / (ls + s2), pi_, pd_)
+                        amp = h_bound[h] * np.sqrt(rho / (s2 * (rho + s2)))
+                        u1 = amp * (t12 + t3 + t4)
+                        if u1 * u1 < lim:
+                            continue
+                        # Face incidence cosines at horizontal propagation (times c per variant).
+                        x0 = 0.5 * (abs(np.sin(pi_)) + abs(np.sin(pd_)))
+                        xn = 0.5 * (abs(np.sin(n * np.pi - pi_)) + abs(np.sin(n * np.pi - pd_)))
+                        m0, mn = wall_mat[wedge_w0[e]], wall_mat[wedge_wn[e]]
+                        l2 = rho + s2
+                        for v in range(1 + 2 * (max_refl - walls)):
+                            kb = (v + 1) // 2
+                            up = v > 0 and v % 2 == 0
+                            dz = _rx_image(zr, kb, up, height) - zt
+                            st = np.sqrt(l2 * l2 + dz * dz)
+                            c = l2 / st
+                            b = amp * (
+                                t12 + _env(env, mn, c * xn) * t3 + _env(env, m0, c * x0) * t4
+                            )
+                            if h_ndiff[h] == 0:
+                                b *= np.sqrt(c)
+                            for a in range(qh):
+                                if h_kind[h, a] == 0:
+                                    b *= _env(env, wall_mat[h_ident[h, a]], h_wcos[h, a] * c)
+                            for a in range(t_nv[t]):
+                                b *= _env(env, wall_mat[t_ident[t, a]], t_wcos[t, a] * c)
+                            if kb:
+                                cz = abs(dz) / st
+                                n_c = (kb + 1) // 2 if up else kb // 2  # ceiling bounces
+                                b *= _env(env, floor_mat, cz) ** (kb - n_c)
+                                b *= _env(env, ceil_mat, cz) ** n_c
+                            n_bound += 1
+                            if b * b < lim:
+                                continue
+                            if nbuf == bcap:
+                                bcap *= 2
+                                b_val, b_idx = _grow_f(b_val, bcap), _grow_i(b_idx, bcap)
+                                b_h, b_t, b_v = (
+                                    _grow_i(b_h, bcap),
+                                    _grow_i(b_t, bcap),
+                                    _grow_i(b_v, bcap),
+                                )
+                            b_val[nbuf], b_h[nbuf], b_t[nbuf], b_v[nbuf] = b, h, t, v
+                            nbuf += 1
         if nbuf == 0:
             continue
         # Steps 2-3, best first: pop the candidates from a max-heap of their bounds (ties: the
@@ -542,6 +579,19 @@ def _grow_c(a, n):
     return out
 
 
+@nb.njit(cache=True, inline="always")
+def _env_suf(table, mat, c):
+    """Upper bound of max(|r_te|, |r_tm|) of material ``mat`` at every cosine >= c."""
+    g = table.shape[1] - 1
+    i = int(min(max(c, 0.0), 1.0) * g)
+    return table[mat, i]
+
+
+def suffix_envelope(env: np.ndarray) -> np.ndarray:
+    """``env`` (M, G + 1) -> its running maximum from each grid point to cos = 1."""
+    return np.ascontiguousarray(np.maximum.accumulate(env[:, ::-1], axis=1)[:, ::-1])
+
+
 def reflection_envelope(geom: Geometry, grid: int = 4096) -> np.ndarray:
     """(M, grid + 1) upper bounds of max(|r_te|, |r_tm|) per material at cos = i / grid: the
     exact value at the grid point and its neighbours, times 1.01 (the coefficients are smooth
@@ -585,6 +635,23 @@ class TopK:
         push_all(self.heap, self.size, self.best, link.astype(np.int64), np.abs(gain) ** 2)
 
 
+def head_bins(heads: Chains, geom: Geometry) -> np.ndarray:
+    """(H,) int64 bin of each head's incidence angle: N_BINS equal bins over (0, n pi)."""
+    frac = heads.phi / (geom.wedge_n[heads.edge] * np.pi)
+    return np.clip((frac * N_BINS).astype(np.int64), 0, N_BINS - 1)
+
+
+def head_offsets(heads: Chains, hbin: np.ndarray, n_edges: int, max_walls: int) -> np.ndarray:
+    """(E, max_walls + 1, N_BINS + 1) int64: heads (sorted by edge, walls, bin) of edge e with w
+    walls in bin b are rows ``[off[e, w, b], off[e, w, b + 1])``."""
+    key = (heads.edge * (max_walls + 1) + np.minimum(heads.n_walls, max_walls)) * N_BINS + hbin
+    grid = (
+        np.arange(n_edges)[:, None, None] * (max_walls + 1)
+        + np.arange(max_walls + 1)[None, :, None]
+    ) * N_BINS + np.arange(N_BINS + 1)[None, None, :]
+    return np.searchsorted(key, grid, "left").astype(np.int64)
+
+
 class Joins:
     """The heads and tails of one TX and receiver block, and the diffracted paths built from
     them (``_search``)."""
@@ -595,14 +662,17 @@ class Joins:
     ) -> None:  # fmt: skip
         self.geom, self.tx, self.rx = geom, np.asarray(tx, np.float64), np.asarray(rx, np.float64)
         self.max_refl, self.depth, self.strict, self.env = max_reflections, depth, strict, env
+        self.env_suf = suffix_envelope(env)
         self.coef = coef
         # Heads by edge, walls ascending within an edge (the search stops at the first head with
         # too many walls).
-        order = np.lexsort((heads.n_walls, heads.edge))
+        # Heads by edge, then walls, then decreasing bound (the search leaves a group at the first
+        # head too weak for the link).
+        n_e = len(geom.wedge_pos)
+        hbin = head_bins(heads, geom)
+        order = np.lexsort((-heads.bound, hbin, heads.n_walls, heads.edge))
         self.heads = heads.take(order)
-        self.h_off = np.searchsorted(
-            self.heads.edge, np.arange(len(geom.wedge_pos) + 1), "left"
-        ).astype(np.int64)
+        self.h_off3 = head_offsets(self.heads, hbin[order], n_e, max_reflections)
         # Tails grouped by receiver, contiguous in memory (the search reads them link by link).
         self.tails = tails.take(np.argsort(tails.end, kind="stable"))
         self.t_idx = np.arange(len(tails), dtype=np.int64)
@@ -625,11 +695,11 @@ class Joins:
         if len(h) == 0 or len(t) == 0:
             return None
         link, ch, ct, cv, gain, length, n_int, pts, kinds, codes, dirs, counts = _search(
-            self.t_off, self.t_idx, self.h_off, top.heap, top.size, top.best, top.range_factor,
+            self.t_off, self.t_idx, self.h_off3, top.heap, top.size, top.best, top.range_factor,
             h.nv, h.kind, h.ident, h.xy, h.cum, h.length, h.edge, h.ls, h.phi, h.bound, h.n_diff,
             h.n_walls, h.wcos, t.edge, t.end, t.nv, t.ident, t.xy, t.cum, t.length, t.phi,
             t.n_walls, t.wcos, self.tx, self.rx, self.geom.wedge_pos, *self._scene_args(),
-            self.env, self.depth,
+            self.env, self.env_suf, self.depth,
         )  # fmt: skip
         self.counts = counts  # joins bounded, candidates bounded, walked, kept
         if len(link) == 0:

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..scene.model import WALL, Scene
-from .config import MIN_WEDGE_TURN_RAD, OCCLUSION_EPS_M
+from .config import MIN_WEDGE_TURN_RAD, OCCLUSION_EPS_M, RASTER_WEDGE_TOLERANCE_M
 
 #: Speed of light in vacuum [m/s].
 SPEED_OF_LIGHT = 299_792_458.0
@@ -90,7 +90,12 @@ class Geometry:
         wm = np.asarray(scene.wall_material, dtype=np.int64)
         freq = float(scene.frequency_hz)
         lam = SPEED_OF_LIGHT / freq
-        pos, u0, nw, w0, wn = wedges(a, b, u, np.asarray(scene.wall_next, dtype=np.int64))
+        nxt = np.asarray(scene.wall_next, dtype=np.int64)
+        walls_cfg = scene.metadata.get("config", {}).get("walls", {})
+        if walls_cfg.get("simplify_tolerance_m", None) == 0:
+            pos, u0, nw, w0, wn = raster_wedges(a, b, nxt, RASTER_WEDGE_TOLERANCE_M)
+        else:
+            pos, u0, nw, w0, wn = wedges(a, b, u, nxt)
         stacks = [m.layer_stack() for m in mats]
         n_l = max(len(e) for e, _ in stacks)
         mat_eta = np.ones((len(mats), n_l), dtype=np.complex128)
@@ -151,6 +156,59 @@ def wedges(a, b, u, wall_next) -> tuple[np.ndarray, ...]:
         j[keep].astype(np.int32),
         i[keep].astype(np.int32),
     )
+
+
+def raster_wedges(a, b, wall_next, tolerance_m: float) -> tuple[np.ndarray, ...]:
+    """Diffracting wedges of pixel-exact (raster) wall rings: the convex corners of each ring
+    simplified by Douglas-Peucker at ``tolerance_m`` (a subset of the ring's vertices), with the
+    0-face and exterior angle of the simplified ring; ``wall0`` / ``walln`` are the raster walls
+    leaving / reaching the vertex. A staircase of 5 cm pixel steps along a straight or 45 degree
+    wall has no wedge; a building corner has one. Same outputs as :func:`wedges`."""
+    import shapely
+
+    out = [[], [], [], [], []]
+    seen = np.zeros(len(a), dtype=bool)
+    for s0 in range(len(a)):
+        if seen[s0]:
+            continue
+        ring = []
+        w = s0
+        while not seen[w]:
+            seen[w] = True
+            ring.append(w)
+            w = int(wall_next[w])
+        pts = a[ring]
+        simple = shapely.LinearRing(pts).simplify(tolerance_m, preserve_topology=True)
+        kept = np.asarray(simple.coords)[:-1]
+        if len(kept) < 3:
+            continue
+        # Kept vertices are ring vertices: find their walls (the wall starting there).
+        index = {tuple(p): i for i, p in enumerate(pts)}
+        idx = [index.get(tuple(p)) for p in kept]
+        if any(i is None for i in idx):
+            continue
+        # Orientation of the simplified ring must follow the raster ring's (free side on the left).
+        for j, i in enumerate(idx):
+            prev_p, next_p = kept[j - 1], kept[(j + 1) % len(kept)]
+            ui = pts[i] - prev_p
+            uj = next_p - pts[i]
+            ui, uj = ui / np.hypot(*ui), uj / np.hypot(*uj)
+            turn = np.arctan2(ui[0] * uj[1] - ui[1] * uj[0], ui @ uj)
+            if turn < -MIN_WEDGE_TURN_RAD:
+                wall0 = ring[i]
+                walln = ring[i - 1]
+                out[0].append(pts[i])
+                out[1].append(uj)
+                out[2].append(np.clip((np.pi - turn) / np.pi, 1.0, 2.0))
+                out[3].append(wall0)
+                out[4].append(walln)
+    if not out[0]:
+        return (np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0), np.zeros(0, np.int32),
+                np.zeros(0, np.int32))  # fmt: skip
+    return (
+        np.array(out[0]), np.array(out[1]), np.array(out[2]),
+        np.array(out[3], np.int32), np.array(out[4], np.int32),
+    )  # fmt: skip
 
 
 def ccw_angle(u0: np.ndarray, d: np.ndarray) -> np.ndarray:

@@ -273,3 +273,38 @@ def utd_bounds(n, k: float, big_l, phi_i, phi_d):
     for i in range(len(big_l)):
         out[i] = utd_bound(n[i], k, big_l[i], phi_i[i], phi_d[i])
     return out
+
+
+@nb.njit(cache=True, inline="always")
+def _far(beta: float, sign: int, n: float) -> float:
+    x = _eps(beta, sign, n) / (2.0 * n)
+    sx = abs(np.sin(x))
+    return np.inf if sx == 0.0 else F_ABS_MAX * abs(np.cos(x)) / sx
+
+
+@nb.njit(cache=True, inline="always")
+def _term_interval(lo: float, hi: float, sign: int, n: float, near_max: float) -> float:
+    """max over beta in [lo, hi] of ``term_bound``: the near-boundary maximum if a pole
+    (eps = 0, beta = sign (2 pi n N - pi)) lies inside, else the larger far bound at the two
+    ends (|cot| is monotone between a pole and the wrap points, where it vanishes)."""
+    for big_n in range(-3, 4):
+        pole = sign * (2.0 * np.pi * n * big_n - np.pi)
+        if lo <= pole <= hi:
+            return near_max
+    far = max(_far(lo, sign, n), _far(hi, sign, n))
+    return min(near_max, far)
+
+
+@nb.njit(cache=True)
+def utd_bound_interval(n: float, k: float, big_l: float, phi_lo: float, phi_hi: float,
+                       phi_d: float) -> float:  # fmt: skip
+    """Upper bound of ``utd_bound(n, k, L', phi_i, phi_d)`` for every phi_i in [phi_lo, phi_hi]
+    and every L' <= big_l (|R| <= 1, sin beta0 = 1)."""
+    near_max = _SQRT_PI * n * np.sqrt(2.0 * k * big_l)
+    s = (
+        _term_interval(phi_d - phi_hi, phi_d - phi_lo, 1, n, near_max)
+        + _term_interval(phi_d - phi_hi, phi_d - phi_lo, -1, n, near_max)
+        + _term_interval(phi_d + phi_lo, phi_d + phi_hi, 1, n, near_max)
+        + _term_interval(phi_d + phi_lo, phi_d + phi_hi, -1, n, near_max)
+    )
+    return s / (2.0 * n * np.sqrt(2.0 * np.pi * k)) * (1.0 + 1e-9)
