@@ -9,9 +9,11 @@ Auto targets, a deterministic choice relative to the agent's start:
 4. per category (LOS, first-order NLOS, higher-order NLOS, in that order) targets are picked by
    greedy farthest-point sampling from the start and the targets already chosen, so they spread
    over the map;
-5. a category with too few candidates is filled from the nearest category (LOS <- first-order,
-   first-order <- higher-order then LOS, higher-order <- first-order) and the shortfall is
-   recorded in the store's attributes.
+5. a category with too few candidates at ``min_clearance_m`` first takes candidates of its own
+   category at a relaxed clearance (half of it, then ``RELAXED_CLEARANCE_M``: narrow corridors
+   are where higher-order NLOS lives); only then is it filled from the nearest category (LOS <-
+   first-order, first-order <- higher-order then LOS, higher-order <- first-order). Both are
+   recorded in the target report's notes (the store's attributes, and the command line).
 """
 
 from __future__ import annotations
@@ -29,6 +31,8 @@ from ..trace import LOS, NLOS1, NLOS2, TraceConfig, trace
 from .config import TargetsConfig
 
 CATEGORY_NAMES = {LOS: "LOS", NLOS1: "first-order NLOS", NLOS2: "higher-order NLOS"}
+#: Smallest wall clearance of a relaxed target candidate [m] (one 15 cm lattice step).
+RELAXED_CLEARANCE_M = 0.15
 FALLBACK = {LOS: (NLOS1, NLOS2), NLOS1: (NLOS2, LOS), NLOS2: (NLOS1, LOS)}
 
 
@@ -102,47 +106,66 @@ def auto_targets(
     )
     check_on_free_floor(floorplan, start[None], "start")
     xy = rx.positions[:, :2]
-    ok = (clearance_m(floorplan, xy) >= config.min_clearance_m) & (
-        np.linalg.norm(xy - start, axis=1) >= 1.0
-    )
+    clear = clearance_m(floorplan, xy)
+    floor_m = min(config.min_clearance_m, RELAXED_CLEARANCE_M)
+    ok = (clear >= floor_m) & (np.linalg.norm(xy - start, axis=1) >= 1.0)
     cand = np.column_stack([xy[ok], np.full(ok.sum(), config.height_m)])
+    cand_clear = clear[ok]
     start3 = np.array([start[0], start[1], config.height_m])
     cfg = dataclasses.replace(trace_config, max_paths=1)  # link states use all paths anyway
-    states = trace(scene, start3, cand, cfg).link_state
+    states = trace(scene, start3, cand, cfg).link_state if len(cand) else np.zeros(0, np.int8)
     want = {LOS: config.n_los, NLOS1: config.n_nlos1, NLOS2: config.n_nlos2}
-    pools = {s: np.flatnonzero(states == s) for s in want}
+    levels = sorted({config.min_clearance_m, 0.5 * config.min_clearance_m, floor_m}, reverse=True)
+    levels = [c for c in levels if c >= floor_m]
+    pools = {s: np.flatnonzero((states == s) & (cand_clear >= levels[0])) for s in want}
     chosen: dict[int, list[int]] = {s: [] for s in want}
     used: set[int] = set()
     anchors = [start]
     notes = []
+
+    def pick(s: int, pool: np.ndarray, need: int) -> list[int]:
+        pool = np.array([i for i in pool if i not in used], dtype=np.int64)
+        picks = _farthest_points(
+            cand[pool, :2],
+            np.array(anchors + [cand[i, :2] for c in chosen.values() for i in c]),
+            need,
+        )
+        got = [int(pool[p]) for p in picks]
+        chosen[s] += got
+        used.update(got)
+        return got
+
     for s in (LOS, NLOS1, NLOS2):
-        order = [s, *FALLBACK[s]]
-        for src in order:
+        pick(s, pools[s], want[s])
+        for level in levels[1:]:  # the same category, closer to walls
             need = want[s] - len(chosen[s])
             if need <= 0:
                 break
-            pool = np.array([i for i in pools[src] if i not in used], dtype=np.int64)
-            picks = _farthest_points(
-                cand[pool, :2],
-                np.array(anchors + [cand[i, :2] for c in chosen.values() for i in c]),
-                need,
-            )
-            got = [int(pool[p]) for p in picks]
-            if src != s and got:
+            got = pick(s, np.flatnonzero((states == s) & (cand_clear >= level)), need)
+            if got:
+                notes.append(
+                    f"{len(got)} {CATEGORY_NAMES[s]} target(s) at a relaxed wall clearance of "
+                    f"{level:g} m"
+                )
+        for src in FALLBACK[s]:
+            need = want[s] - len(chosen[s])
+            if need <= 0:
+                break
+            got = pick(s, np.flatnonzero((states == src) & (cand_clear >= floor_m)), need)
+            if got:
                 notes.append(
                     f"{len(got)} {CATEGORY_NAMES[s]} target(s) filled from {CATEGORY_NAMES[src]}"
                 )
-            chosen[s] += got
-            used.update(got)
         if len(chosen[s]) < want[s]:
             notes.append(f"only {len(chosen[s])} of {want[s]} {CATEGORY_NAMES[s]} targets found")
     idx = [i for s in (LOS, NLOS1, NLOS2) for i in chosen[s]]
     if not idx:
         raise InputError(
-            f"{floorplan.name}: no target candidates at least {config.min_clearance_m} m "
+            f"{floorplan.name}: no target candidates at least {floor_m} m "
             "from walls; "
             "lower targets.min_clearance_m or give --tx positions"
         )
+    pools = {s: np.flatnonzero(states == s) for s in want}
     report = {
         "mode": "auto",
         "start_xy_m": [float(v) for v in start],
