@@ -35,7 +35,14 @@ class Paths:
                      arrives *from* seen at the RX, AoD the direction it leaves the TX in
     n_interactions   (L, K) int8
     kinds            (L, K, D) int8, REFLECTION / DIFFRACTION / TRANSMISSION, -1 padding
-    points           (L, K, D, 3) float32 [m] interaction points, NaN padding
+    points           (L, K, D, 3) float32 [m] the path's vertices, one per hop (interaction) in
+                     path order from the TX: wall / floor / ceiling reflection points, the
+                     diffraction point on each vertical edge (at its Keller-cone height),
+                     transmission points; the TX and RX themselves are ``tx_position`` and
+                     ``rx_position``; NaN padding past ``n_interactions`` (hop ``h`` of path ``k``
+                     of link ``l`` is ``points[l, k, h]``, kind ``kinds[l, k, h]``).
+                     D = ``TraceConfig.max_depth``. The store's ``path_vertices (tx, rx, path,
+                     hop, xyz)`` is this array per TX.
     valid            (L, K) bool
     link_state       (L,) int8: LOS / NLOS1 / NLOS2 / OUTAGE
     strongest_n_interactions (L,) int8: interactions of the strongest path, -1 in outage
