@@ -2,6 +2,7 @@
 
     python benchmarks/link_states.py --maps-dir ../shared/data/gibson-topdown \
         --out results.jsonl [--configs default dd stud1 stud2 raster] [--maps Bowlus,Adrian]
+        [--rx-stride 2]
     python benchmarks/link_states.py --report results.jsonl [--before STORES_DIR]
 
 Per map: the auto targets of the default build configuration (10 TXs chosen from the start:
@@ -16,8 +17,10 @@ path, which pruning never removes, so this equals a full trace). Configurations:
   stud2    the same with up to 2 walls crossed per path
   raster   the pixel-exact wall outline (``--walls raster``), otherwise default
 
-One JSON line per (map, configuration) is appended to ``--out`` (resumable: pairs already there
-are skipped). ``--report`` prints the markdown tables of docs/physics.md; ``--before`` adds the
+``--rx-stride s`` traces every s-th RX lattice point only (the shares of a 30 cm lattice at s = 2;
+the targets are chosen on the full lattice either way). One JSON line per (map, configuration)
+is appended to ``--out`` (resumable: pairs already there are skipped). ``--report`` prints the
+markdown tables of docs/physics.md; ``--before`` adds the
 link states stored in an existing set of stores (``link_state_counts`` of their attributes).
 """
 
@@ -63,7 +66,9 @@ def configurations(name: str):
     return scene, trace
 
 
-def run_map(name: str, maps_dir: str, configs: list[str], done: set, out: Path) -> None:
+def run_map(
+    name: str, maps_dir: str, configs: list[str], done: set, out: Path, stride: int = 1
+) -> None:
     from wdtgen.floorplan import free_region, load_floorplan, rx_grid
     from wdtgen.pipeline.config import BuildConfig
     from wdtgen.pipeline.targets import auto_targets
@@ -91,7 +96,8 @@ def run_map(name: str, maps_dir: str, configs: list[str], done: set, out: Path) 
         counts = np.zeros(4, dtype=np.int64)
         t0, c0 = time.perf_counter(), time.process_time()
         for tx in targets.positions:
-            counts += np.bincount(tracer.trace(tx, rx.positions).link_state, minlength=4)
+            p = tracer.trace(tx, rx.positions[::stride])
+            counts += np.bincount(p.link_state, minlength=4)
         rec = {
             "map": name,
             "config": cname,
@@ -100,6 +106,7 @@ def run_map(name: str, maps_dir: str, configs: list[str], done: set, out: Path) 
             "targets": targets.category.tolist(),
             "target_notes": targets.report["notes"],
             "n_walls": int(scene_c.n_walls),
+            "rx_stride": stride,
             "seconds": time.perf_counter() - t0,
             "cpu_seconds": time.process_time() - c0,
             "targets_seconds": t_targets,
@@ -177,6 +184,7 @@ def main() -> int:
     ap.add_argument("--out", type=Path, default=None)
     ap.add_argument("--report", type=Path, default=None)
     ap.add_argument("--before", default=None, help="stores built before (link_state_counts)")
+    ap.add_argument("--rx-stride", type=int, default=1, help="every s-th RX lattice point")
     a = ap.parse_args()
     if a.report:
         print(report(a.report, a.before))
@@ -191,7 +199,7 @@ def main() -> int:
                 r = json.loads(line)
                 done.add((r["map"], r["config"]))
     for name in a.maps.split(","):
-        run_map(name, a.maps_dir, a.configs, done, a.out)
+        run_map(name, a.maps_dir, a.configs, done, a.out, a.rx_stride)
     return 0
 
 
