@@ -2,17 +2,22 @@
 
 A diffracted path is a head (2D chain TX -> walls [-> edge -> walls] -> edge) joined to a tail
 (2D chain edge -> walls -> RX) at a vertical edge (``wedges.py``), with ``k`` floor/ceiling
-bounces, walls + k <= ``max_reflections``. Per block of receivers:
+bounces, walls + k <= ``max_reflections``. Per block of receivers, link by link (``_search``):
 
-1. Joins: for every edge, every (head, tail) pair with at most ``max_reflections`` walls in
-   total (``_enumerate``, numba). Pruning: the join's field is bounded for all its vertical
-   variants by the horizontal-propagation bound ``head.bound * A(s', s) * |D|_max`` (|r| <= 1 for
-   every reflection, ``kernels.utd_bound``; more inclined variants are never stronger, see
-   ``docs/tracer.md``); a join whose bound is below the strongest path found so far for its link
-   minus ``diffraction_range_db`` is skipped. Joins are processed by class (diffractions, then
-   walls ascending), so cheap strong families raise the per-link threshold first. Since the
-   assembly drops every diffracted path that far below its link's strongest anyway, the
-   pruning never changes the output (bitwise).
+1. Candidates and their bounds: every (head, tail of this receiver at the head's edge, vertical
+   variant) gets an upper bound of its field amplitude: the UTD term bounds at horizontal
+   incidence (``kernels.utd_term_bounds``, |R| bounded by the faces' reflection envelopes), the
+   chain's spreading, the reflection envelopes of its walls at the variant's 3D incidence and of
+   its floor/ceiling bounces, times sqrt(c) for one diffraction (more inclined variants are never
+   stronger; docs/tracer.md). Heads are sorted by (edge, walls, incidence-angle bin, decreasing
+   bound), so whole groups are skipped at once: by ``2 bound(head)`` (the diffracted field is at
+   most twice the incident one) and by an interval UTD bound over a bin's angles
+   (``kernels.utd_bound_interval``).
+   Candidates are then walked best first (a max-heap of their bounds) until the bound falls below
+   the link's limit (``_limit``): the ``max_paths``-th strongest power found so far (per-link
+   min-heaps, specular paths first) or the strongest times ``diffraction_range_db``. A skipped
+   candidate can neither be kept nor be the link's strongest path, so the output equals that of
+   evaluating every candidate (bitwise).
 2. Vertical variants: k = 0 .. max_reflections - walls floor/ceiling bounces, floor-first and
    ceiling-first, unfolded exactly like specular paths: the path is a straight line in the
    unfolded (s, z) plane from the TX height to the RX image height, so every diffraction point
@@ -31,8 +36,8 @@ bounces, walls + k <= ``max_reflections``. Per block of receivers:
    boundary terms of a path whose reflected companion would exceed ``max_reflections`` use the
    shadow branch (``kernels`` docstring), keeping the total field continuous. The RX projects on
    its vertical polarisation.
-4. The kept paths (``materialize``): interaction points (walls, edges at the Keller height,
-   floor/ceiling bounces) and kinds in path order, departure and arrival directions.
+4. The same walk writes the kept paths' interaction points (walls, edges at the Keller height,
+   floor/ceiling bounces), kinds and facet codes in path order, departure and arrival directions.
 """
 
 from __future__ import annotations
@@ -52,7 +57,7 @@ _E_MJ_PI4 = np.exp(-0.25j * np.pi)
 N_BINS = 16
 BIN_MIN_HEADS = 4
 #: Facet code of a diffraction vertex in per-interaction code arrays (walls >= 0, -1 floor,
-#: -2 ceiling).
+#: -2 ceiling); the walk writes it.
 EDGE_CODE = -9
 
 
@@ -608,16 +613,6 @@ def reflection_envelope(geom: Geometry, grid: int = 4096) -> np.ndarray:
     return out
 
 
-def _csr(edge_h: np.ndarray, edge_t: np.ndarray):
-    """Edges with both heads and tails and the [lo, hi) ranges of each in the sorted arrays."""
-    e_list = np.intersect1d(edge_h, edge_t)
-    h_lo = np.searchsorted(edge_h, e_list, "left")
-    h_hi = np.searchsorted(edge_h, e_list, "right")
-    t_lo = np.searchsorted(edge_t, e_list, "left")
-    t_hi = np.searchsorted(edge_t, e_list, "right")
-    return e_list, h_lo, h_hi, t_lo, t_hi
-
-
 class TopK:
     """Per link of a block: the powers of its K strongest candidates so far (min-heaps) and the
     strongest; ``range_factor`` = 10^(-diffraction_range_db / 10) (0 keeps every range).
@@ -664,10 +659,8 @@ class Joins:
         self.max_refl, self.depth, self.strict, self.env = max_reflections, depth, strict, env
         self.env_suf = suffix_envelope(env)
         self.coef = coef
-        # Heads by edge, walls ascending within an edge (the search stops at the first head with
-        # too many walls).
-        # Heads by edge, then walls, then decreasing bound (the search leaves a group at the first
-        # head too weak for the link).
+        # Heads by edge, walls, incidence-angle bin, then decreasing bound (the search leaves a
+        # group at its first head too weak for the link).
         n_e = len(geom.wedge_pos)
         hbin = head_bins(heads, geom)
         order = np.lexsort((-heads.bound, hbin, heads.n_walls, heads.edge))

@@ -4,10 +4,13 @@ Embree engine (default), per TX:
 
 1. Scene preprocessing (``Geometry``, walls-only Embree scene ``WallRays``), once per call.
 2. Candidate discovery: wall sequences up to ``max_reflections`` by ray shooting from the TX with
-   bisection refinement (``discovery.py``); the wedges the TX sees (``diffraction.py``).
+   bisection refinement (``discovery.py``); the heads of the edges the TX lights, directly or
+   through walls (and, with ``max_diffractions=2``, through another edge) (``wedges.py``).
 3. Receivers in blocks of ``rx_block_size``: specular paths by the exact 2D image method with
    Embree occlusion and analytic floor/ceiling unfolding (``specular.py``, optional wall
-   transmission); UTD edge diffraction with its floor/ceiling companions (``diffraction.py``).
+   transmission); diffracted paths: the tails of the lit edges to the block (per-scene edge
+   discovery, ``wedges.py``) joined to the heads, searched best first per link with exact
+   pruning (``diffraction.py``).
 4. Per block: strongest ``max_paths`` per link, interaction points and angles written into the
    preallocated output (``assemble.Output``); link states at the end. Every per-link result
    depends only on that link, so the output is bitwise identical for any block size or thread
