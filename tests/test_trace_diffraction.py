@@ -93,6 +93,7 @@ def test_coefficient_table_and_envelope_bound_the_exact_coefficients():
     geom = Geometry.from_scene(scene)
     table = K.coefficient_table(geom)
     env = reflection_envelope(geom)
+    env_tm = reflection_envelope(geom, tm_only=True)
     c = np.random.default_rng(1).uniform(0, 1, 20_000)
     for m in range(len(geom.mat_nl)):
         r_te, r_tm, _, _ = material_coefficients(geom, np.full(c.shape, m), c)
@@ -103,6 +104,7 @@ def test_coefficient_table_and_envelope_bound_the_exact_coefficients():
         i = np.minimum((c * g).astype(int), g - 1)
         bound = np.maximum(env[m, i], env[m, i + 1])
         assert np.all(bound >= np.maximum(np.abs(r_te), np.abs(r_tm)))
+        assert np.all(np.maximum(env_tm[m, i], env_tm[m, i + 1]) >= np.abs(r_tm))
 
 
 # --------------------------------------------------------------------------------------------

@@ -342,7 +342,7 @@ def _search(
     h_len, h_edge, h_ls, h_phi, h_bound, h_ndiff, h_walls, h_wcos, t_edge, t_end, t_nv, t_ident,
     t_xy, t_cum, t_len, t_phi, t_walls, t_wcos, tx, rx, wedge_pos, wedge_u0, wedge_n, wedge_w0,
     wedge_wn, wall_n, wall_mat, coef, floor_mat, ceil_mat, height, k,
-    max_refl, env, env_suf, depth,
+    max_refl, env, env_suf, env_tm, depth,
 ):  # fmt: skip
     """Steps 1-4 per link r, best first: every (head, tail of r at the head's edge, vertical
     variant) with at most ``max_refl`` reflections gets an upper bound of its field (step 1, per
@@ -458,10 +458,13 @@ def _search(
                             for a in range(t_nv[t]):
                                 b *= _env(env, wall_mat[t_ident[t, a]], t_wcos[t, a] * c)
                             if kb:
+                                # Without wall reflections the field stays in the vertical plane
+                                # of the ray (vertical TX, soft diffraction): every bounce is TM.
+                                eb = env_tm if walls == 0 else env
                                 cz = abs(dz) / st
                                 n_c = (kb + 1) // 2 if up else kb // 2  # ceiling bounces
-                                b *= _env(env, floor_mat, cz) ** (kb - n_c)
-                                b *= _env(env, ceil_mat, cz) ** n_c
+                                b *= _env(eb, floor_mat, cz) ** (kb - n_c)
+                                b *= _env(eb, ceil_mat, cz) ** n_c
                             n_bound += 1
                             if b * b < lim:
                                 continue
@@ -597,17 +600,17 @@ def suffix_envelope(env: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.maximum.accumulate(env[:, ::-1], axis=1)[:, ::-1])
 
 
-def reflection_envelope(geom: Geometry, grid: int = 4096) -> np.ndarray:
-    """(M, grid + 1) upper bounds of max(|r_te|, |r_tm|) per material at cos = i / grid: the
-    exact value at the grid point and its neighbours, times 1.01 (the coefficients are smooth
-    on this scale; tested against a 16x finer grid)."""
+def reflection_envelope(geom: Geometry, grid: int = 4096, tm_only: bool = False) -> np.ndarray:
+    """(M, grid + 1) upper bounds of max(|r_te|, |r_tm|) (``tm_only``: of |r_tm|) per material at
+    cos = i / grid: the exact value at the grid point and its neighbours, times 1.01 (the
+    coefficients are smooth on this scale; tested against random points)."""
     c = np.linspace(0.0, 1.0, grid + 1)
     out = np.empty((len(geom.mat_nl), grid + 1))
     from .field import material_coefficients as coef
 
     for m in range(len(geom.mat_nl)):
         r_te, r_tm, _, _ = coef(geom, np.full(c.shape, m), c)
-        a = np.maximum(np.abs(r_te), np.abs(r_tm))
+        a = np.abs(r_tm) if tm_only else np.maximum(np.abs(r_te), np.abs(r_tm))
         a = np.maximum(a, np.maximum(np.r_[a[1:], a[-1]], np.r_[a[0], a[:-1]]))
         out[m] = np.minimum(a * 1.01, 1.0)
     return out
@@ -654,10 +657,12 @@ class Joins:
     def __init__(
         self, geom: Geometry, tx: np.ndarray, rx: np.ndarray, heads: Chains, tails: Chains,
         max_reflections: int, depth: int, strict: bool, env: np.ndarray, coef: np.ndarray,
+        env_tm: np.ndarray | None = None,
     ) -> None:  # fmt: skip
         self.geom, self.tx, self.rx = geom, np.asarray(tx, np.float64), np.asarray(rx, np.float64)
         self.max_refl, self.depth, self.strict, self.env = max_reflections, depth, strict, env
         self.env_suf = suffix_envelope(env)
+        self.env_tm = env if env_tm is None else env_tm
         self.coef = coef
         # Heads by edge, walls, incidence-angle bin, then decreasing bound (the search leaves a
         # group at its first head too weak for the link).
@@ -692,7 +697,7 @@ class Joins:
             h.nv, h.kind, h.ident, h.xy, h.cum, h.length, h.edge, h.ls, h.phi, h.bound, h.n_diff,
             h.n_walls, h.wcos, t.edge, t.end, t.nv, t.ident, t.xy, t.cum, t.length, t.phi,
             t.n_walls, t.wcos, self.tx, self.rx, self.geom.wedge_pos, *self._scene_args(),
-            self.env, self.env_suf, self.depth,
+            self.env, self.env_suf, self.env_tm, self.depth,
         )  # fmt: skip
         self.counts = counts  # joins bounded, candidates bounded, walked, kept
         if len(link) == 0:

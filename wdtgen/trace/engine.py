@@ -75,6 +75,7 @@ class Tracer:
         # Scene-only work of the diffraction (edge discovery, edge -> edge chains).
         self.edges = None
         self.envelope = reflection_envelope(self.geometry)
+        self.envelope_tm = reflection_envelope(self.geometry, tm_only=True)
         self.coefficients = coefficient_table(self.geometry)
         if self.rays is not None:
             self.edges = EdgeCache(
@@ -124,7 +125,7 @@ class Tracer:
             top.offer(g.link, g.gain)
         joins = Joins(
             geom, tx, block, every, tl, m, cfg.max_depth, cfg.strict, self.envelope,
-            self.coefficients,
+            self.coefficients, self.envelope_tm,
         )  # fmt: skip
         g = joins.group(top)
         self._add("cpu_edge_discovery", c1 - c0)
