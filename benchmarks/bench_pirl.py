@@ -120,21 +120,29 @@ def main() -> None:
                 per_task.append((dt / n, steps / n, actions / n, actions / dt))
             a = np.array(per_task)
             results[(env_name, pol_name)] = a[:, 0].mean()
-            print(f"{env_name:8s} {pol_name:10s}: {a[:, 0].mean():.3f} s/episode, "
-                  f"{a[:, 1].mean():.1f} global steps, {a[:, 2].mean():.0f} actions, "
-                  f"{a[:, 3].mean():.0f} actions/s")  # fmt: skip
+            print(
+                f"{env_name:8s} {pol_name:10s}: {a[:, 0].mean():.3f} s/episode, "
+                f"{a[:, 1].mean():.1f} global steps, {a[:, 2].mean():.0f} actions, "
+                f"{a[:, 3].mean():.0f} actions/s"
+            )
 
     # 5. extrapolation of the full protocol (15 maps x 10 targets)
     n_tasks = 150
     print("\nFull protocol extrapolation (15 maps x 10 targets = 150 tasks, nav env, 1 core):")
     for label, e_task, cost in (
-        ("best case: every task solved in 6 episodes, short episodes", 6,
-         results[("nav", "aoa-follow")]),
+        (
+            "best case: every task solved in 6 episodes, short episodes",
+            6,
+            results[("nav", "aoa-follow")],
+        ),
         ("10 episodes per task, short episodes", 10, results[("nav", "aoa-follow")]),
-        ("30 episodes per task, half of them wandering", 30,
-         0.5 * (results[("nav", "aoa-follow")] + results[("nav", "untrained")])),
+        (
+            "30 episodes per task, half of them wandering",
+            30,
+            0.5 * (results[("nav", "aoa-follow")] + results[("nav", "untrained")]),
+        ),
         ("1000-episode cap on every task, wandering", 1000, results[("nav", "untrained")]),
-    ):  # fmt: skip
+    ):
         episodes = n_tasks * e_task
         updates = episodes * 10 / 100  # ~10 global steps per episode, one update per H_g = 100
         hours = (episodes * cost + updates * dt_upd) / 3600

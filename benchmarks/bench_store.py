@@ -46,16 +46,17 @@ def main() -> None:
     n_tx, n_rx = ds.sizes["tx"], ds.sizes["rx"]
     print(f"{args.store}: {n_tx} TX x {n_rx} RX, load {os.getloadavg()[0]:.2f}")
     t, rep = best(lambda: verify_store(args.store), args.repeat)
-    print(f"verify_store: {t:.2f} s ({rep.chunks_read} chunks, {rep.bytes_read / 1e6:.1f} MB), "
-          f"ok={rep.ok}")  # fmt: skip
+    print(
+        f"verify_store: {t:.2f} s ({rep.chunks_read} chunks, {rep.bytes_read / 1e6:.1f} MB), "
+        f"ok={rep.ok}"
+    )
     t, rep = best(lambda: verify_store(args.store, quick=True), args.repeat)
     print(f"verify_store(quick=True): {t:.3f} s, ok={rep.ok}")
     t, resp = best(lambda: cir(ds, args.tx), args.repeat)
     print(f"cir(tx={args.tx}): {t:.3f} s for {n_rx} links, a {resp.a.shape}")
     t, (h, _) = best(lambda: cfr(resp, n_subcarriers=64, bandwidth_hz=400e6), args.repeat)
     print(f"cfr(64 subcarriers): {t:.3f} s, H {h.shape}")
-    t, resp2 = best(lambda: cir(ds, args.tx, rx_array="rx-3x-ula-1x8",
-                                tx_array="tx-3x-upa-2x4"), 1)  # fmt: skip
+    t, resp2 = best(lambda: cir(ds, args.tx, rx_array="rx-3x-ula-1x8", tx_array="tx-3x-upa-2x4"), 1)
     print(f"cir(tx={args.tx}) with the 24-element RX and TX devices: {t:.2f} s, a {resp2.a.shape}")
     out = Path(args.out or tempfile.mkdtemp(prefix="wdtgen-bench-"))
     out.mkdir(parents=True, exist_ok=True)

@@ -91,15 +91,22 @@ def _png_header(width: int, height: int) -> bytes:
     crc = struct.pack(">I", zlib.crc32(chunk) & 0xFFFFFFFF)
     idat = zlib.compress(b"\0" * 1000)
     idat_chunk = b"IDAT" + idat
-    return (b"\x89PNG\r\n\x1a\n" + struct.pack(">I", 13) + chunk + crc
-            + struct.pack(">I", len(idat)) + idat_chunk
-            + struct.pack(">I", zlib.crc32(idat_chunk) & 0xFFFFFFFF))  # fmt: skip
+    return (
+        b"\x89PNG\r\n\x1a\n"
+        + struct.pack(">I", 13)
+        + chunk
+        + crc
+        + struct.pack(">I", len(idat))
+        + idat_chunk
+        + struct.pack(">I", zlib.crc32(idat_chunk) & 0xFFFFFFFF)
+    )
 
 
 def _npy_header(shape) -> bytes:
     buf = io.BytesIO()
-    np.lib.format.write_array_header_1_0(buf, {"descr": "|u1", "fortran_order": False,
-                                               "shape": shape})  # fmt: skip
+    np.lib.format.write_array_header_1_0(
+        buf, {"descr": "|u1", "fortran_order": False, "shape": shape}
+    )
     return buf.getvalue() + b"\x01" * 100
 
 
@@ -147,8 +154,17 @@ def test_pictures_that_are_not_floorplans_exit_2_fast(tmp_path):
     )
     for name in ("figure.png", "noise.png"):
         t0 = time.perf_counter()
-        r = CliRunner().invoke(cli, ["build", "--map", str(tmp_path / name), "-o",
-                                     str(tmp_path / "stores"), "--no-progress"])  # fmt: skip
+        r = CliRunner().invoke(
+            cli,
+            [
+                "build",
+                "--map",
+                str(tmp_path / name),
+                "-o",
+                str(tmp_path / "stores"),
+                "--no-progress",
+            ],
+        )
         assert r.exit_code == 2, r.output
         assert "does not look like a floorplan" in r.output and "README" in r.output
         assert time.perf_counter() - t0 < SECONDS

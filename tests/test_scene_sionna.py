@@ -103,9 +103,14 @@ def test_sionna_rt_path_solver_agrees_with_wdtgen(exported):
     for i, r in enumerate(rxp):
         sc.add(rt.Receiver(f"rx{i}", position=r.tolist()))
     paths = rt.PathSolver()(
-        sc, max_depth=2, los=True, specular_reflection=True, diffuse_reflection=False,
-        refraction=False, synthetic_array=True,
-    )  # fmt: skip
+        sc,
+        max_depth=2,
+        los=True,
+        specular_reflection=True,
+        diffuse_reflection=False,
+        refraction=False,
+        synthetic_array=True,
+    )
     a = np.asarray(paths.a[0].numpy()) + 1j * np.asarray(paths.a[1].numpy())  # (rx, 1, tx, 1, K)
     objects, prims = np.asarray(paths.objects.numpy()), np.asarray(paths.primitives.numpy())
     sionna_power = np.zeros(len(rxp))

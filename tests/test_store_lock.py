@@ -44,9 +44,18 @@ def test_second_build_is_refused_naming_the_holder_and_a_killed_lock_is_taken_ov
         assert "another build is writing" in str(err.value)
         # the CLI: exit 2, the holder in the message, nothing created
         r = CliRunner().invoke(
-            cli, ["build", "--map", "demo", "-o", str(tmp_path), "--set", "rx.spacing_m=1.0",
-                  "--no-progress"],
-        )  # fmt: skip
+            cli,
+            [
+                "build",
+                "--map",
+                "demo",
+                "-o",
+                str(tmp_path),
+                "--set",
+                "rx.spacing_m=1.0",
+                "--no-progress",
+            ],
+        )
         assert r.exit_code == 2, r.output
         assert f"pid {proc.pid}" in r.output and "another build is writing" in r.output
         assert not store.exists()

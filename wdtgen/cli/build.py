@@ -26,7 +26,9 @@ def _config_option(help: str):
     )
 
 
-def resolve_config(config_file, sets, seed, max_reflections, diffraction, tx, tx_file, start):
+def resolve_config(
+    config_file, sets, seed, max_reflections, diffraction, tx, tx_file, start, walls=None
+):
     """BuildConfig from --config, then --set overrides, then the dedicated flags."""
     from ..pipeline.config import BuildConfig, load_config_file
     from ..pipeline.targets import read_tx_csv
@@ -49,6 +51,11 @@ def resolve_config(config_file, sets, seed, max_reflections, diffraction, tx, tx
         overrides["trace.max_reflections"] = max_reflections
     if diffraction is not None:
         overrides["trace.diffraction"] = diffraction
+    if walls is not None:
+        from ..floorplan.walls import WALL_PRESETS
+
+        for key, value in WALL_PRESETS[walls].to_dict().items():
+            overrides[f"scene.walls.{key}"] = value
     positions = list(tx)
     if tx_file:
         positions += [tuple(p) for p in read_tx_csv(tx_file)]
@@ -113,6 +120,14 @@ def resolve_config(config_file, sets, seed, max_reflections, diffraction, tx, tx
     help="First-order UTD edge diffraction [default on].",
 )
 @click.option(
+    "--walls",
+    type=click.Choice(["simplified", "raster"]),
+    default=None,
+    help="Wall geometry preset: 'simplified' (default; Douglas-Peucker 5 cm, follows the "
+    "building) or 'raster' (the pixel-exact 5 cm outline of the map, as commercial reference "
+    "datasets trace it; a compatibility mode, see docs/physics.md).",
+)
+@click.option(
     "--workers",
     type=click.IntRange(min=1),
     default=None,
@@ -140,6 +155,7 @@ def build_cmd(
     seed,
     max_reflections,
     diffraction,
+    walls,
     workers,
     scheduler,
     overwrite,
@@ -162,7 +178,7 @@ def build_cmd(
     from ..pipeline.build import build_store
 
     config, extra = resolve_config(
-        config_file, sets, seed, max_reflections, diffraction, tx, tx_file, start
+        config_file, sets, seed, max_reflections, diffraction, tx, tx_file, start, walls
     )
     names = list(map_name) + map_names(maps_spec, maps_dir)
     if not names:
@@ -190,6 +206,8 @@ def build_cmd(
             progress=progress,
         )
         click.echo(summary.format())
+        for note in summary.extra.get("target_notes", []):
+            click.echo(f"warning: {floorplan.name} auto targets: {note}", err=True)
 
 
 @click.group("config")

@@ -271,9 +271,13 @@ def cp_reference(x: np.ndarray, rank: int, n_iter: int = 500, tol: float = 1e-10
     outs = [np.zeros((n, d, rank), np.complex128) for d in x.shape[1:]]
     for li in range(n):
         cp = parafac(
-            x[li].astype(np.complex128), rank, n_iter_max=n_iter, init="svd", tol=tol,
+            x[li].astype(np.complex128),
+            rank,
+            n_iter_max=n_iter,
+            init="svd",
+            tol=tol,
             normalize_factors=False,
-        )  # fmt: skip
+        )
         w, fa, fb, fc = normalise(*(f[None] * 1.0 for f in cp.factors))
         w = w * np.asarray(cp.weights)[None]
         out_w[li] = np.abs(w[0])

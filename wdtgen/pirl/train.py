@@ -283,8 +283,9 @@ class Trainer:
         for m in cfg.maps:
             sc = self._scene(m)
             self.tasks += [(m, t, c) for t, c in task_order(sc, cfg.targets_per_map)]
-        self.schedule = build_schedule(len(self.tasks), cfg.use_rotation, cfg.seed,
-                                       cfg.rotation_max)
+        self.schedule = build_schedule(
+            len(self.tasks), cfg.use_rotation, cfg.seed, cfg.rotation_max
+        )
         self.state = {
             "stage": 0,
             "episodes": 0,

@@ -124,66 +124,140 @@ VARIABLES: tuple[Variable, ...] = (
     _static("rx_x", ("rx",), "float64", "m", "receiver x, world frame"),
     _static("rx_y", ("rx",), "float64", "m", "receiver y, world frame"),
     _static("rx_z", ("rx",), "float64", "m", "receiver height z above the floor"),
-    _static("rx_row", ("rx",), "int32", "1",
-            "RX lattice row (y = -row * spacing), as rx_grid_index[:, 0]"),
-    _static("rx_col", ("rx",), "int32", "1",
-            "RX lattice column (x = col * spacing), as rx_grid_index[:, 1]"),
+    _static(
+        "rx_row",
+        ("rx",),
+        "int32",
+        "1",
+        "RX lattice row (y = -row * spacing), as rx_grid_index[:, 0]",
+    ),
+    _static(
+        "rx_col",
+        ("rx",),
+        "int32",
+        "1",
+        "RX lattice column (x = col * spacing), as rx_grid_index[:, 1]",
+    ),
     # --- static --------------------------------------------------------------------------
     _static("tx_position", ("tx", "xyz"), "float64", "m", "transmitter position, world frame"),
     _static("rx_position", ("rx", "xyz"), "float64", "m", "receiver position, world frame"),
-    _static("rx_grid_index", ("rx", "grid_axis"), "int32", "1",
-            "(row, col) of the receiver on the world-anchored RX lattice: x = col * spacing, "
-            "y = -row * spacing (0-based; the nyu-csv export writes them 1-based)"),
-    _static("floor_map", ("floor_row", "floor_col"), "uint8", "1",
-            "native floorplan grid: 0 outside, 1 free floor, 2 border; cell (row, col) centre at "
-            "x = origin_x + col * resolution_m, y = origin_y - row * resolution_m"),
-    _static("nav_map", ("nav_row", "nav_col"), "uint8", "1",
-            "navigation occupancy grid: 1 free, 0 blocked; same cell convention as floor_map"),
+    _static(
+        "rx_grid_index",
+        ("rx", "grid_axis"),
+        "int32",
+        "1",
+        "(row, col) of the receiver on the world-anchored RX lattice: x = col * spacing, "
+        "y = -row * spacing (0-based; the nyu-csv export writes them 1-based)",
+    ),
+    _static(
+        "floor_map",
+        ("floor_row", "floor_col"),
+        "uint8",
+        "1",
+        "native floorplan grid: 0 outside, 1 free floor, 2 border; cell (row, col) centre at "
+        "x = origin_x + col * resolution_m, y = origin_y - row * resolution_m",
+    ),
+    _static(
+        "nav_map",
+        ("nav_row", "nav_col"),
+        "uint8",
+        "1",
+        "navigation occupancy grid: 1 free, 0 blocked; same cell convention as floor_map",
+    ),
     # --- per unit: link summary ----------------------------------------------------------
-    _var("link_state", ("tx", "rx"), "int8", "1",
-         "0 LOS, 1 first-order NLOS, 2 higher-order NLOS, 3 outage (-1: not computed yet)",
-         flags=_LS_FLAGS),
-    _var("strongest_interactions", ("tx", "rx"), "int8", "1",
-         "number of interactions of the strongest path (-1 in outage)"),
+    _var(
+        "link_state",
+        ("tx", "rx"),
+        "int8",
+        "1",
+        "0 LOS, 1 first-order NLOS, 2 higher-order NLOS, 3 outage (-1: not computed yet)",
+        flags=_LS_FLAGS,
+    ),
+    _var(
+        "strongest_interactions",
+        ("tx", "rx"),
+        "int8",
+        "1",
+        "number of interactions of the strongest path (-1 in outage)",
+    ),
     # --- per unit: ground-truth paths ----------------------------------------------------
-    _path("path_gain_db", "dB",
-          "path gain 20 log10 |a| between isotropic antennas (NaN padding)"),
-    _path("path_phase_deg", "deg",
-          "phase of the complex path gain a, in (-180, 180] (NaN padding)"),
+    _path("path_gain_db", "dB", "path gain 20 log10 |a| between isotropic antennas (NaN padding)"),
+    _path(
+        "path_phase_deg", "deg", "phase of the complex path gain a, in (-180, 180] (NaN padding)"
+    ),
     _path("path_delay_s", "s", "absolute propagation delay (NaN padding)"),
-    _path("path_aoa_az_deg", "deg",
-          "azimuth of arrival (direction the wave arrives from, seen at the RX), world frame, "
-          "(-180, 180] counter-clockwise from +x (NaN padding)"),
+    _path(
+        "path_aoa_az_deg",
+        "deg",
+        "azimuth of arrival (direction the wave arrives from, seen at the RX), world frame, "
+        "(-180, 180] counter-clockwise from +x (NaN padding)",
+    ),
     _path("path_aoa_el_deg", "deg", "elevation of arrival above the horizontal (NaN padding)"),
-    _path("path_aod_az_deg", "deg",
-          "azimuth of departure at the TX, world frame, (-180, 180] (NaN padding)"),
+    _path(
+        "path_aod_az_deg",
+        "deg",
+        "azimuth of departure at the TX, world frame, (-180, 180] (NaN padding)",
+    ),
     _path("path_aod_el_deg", "deg", "elevation of departure above the horizontal (NaN padding)"),
-    _path("path_interactions", "1",
-          "number of interactions of the path, 0 = direct (-1 padding)", "int8"),
-    _var("path_kinds", ("tx", "rx", "path", "hop"), "int8", "1",
-         "kind of each interaction from TX to RX: 0 reflection, 1 diffraction, 2 transmission "
-         "(-1 padding)", flags=_KIND_FLAGS),
-    _var("path_vertices", ("tx", "rx", "path", "hop", "xyz"), "float32", "m",
-         "world coordinates of each interaction point from TX to RX: the path runs tx_position "
-         "-> vertex 0 -> ... -> vertex n-1 -> rx_position, n = path_interactions (NaN padding)"),
+    _path(
+        "path_interactions",
+        "1",
+        "number of interactions of the path, 0 = direct (-1 padding)",
+        "int8",
+    ),
+    _var(
+        "path_kinds",
+        ("tx", "rx", "path", "hop"),
+        "int8",
+        "1",
+        "kind of each interaction from TX to RX: 0 reflection, 1 diffraction, 2 transmission "
+        "(-1 padding)",
+        flags=_KIND_FLAGS,
+    ),
+    _var(
+        "path_vertices",
+        ("tx", "rx", "path", "hop", "xyz"),
+        "float32",
+        "m",
+        "world coordinates of each interaction point from TX to RX: the path runs tx_position "
+        "-> vertex 0 -> ... -> vertex n-1 -> rx_position, n = path_interactions (NaN padding)",
+    ),
     # --- per unit: estimates -------------------------------------------------------------
-    _est("est_snr_db", "dB",
-         "SNR of the estimated path (beam sweep + CP decomposition; NaN invalid)"),
-    _est("est_aoa_az_deg", "deg",
-         "estimated azimuth of arrival, world frame, (-180, 180] (NaN invalid)"),
-    _est("est_aod_az_deg", "deg",
-         "estimated azimuth of departure, world frame, (-180, 180] (NaN invalid)"),
-    _est("est_delay_s", "s",
-         "estimated delay relative to the strongest tap of the link (NaN invalid)"),
-    _est("est_peak_frac", "1",
-         "peak-to-mean ratio max_d |y(d)| / mean_d |y(d)| of the path's delay correlation y "
-         "(the measurement combined with the estimated RX and TX beams), the original "
-         "peakFrac definition; in [1, 2 half_window + 1] (NaN invalid)"),
+    _est(
+        "est_snr_db", "dB", "SNR of the estimated path (beam sweep + CP decomposition; NaN invalid)"
+    ),
+    _est(
+        "est_aoa_az_deg",
+        "deg",
+        "estimated azimuth of arrival, world frame, (-180, 180] (NaN invalid)",
+    ),
+    _est(
+        "est_aod_az_deg",
+        "deg",
+        "estimated azimuth of departure, world frame, (-180, 180] (NaN invalid)",
+    ),
+    _est(
+        "est_delay_s",
+        "s",
+        "estimated delay relative to the strongest tap of the link (NaN invalid)",
+    ),
+    _est(
+        "est_peak_frac",
+        "1",
+        "peak-to-mean ratio max_d |y(d)| / mean_d |y(d)| of the path's delay correlation y "
+        "(the measurement combined with the estimated RX and TX beams), the original "
+        "peakFrac definition; in [1, 2 half_window + 1] (NaN invalid)",
+    ),
     # --- record ---------------------------------------------------------------------------
-    _var("unit_done", ("tx", "rx_block"), "uint8", "1",
-         "1 once every unit variable of this (tx, rx block) is written (written after the data)",
-         "record"),
-)  # fmt: skip
+    _var(
+        "unit_done",
+        ("tx", "rx_block"),
+        "uint8",
+        "1",
+        "1 once every unit variable of this (tx, rx block) is written (written after the data)",
+        "record",
+    ),
+)
 
 VARIABLES_BY_NAME = {v.name: v for v in VARIABLES}
 

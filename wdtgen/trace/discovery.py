@@ -143,24 +143,36 @@ def discover_sequences(
     n_rays: int,
     max_transmissions: int = 0,
     refine_levels: int = REFINE_LEVELS,
+    sector: tuple[float, float] | None = None,
 ) -> list[np.ndarray]:
-    """Candidate wall sequences from ``tx_xy`` (2,): item m-1 is (S_m, m) int32, sorted, unique."""
+    """Candidate wall sequences from ``tx_xy`` (2,): item m-1 is (S_m, m) int32, sorted, unique.
+
+    ``sector = (start, span)`` [rad] shoots only azimuths start + (0, span) (a diffracting edge
+    radiates into its free angle only); the bisection then pairs neighbours inside the sector
+    only. Default: the full circle (cyclic neighbours).
+    """
     if max_order == 0:
         return []
-    az = (np.arange(n_rays, dtype=np.float64) + 0.5) * (2.0 * np.pi / n_rays)
+    start, span = (0.0, 2.0 * np.pi) if sector is None else (float(sector[0]), float(sector[1]))
+    cyclic = sector is None
+    az = start + (np.arange(n_rays, dtype=np.float64) + 0.5) * (span / n_rays)
     leaf_seq, _, sig = shoot(rays, geom, tx_xy, az, max_order, max_transmissions)
     all_seq = [leaf_seq]
     for _ in range(refine_levels):
-        # Neighbours (cyclic) whose ray trees disagree -> shoot the mid azimuth.
+        # Neighbours (cyclic on the full circle) whose ray trees disagree -> shoot the mid azimuth.
         order = np.argsort(az, kind="stable")
         az, sig = az[order], sig[order]
         nxt = np.roll(np.arange(len(az)), -1)
         differ = sig != sig[nxt]
+        if not cyclic:
+            differ[-1] = False
         if not differ.any():
             break
         a0, a1 = az[differ], az[nxt[differ]]
         a1 = np.where(a1 < a0, a1 + 2.0 * np.pi, a1)
-        mid = np.mod(0.5 * (a0 + a1), 2.0 * np.pi)
+        mid = 0.5 * (a0 + a1)
+        if cyclic:
+            mid = np.mod(mid, 2.0 * np.pi)
         new_seq, _, new_sig = shoot(rays, geom, tx_xy, mid, max_order, max_transmissions)
         az = np.concatenate([az, mid])
         sig = np.concatenate([sig, new_sig])
@@ -183,3 +195,58 @@ def _unique_rows(rows: np.ndarray, n_walls: int) -> np.ndarray:
         _, first = np.unique(key, return_index=True)
         return np.ascontiguousarray(rows[first], dtype=np.int32)
     return np.unique(rows, axis=0).astype(np.int32)
+
+
+def discover_sectors(
+    rays: WallRays,
+    geom: Geometry,
+    origins: np.ndarray,
+    sectors: np.ndarray,
+    max_order: int,
+    n_rays: int,
+    refine_levels: int = REFINE_LEVELS,
+) -> list[list[np.ndarray]]:
+    """``discover_sequences`` for many origins (E, 2) with azimuth sectors (E, 2) (start, span)
+    [rad] at once (the lit edges of ``wedges.EdgeCache``): one ``shoot`` per refinement level for
+    all of them. Ray i of origin e sits at the sector coordinate u = e + (az - start_e) / span_e
+    in [e, e + 1); bisection pairs neighbours of the same origin only. Returns, per origin, the
+    list of (S_m, m) int32 sorted unique sequences, m = 1 .. max_order."""
+    n_e = len(origins)
+    if max_order == 0 or n_e == 0:
+        return [[] for _ in range(n_e)]
+    start, span = sectors[:, 0], sectors[:, 1]
+
+    def az_of(u):
+        e = np.minimum(np.floor(u).astype(np.int64), n_e - 1)
+        return start[e] + (u - e) * span[e], e
+
+    u = np.repeat(np.arange(n_e), n_rays) + np.tile((np.arange(n_rays) + 0.5) / n_rays, n_e)
+    az, e_of = az_of(u)
+    leaf_seq, leaf_base, sig = shoot(rays, geom, origins[e_of], az, max_order)
+    all_seq, all_edge = [leaf_seq], [e_of[leaf_base]]
+    for _ in range(refine_levels):
+        order = np.argsort(u, kind="stable")
+        u, sig, e_of = u[order], sig[order], e_of[order]
+        differ = (sig[:-1] != sig[1:]) & (e_of[:-1] == e_of[1:])
+        if not differ.any():
+            break
+        mid = 0.5 * (u[:-1][differ] + u[1:][differ])
+        az_m, e_m = az_of(mid)
+        new_seq, new_base, new_sig = shoot(rays, geom, origins[e_m], az_m, max_order)
+        u = np.concatenate([u, mid])
+        sig = np.concatenate([sig, new_sig])
+        e_of = np.concatenate([e_of, e_m])
+        all_seq.append(new_seq)
+        all_edge.append(e_m[new_base])
+    seq = np.concatenate(all_seq)
+    edge = np.concatenate(all_edge)
+    order = np.argsort(edge, kind="stable")
+    seq, edge = seq[order], edge[order]
+    bounds = np.searchsorted(edge, np.arange(n_e + 1))
+    out = []
+    for i in range(n_e):
+        s = seq[bounds[i] : bounds[i + 1]]
+        out.append(
+            [_unique_rows(s[s[:, m - 1] >= 0, :m], geom.n_walls) for m in range(1, max_order + 1)]
+        )
+    return out

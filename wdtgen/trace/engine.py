@@ -4,10 +4,13 @@ Embree engine (default), per TX:
 
 1. Scene preprocessing (``Geometry``, walls-only Embree scene ``WallRays``), once per call.
 2. Candidate discovery: wall sequences up to ``max_reflections`` by ray shooting from the TX with
-   bisection refinement (``discovery.py``); the wedges the TX sees (``diffraction.py``).
+   bisection refinement (``discovery.py``); the heads of the edges the TX lights, directly or
+   through walls (and, with ``max_diffractions=2``, through another edge) (``wedges.py``).
 3. Receivers in blocks of ``rx_block_size``: specular paths by the exact 2D image method with
    Embree occlusion and analytic floor/ceiling unfolding (``specular.py``, optional wall
-   transmission); UTD edge diffraction with its floor/ceiling companions (``diffraction.py``).
+   transmission); diffracted paths: the tails of the lit edges to the block (per-scene edge
+   discovery, ``wedges.py``) joined to the heads, searched best first per link with exact
+   pruning (``diffraction.py``).
 4. Per block: strongest ``max_paths`` per link, interaction points and angles written into the
    preallocated output (``assemble.Output``); link states at the end. Every per-link result
    depends only on that link, so the output is bitwise identical for any block size or thread
@@ -25,13 +28,15 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..scene.model import Scene
-from .assemble import Output
+from .assemble import Output, PathGroup
 from .config import TraceConfig
-from .diffraction import diffraction_groups, visible_wedges
+from .diffraction import Joins, TopK, reflection_envelope
 from .discovery import discover_sequences
 from .geometry import Geometry, WallRays
+from .kernels import coefficient_table
 from .paths import Paths
 from .specular import specular_groups
+from .wedges import EdgeCache, concat, extend_heads, tails, tx_heads
 
 
 def _check_points(scene: Scene, tx_position, rx_positions) -> tuple[np.ndarray, np.ndarray]:
@@ -64,12 +69,21 @@ class Tracer:
         self.geometry = Geometry.from_scene(scene)
         self.rays = WallRays(scene) if config.engine == "embree" else None
         self.stats: dict[str, float] = {}
-        # TX-only work (discovery, lit wedges) of the last few TXs: the pipeline traces one TX
+        # TX-only work (discovery, lit edges) of the last few TXs: the pipeline traces one TX
         # in several receiver slices, each a separate call.
         self._tx_cache: dict[bytes, tuple] = {}
+        # Scene-only work of the diffraction (edge discovery, edge -> edge chains).
+        self.edges = None
+        self.envelope = reflection_envelope(self.geometry)
+        self.envelope_tm = reflection_envelope(self.geometry, tm_only=True)
+        self.coefficients = coefficient_table(self.geometry)
+        if self.rays is not None:
+            self.edges = EdgeCache(
+                self.geometry, self.rays, config.max_reflections, config.n_edge_discovery_rays
+            )
 
     def _tx_work(self, tx: np.ndarray) -> tuple:
-        """Step 2 for ``tx``: (wall sequences, lit wedge indices, their phi_i), memoised."""
+        """Step 2 for ``tx``: (wall sequences, heads by diffraction count), memoised."""
         key = tx.tobytes()
         if key not in self._tx_cache:
             cfg, geom, rays = self.config, self.geometry, self.rays
@@ -77,14 +91,63 @@ class Tracer:
             sequences = discover_sequences(
                 rays, geom, tx[:2], cfg.max_reflections, cfg.n_discovery_rays, n_tr
             )
+            heads = []
             if cfg.diffraction:
-                wedge_idx, phi_i = visible_wedges(geom, tx, rays.occluded)
-            else:
-                wedge_idx, phi_i = np.zeros(0, np.int64), np.zeros(0)
+                q = cfg.max_reflections + 1
+                plain = tx_heads(geom, rays, tx, sequences, q)
+                heads.append(plain)
+                if cfg.max_diffractions >= 2 and len(plain):
+                    heads.append(extend_heads(geom, plain, self.edges, cfg.max_reflections, q))
             if len(self._tx_cache) >= _TX_CACHE_SIZE:
                 self._tx_cache.pop(next(iter(self._tx_cache)))
-            self._tx_cache[key] = (sequences, wedge_idx, phi_i)
+            self._tx_cache[key] = (sequences, heads)
         return self._tx_cache[key]
+
+    def _diffraction_groups(
+        self, tx: np.ndarray, block: np.ndarray, heads: list, groups: list[PathGroup]
+    ) -> list[PathGroup]:
+        """Step 3b: the diffracted path group of one block (``wedges.py``, ``diffraction.py``)."""
+        cfg, geom = self.config, self.geometry
+        every = concat(heads, cfg.max_reflections + 1)
+        if len(every) == 0:
+            return []
+        m = cfg.max_reflections
+        edges = np.unique(every.edge)
+        fewest = np.full(len(geom.wedge_pos), m + 1, dtype=np.int64)
+        np.minimum.at(fewest, every.edge, every.n_walls)
+        c0 = time.process_time()
+        self.edges.prepare(edges)
+        c1 = time.process_time()
+        tl = tails(geom, self.rays, self.edges, edges, m - fewest[edges], block[:, :2], max(m, 1))
+        c2 = time.process_time()
+        top = TopK(len(block), cfg.max_paths, cfg.diffraction_range_db)
+        for g in groups:
+            top.offer(g.link, g.gain)
+        joins = Joins(
+            geom,
+            tx,
+            block,
+            every,
+            tl,
+            m,
+            cfg.max_depth,
+            cfg.strict,
+            self.envelope,
+            self.coefficients,
+            self.envelope_tm,
+        )
+        g = joins.group(top)
+        self._add("cpu_edge_discovery", c1 - c0)
+        self._add("cpu_tails", c2 - c1)
+        self._add("cpu_search", time.process_time() - c2)
+        names = ("diff_joins", "diff_bounded", "diff_walked", "diff_kept")
+        for name, v in zip(names, joins.counts, strict=True):
+            self._add(name, float(v))
+        self._add("diff_tails", float(len(tl)))
+        return [] if g is None else [g]
+
+    def _add(self, key: str, value: float) -> None:
+        self._counts[key] = self._counts.get(key, 0.0) + value
 
     def trace(self, tx_position, rx_positions) -> Paths:
         """Paths from ``tx_position (3,)`` to ``rx_positions (L, 3)`` [m]."""
@@ -98,11 +161,17 @@ class Tracer:
         n_rays0, sec0, t0 = rays.n_rays, rays.seconds, time.perf_counter()
         depth = cfg.max_depth
         n_tr = cfg.max_transmissions if cfg.transmission else 0
-        sequences, wedge_idx, phi_i = self._tx_work(tx)
+        self._counts: dict[str, float] = {}
+        c0 = time.process_time()
+        sequences, heads = self._tx_work(tx)
+        self._add("cpu_tx_work", time.process_time() - c0)
         n_rays_disc = rays.n_rays - n_rays0
-        out = Output(len(rx), cfg.max_paths, depth, cfg.outage_threshold_db)
+        out = Output(
+            len(rx), cfg.max_paths, depth, cfg.outage_threshold_db, cfg.diffraction_range_db
+        )
         for start in range(0, max(len(rx), 1), cfg.rx_block_size):
             block = rx[start : start + cfg.rx_block_size]
+            c0 = time.process_time()
             groups = specular_groups(
                 geom,
                 rays,
@@ -115,19 +184,12 @@ class Tracer:
                 cfg.strict,
                 cfg.polarization,
             )
-            if cfg.diffraction and len(wedge_idx):
-                groups += diffraction_groups(
-                    geom,
-                    tx,
-                    block,
-                    wedge_idx,
-                    phi_i,
-                    rays.occluded,
-                    depth,
-                    cfg.max_reflections,
-                    cfg.strict,
-                )
+            self._add("cpu_specular", time.process_time() - c0)
+            if cfg.diffraction and heads:
+                groups += self._diffraction_groups(tx, block, heads, groups)
+            c0 = time.process_time()
             out.fill(groups, start, len(block))
+            self._add("cpu_assembly", time.process_time() - c0)
         paths = out.paths(tx, rx)
         self.stats = {
             "n_sequences": float(sum(len(s) for s in sequences)),
@@ -135,6 +197,7 @@ class Tracer:
             "embree_rays": float(rays.n_rays - n_rays0),
             "embree_seconds": rays.seconds - sec0,
             "seconds": time.perf_counter() - t0,
+            **self._counts,
         }
         return paths
 
