@@ -92,7 +92,7 @@ def test_collisions_never_cross_a_wall(scene, margin):
 
     world = scene
     if margin:
-        from wdtgen.nav.search import disk_offsets
+        from wdtgen.nav.inflation import disk_offsets
 
         k = margin / scene.resolution_m
         dr, dc = disk_offsets(k)

@@ -10,7 +10,9 @@ import pytest
 pytest.importorskip("skfmm")
 
 from wdtgen.lattice import Lattice  # noqa: E402
+from wdtgen.nav.astar import AStar  # noqa: E402
 from wdtgen.nav.grid import DenseRayCaster, geodesic_distance, ray_cast_reference  # noqa: E402
+from wdtgen.nav.inflation import inflate, nearest_passable  # noqa: E402
 from wdtgen.nav.planning import (  # noqa: E402
     Navigator,
     PlannerConfig,
@@ -18,7 +20,6 @@ from wdtgen.nav.planning import (  # noqa: E402
     heading_goal,
     local_action,
 )
-from wdtgen.nav.search import AStar, inflate, nearest_passable  # noqa: E402
 from wdtgen.nav.sim import FORWARD, TURN_LEFT, TURN_RIGHT  # noqa: E402
 
 
@@ -108,7 +109,7 @@ def test_astar_finds_the_shortest_path_of_the_reference():
 def test_inflation_equals_a_disk_dilation():
     from scipy.ndimage import binary_dilation
 
-    from wdtgen.nav.search import disk_offsets
+    from wdtgen.nav.inflation import disk_offsets
 
     rng = np.random.default_rng(0)
     obst = rng.random((50, 60)) < 0.02

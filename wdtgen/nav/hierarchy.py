@@ -114,7 +114,7 @@ class _TrueDistance:
     def from_point(self, origin_xy, xy, limit_m: float) -> np.ndarray:
         """(k,) true path lengths [m] from ``origin_xy`` to the points ``xy (k, 2)`` (both
         snapped onto the configuration space, the offsets added), inf beyond ``limit_m``."""
-        from .search import AStar
+        from .astar import AStar
 
         if self._search is None:
             self._search = AStar(self.lattice.shape)

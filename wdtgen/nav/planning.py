@@ -16,7 +16,7 @@ controller and recovery (after Active Neural SLAM's planner).
    exists (a mapped wall right ahead), the goal stays at the full distance and the path routes
    around what is mapped through unknown space: a goal on a blocked cell moves to the nearest
    passable cell; a goal in an enclosed pocket the robot is not in, or in another connected
-   component, moves to the nearest cell the robot can reach (:mod:`wdtgen.nav.search`). The goal
+   component, moves to the nearest cell the robot can reach (:mod:`wdtgen.nav.astar`). The goal
    therefore never collapses onto an obstacle in front of the robot;
 3. an A* path (8-connected) to the placed goal; the **short-term goal** is ``stg_distance_m``
    toward the farthest path cell in straight view within ``lookahead_m`` (string pulling);
@@ -42,17 +42,11 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..lattice import Lattice
+from .astar import AStar
 from .grid import descent_table, geodesic_distance
-from .search import (
-    AStar,
-    enclosed_region,
-    inflate,
-    nearest_passable,
-    new_obstacle_near,
-    soft_penalty,
-    visible,
-)
+from .inflation import enclosed_region, inflate, nearest_passable, soft_penalty
 from .sim import FORWARD, TURN_LEFT, TURN_RIGHT, wrap_angle
+from .visibility import new_obstacle_near, visible
 
 
 @dataclass(frozen=True)

@@ -27,11 +27,12 @@ from __future__ import annotations
 import numpy as np
 
 from ..constants import LOS, NLOS1, NLOS2
+from .astar import AStar
 from .classifier import LinkStateMLP
 from .grid import line_of_sight
 from .hierarchy import GlobalObservation
+from .inflation import inflate
 from .planning import DEFAULT_PLANNER, PlannerConfig, frontier_cells
-from .search import AStar, inflate
 
 _SEARCH: dict[tuple[int, int], AStar] = {}
 
