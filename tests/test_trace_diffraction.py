@@ -85,7 +85,7 @@ def test_numba_kernels_match_numpy_references():
 
 
 def test_coefficient_table_and_envelope_bound_the_exact_coefficients():
-    from wdtgen.trace.diffraction import reflection_envelope
+    from wdtgen.trace.diffraction_bounds import reflection_envelope
     from wdtgen.trace.field import material_coefficients
     from wdtgen.trace.geometry import Geometry
 

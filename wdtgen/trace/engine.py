@@ -30,7 +30,8 @@ from ..errors import ConfigError
 from ..scene.model import Scene
 from .assemble import Output, PathGroup
 from .config import TraceConfig
-from .diffraction import Joins, TopK, reflection_envelope
+from .diffraction import Joins
+from .diffraction_bounds import TopK, reflection_envelope
 from .discovery import discover_sequences
 from .geometry import Geometry, WallRays
 from .kernels import coefficient_table

@@ -1,0 +1,374 @@
+"""The diffraction search kernel (numba; ``diffraction.py`` steps 1-4 link by link): candidates
+bounded in groups, walked best first until the link's limit, the kept paths in growable buffers.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from .diffraction_bounds import BIN_MIN_HEADS, N_BINS, _env, _env_suf, _limit, _push
+from .diffraction_walk import _rx_image, _setup, _walk
+from .kernels import utd_bound_interval, utd_term_bounds
+
+
+@nb.njit(cache=True)
+def _search(
+    t_off,
+    t_idx,
+    h_off3,
+    heap,
+    size,
+    best,
+    range_factor,
+    h_nv,
+    h_kind,
+    h_ident,
+    h_xy,
+    h_cum,
+    h_len,
+    h_edge,
+    h_ls,
+    h_phi,
+    h_bound,
+    h_ndiff,
+    h_walls,
+    h_wcos,
+    t_edge,
+    t_end,
+    t_nv,
+    t_ident,
+    t_xy,
+    t_cum,
+    t_len,
+    t_phi,
+    t_walls,
+    t_wcos,
+    tx,
+    rx,
+    wedge_pos,
+    wedge_u0,
+    wedge_n,
+    wedge_w0,
+    wedge_wn,
+    wall_n,
+    wall_mat,
+    coef,
+    floor_mat,
+    ceil_mat,
+    height,
+    k,
+    max_refl,
+    env,
+    env_suf,
+    env_tm,
+    depth,
+):
+    """Steps 1-4 per link r, best first: every (head, tail of r at the head's edge, vertical
+    variant) with at most ``max_refl`` reflections gets an upper bound of its field (step 1, per
+    variant: the UTD bound at horizontal incidence times sqrt(c) (single diffraction), the
+    reflection envelopes of its walls at the variant's 3D incidence and of its bounces);
+    candidates are walked in decreasing bound until the bound falls below the link's limit
+    (``_limit``: the K-th strongest power so far, or the strongest times the range factor), and
+    a walked path is kept when it can still be among the K strongest (``_push``), with its
+    interaction points, kinds, facet codes and directions (step 4, written by the same walk).
+    Returns the kept candidates: link, head, tail, variant (int64), gain, length, n_int, points
+    (N, depth, 3), kinds (N, depth), codes (N, depth), dirs (N, 2, 3), and counts."""
+    n_links = len(t_off) - 1
+    cap = 4096
+    o_r = np.empty(cap, np.int64)
+    o_h = np.empty(cap, np.int64)
+    o_t = np.empty(cap, np.int64)
+    o_v = np.empty(cap, np.int64)
+    o_g = np.empty(cap, np.complex128)
+    o_s = np.empty(cap)
+    o_n = np.empty(cap, np.int64)
+    o_p = np.full((cap, depth, 3), np.nan)
+    o_k = np.full((cap, depth), -1, np.int8)
+    o_c = np.full((cap, depth), -9, np.int64)
+    o_d = np.empty((cap, 2, 3))
+    bcap = 4096
+    b_val = np.empty(bcap)
+    b_h = np.empty(bcap, np.int64)
+    b_t = np.empty(bcap, np.int64)
+    b_v = np.empty(bcap, np.int64)
+    b_idx = np.empty(bcap, np.int64)
+    q = h_kind.shape[1] + 1 + t_ident.shape[1] + 2
+    vx, vy, vc = np.empty(q), np.empty(q), np.empty(q)
+    vk, vi = np.empty(q, np.int64), np.empty(q, np.int64)
+    ux, uy, wc = np.empty(q), np.empty(q), np.empty(q)
+    pts = np.full((depth, 3), np.nan)
+    kinds = np.full(depth, -1, np.int8)
+    codes = np.full(depth, -9, np.int64)
+    dirs = np.empty((2, 3))
+    zt = tx[2]
+    qh = h_wcos.shape[1]
+    cnt = 0
+    n_bound = 0
+    n_walk = 0
+    n_join = 0
+    for r in range(n_links):
+        zr = rx[r, 2]
+        lim = _limit(heap, size, best, r, range_factor)
+        nbuf = 0
+        # Step 1: bounds of every candidate of link r.
+        for ti in range(t_off[r], t_off[r + 1]):
+            t = t_idx[ti]
+            e = t_edge[t]
+            s2 = t_len[t]
+            n = wedge_n[e]
+            m2 = t_walls[t]
+            # Whatever the head: |a| <= 2 bound(head) (the UTD terms sum to at most 2 sqrt(L),
+            # against A <= 1 / sqrt(s)) times the tail walls' envelopes at the steepest variant.
+            c_lo = s2 / np.sqrt(s2 * s2 + ((max_refl - m2 + 1) * height) ** 2)
+            tail_env = 2.0 * (1.0 + 1e-9)
+            for a in range(t_nv[t]):
+                tail_env *= _env_suf(env_suf, wall_mat[t_ident[t, a]], t_wcos[t, a] * c_lo)
+            inv_s = 1.0 / np.sqrt(s2)
+            span = n * np.pi / N_BINS
+            for hw in range(max_refl - m2 + 1):
+                for hb in range(N_BINS):
+                    g0 = h_off3[e, hw, hb]
+                    g1 = h_off3[e, hw, hb + 1]
+                    if g0 == g1:
+                        continue
+                    gb = h_bound[g0] * tail_env
+                    if gb * gb < lim:
+                        continue
+                    if g1 - g0 >= BIN_MIN_HEADS:
+                        # One bound for the whole bin: its strongest head, A <= 1 / sqrt(s), the
+                        # UTD terms over the bin's angles phi_i (``utd_bound_interval``).
+                        ub = h_bound[g0] * inv_s * 0.5 * tail_env
+                        ub *= utd_bound_interval(n, k, s2, hb * span, (hb + 1) * span, t_phi[t])
+                        if ub * ub < lim:
+                            continue
+                    for h in range(g0, g1):
+                        gb = h_bound[h] * tail_env
+                        if gb * gb < lim:
+                            break  # heads of a bin come by decreasing bound
+                        walls = hw + m2
+
+                        rho, ls = h_len[h], h_ls[h]
+                        pi_, pd_ = h_phi[h], t_phi[t]
+                        n_join += 1
+                        t12, t3, t4 = utd_term_bounds(n, k, ls * s2 / (ls + s2), pi_, pd_)
+                        amp = h_bound[h] * np.sqrt(rho / (s2 * (rho + s2)))
+                        u1 = amp * (t12 + t3 + t4)
+                        if u1 * u1 < lim:
+                            continue
+                        # Face incidence cosines at horizontal propagation (times c per variant).
+                        x0 = 0.5 * (abs(np.sin(pi_)) + abs(np.sin(pd_)))
+                        xn = 0.5 * (abs(np.sin(n * np.pi - pi_)) + abs(np.sin(n * np.pi - pd_)))
+                        m0, mn = wall_mat[wedge_w0[e]], wall_mat[wedge_wn[e]]
+                        l2 = rho + s2
+                        for v in range(1 + 2 * (max_refl - walls)):
+                            kb = (v + 1) // 2
+                            up = v > 0 and v % 2 == 0
+                            dz = _rx_image(zr, kb, up, height) - zt
+                            st = np.sqrt(l2 * l2 + dz * dz)
+                            c = l2 / st
+                            b = amp * (
+                                t12 + _env(env, mn, c * xn) * t3 + _env(env, m0, c * x0) * t4
+                            )
+                            if h_ndiff[h] == 0:
+                                b *= np.sqrt(c)
+                            for a in range(qh):
+                                if h_kind[h, a] == 0:
+                                    b *= _env(env, wall_mat[h_ident[h, a]], h_wcos[h, a] * c)
+                            for a in range(t_nv[t]):
+                                b *= _env(env, wall_mat[t_ident[t, a]], t_wcos[t, a] * c)
+                            if kb:
+                                # Without wall reflections the field stays in the vertical plane
+                                # of the ray (vertical TX, soft diffraction): every bounce is TM.
+                                eb = env_tm if walls == 0 else env
+                                cz = abs(dz) / st
+                                n_c = (kb + 1) // 2 if up else kb // 2  # ceiling bounces
+                                b *= _env(eb, floor_mat, cz) ** (kb - n_c)
+                                b *= _env(eb, ceil_mat, cz) ** n_c
+                            n_bound += 1
+                            if b * b < lim:
+                                continue
+                            if nbuf == bcap:
+                                bcap *= 2
+                                b_val, b_idx = _grow_f(b_val, bcap), _grow_i(b_idx, bcap)
+                                b_h, b_t, b_v = (
+                                    _grow_i(b_h, bcap),
+                                    _grow_i(b_t, bcap),
+                                    _grow_i(b_v, bcap),
+                                )
+                            b_val[nbuf], b_h[nbuf], b_t[nbuf], b_v[nbuf] = b, h, t, v
+                            nbuf += 1
+        if nbuf == 0:
+            continue
+        # Steps 2-3, best first: pop the candidates from a max-heap of their bounds (ties: the
+        # lower buffer index first), until the bound falls below the limit.
+        for a in range(nbuf):
+            b_idx[a] = a
+        for a in range(nbuf // 2 - 1, -1, -1):
+            _sift(b_val, b_idx, a, nbuf)
+        left = nbuf
+        while left > 0:
+            i = b_idx[0]
+            b = b_val[i]
+            left -= 1
+            b_idx[0] = b_idx[left]
+            _sift(b_val, b_idx, 0, left)
+            if b * b < _limit(heap, size, best, r, range_factor):
+                break
+            h, t, v = b_h[i], b_t[i], b_v[i]
+            nv, n_walls, l2 = _setup(
+                h,
+                t,
+                h_nv,
+                h_kind,
+                h_ident,
+                h_xy,
+                h_cum,
+                h_len,
+                h_edge,
+                t_end,
+                t_nv,
+                t_ident,
+                t_xy,
+                t_cum,
+                t_len,
+                tx,
+                rx,
+                wedge_pos,
+                wall_n,
+                vx,
+                vy,
+                vc,
+                vk,
+                vi,
+                ux,
+                uy,
+                wc,
+            )
+            kb = (v + 1) // 2
+            up = v > 0 and v % 2 == 0
+            n_walk += 1
+            g, sl, nq = _walk(
+                kb,
+                up,
+                True,
+                nv,
+                n_walls,
+                l2,
+                vx,
+                vy,
+                vc,
+                vk,
+                vi,
+                ux,
+                uy,
+                zt,
+                zr,
+                wedge_u0,
+                wedge_n,
+                wedge_w0,
+                wedge_wn,
+                wall_n,
+                wall_mat,
+                coef,
+                floor_mat,
+                ceil_mat,
+                height,
+                k,
+                max_refl,
+                pts,
+                kinds,
+                codes,
+                dirs,
+            )
+            p = g.real * g.real + g.imag * g.imag
+            if p < best[r] * range_factor or not _push(heap, size, best, r, p):
+                continue
+            if cnt == cap:
+                cap *= 2
+                o_r, o_h, o_t, o_v = (
+                    _grow_i(o_r, cap),
+                    _grow_i(o_h, cap),
+                    _grow_i(o_t, cap),
+                    _grow_i(o_v, cap),
+                )
+                o_g, o_s, o_n = _grow_c(o_g, cap), _grow_f(o_s, cap), _grow_i(o_n, cap)
+                o_p, o_d = _grow_p(o_p, cap), _grow_p(o_d, cap)
+                o_k, o_c = _grow_k(o_k, cap, -1), _grow_k(o_c, cap, -9)
+            o_r[cnt], o_h[cnt], o_t[cnt], o_v[cnt] = r, h, t, v
+            o_g[cnt], o_s[cnt], o_n[cnt] = g, sl, nq
+            o_p[cnt, :nq] = pts[:nq]
+            o_k[cnt, :nq] = kinds[:nq]
+            o_c[cnt, :nq] = codes[:nq]
+            o_d[cnt] = dirs
+            cnt += 1
+    counts = np.array([n_join, n_bound, n_walk, cnt], np.int64)
+    return (
+        o_r[:cnt],
+        o_h[:cnt],
+        o_t[:cnt],
+        o_v[:cnt],
+        o_g[:cnt],
+        o_s[:cnt],
+        o_n[:cnt],
+        o_p[:cnt],
+        o_k[:cnt],
+        o_c[:cnt],
+        o_d[:cnt],
+        counts,
+    )
+
+
+@nb.njit(cache=True, inline="always")
+def _sift(val, idx, i, n):
+    """Sift entry i of the max-heap ``idx[:n]`` (keys val[idx], ties: smaller idx first) down."""
+    while True:
+        a = 2 * i + 1
+        if a >= n:
+            return
+        b = a + 1
+        m = a
+        if b < n and (
+            val[idx[b]] > val[idx[a]] or (val[idx[b]] == val[idx[a]] and idx[b] < idx[a])
+        ):
+            m = b
+        x, y = idx[i], idx[m]
+        if val[x] > val[y] or (val[x] == val[y] and x < y):
+            return
+        idx[i], idx[m] = y, x
+        i = m
+
+
+@nb.njit(cache=True)
+def _grow_i(a, n):
+    out = np.empty(n, np.int64)
+    out[: len(a)] = a
+    return out
+
+
+@nb.njit(cache=True)
+def _grow_f(a, n):
+    out = np.empty(n)
+    out[: len(a)] = a
+    return out
+
+
+@nb.njit(cache=True)
+def _grow_p(a, n):
+    out = np.full((n, *a.shape[1:]), np.nan)
+    out[: len(a)] = a
+    return out
+
+
+@nb.njit(cache=True)
+def _grow_k(a, n, fill):
+    out = np.full((n, a.shape[1]), fill, a.dtype)
+    out[: len(a)] = a
+    return out
+
+
+@nb.njit(cache=True)
+def _grow_c(a, n):
+    out = np.empty(n, np.complex128)
+    out[: len(a)] = a
+    return out

@@ -1,0 +1,271 @@
+"""The field walk of one diffracted path (numba; steps 2-4 of ``diffraction.py``): vertical
+variant set-up, reflections in the ``field.jones_gain`` basis, the UTD dyadic at each edge, the
+interaction points, kinds and facet codes in path order.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from .coefficients import _E_MJ_PI4
+from .kernels import table_reflection, wedge_term
+
+#: Facet code of a diffraction vertex in per-interaction code arrays (walls >= 0, -1 floor,
+#: -2 ceiling); the walk writes it.
+EDGE_CODE = -9
+
+
+@nb.njit(cache=True, inline="always")
+def _ccw(ux, uy, dx, dy):
+    a = np.arctan2(ux * dy - uy * dx, ux * dx + uy * dy)
+    return a + 2.0 * np.pi if a < 0.0 else a
+
+
+@nb.njit(cache=True, inline="always")
+def _reflect(e0, e1, e2, dx, dy, dz, nx, ny, nz, ox, oy, oz, r_s, r_p):
+    """Jones update of the field (e0, e1, e2) at a facet of normal n, direction d -> o, TE/TM
+    coefficients r_s, r_p (the basis of ``field.jones_gain``). Returns the new field."""
+    sx, sy, sz = dy * nz - dz * ny, dz * nx - dx * nz, dx * ny - dy * nx
+    sn = np.sqrt(sx * sx + sy * sy + sz * sz)
+    if sn < 1e-12:
+        h = np.sqrt(max(1.0 - dz * dz, 0.0))
+        if h > 1e-12:
+            vx, vy, vz = -dz * dx / h, -dz * dy / h, h
+        else:
+            vx, vy, vz = 1.0, 0.0, 0.0
+        sx, sy, sz = dy * vz - dz * vy, dz * vx - dx * vz, dx * vy - dy * vx
+        sn = np.sqrt(sx * sx + sy * sy + sz * sz)
+    sx, sy, sz = sx / sn, sy / sn, sz / sn
+    pix, piy, piz = sy * dz - sz * dy, sz * dx - sx * dz, sx * dy - sy * dx
+    pox, poy, poz = sy * oz - sz * oy, sz * ox - sx * oz, sx * oy - sy * ox
+    a_s = (e0 * sx + e1 * sy + e2 * sz) * r_s
+    a_p = (e0 * pix + e1 * piy + e2 * piz) * r_p
+    return a_s * sx + a_p * pox, a_s * sy + a_p * poy, a_s * sz + a_p * poz
+
+
+@nb.njit(cache=True)
+def _setup(
+    h,
+    t,
+    h_nv,
+    h_kind,
+    h_ident,
+    h_xy,
+    h_cum,
+    h_len,
+    h_edge,
+    t_end,
+    t_nv,
+    t_ident,
+    t_xy,
+    t_cum,
+    t_len,
+    tx,
+    rx,
+    wedge_pos,
+    wall_n,
+    vx,
+    vy,
+    vc,
+    vk,
+    vi,
+    ux,
+    uy,
+    wc,
+):
+    """The 2D polyline of join (h, t): points 0 (TX) .. nv + 1 (RX) in vx, vy, their arclength
+    vc, kinds vk (0 wall, 1 edge) and ids vi of the vertices 1..nv, unit segment directions
+    ux, uy (nv + 1,) and the 2D incidence cosine wc of each wall vertex.
+    Returns (nv, walls, 2D length)."""
+    nv = h_nv[h] + 1 + t_nv[t]
+    r = t_end[t]
+    vx[0], vy[0], vc[0] = tx[0], tx[1], 0.0
+    j = 1
+    n_walls = 0
+    for a in range(h_nv[h]):
+        vx[j], vy[j], vc[j] = h_xy[h, a, 0], h_xy[h, a, 1], h_cum[h, a]
+        vk[j] = 0 if h_kind[h, a] == 0 else 1
+        vi[j] = h_ident[h, a]
+        if vk[j] == 0:
+            n_walls += 1
+        j += 1
+    e = h_edge[h]
+    vx[j], vy[j], vc[j], vk[j], vi[j] = wedge_pos[e, 0], wedge_pos[e, 1], h_len[h], 1, e
+    j += 1
+    for a in range(t_nv[t]):
+        vx[j], vy[j], vc[j] = t_xy[t, a, 0], t_xy[t, a, 1], h_len[h] + t_cum[t, a]
+        vk[j], vi[j] = 0, t_ident[t, a]
+        n_walls += 1
+        j += 1
+    l2 = h_len[h] + t_len[t]
+    vx[j], vy[j], vc[j] = rx[r, 0], rx[r, 1], l2
+    for a in range(nv + 1):
+        ddx, ddy = vx[a + 1] - vx[a], vy[a + 1] - vy[a]
+        nn = np.sqrt(ddx * ddx + ddy * ddy)
+        ux[a], uy[a] = ddx / nn, ddy / nn
+    for a in range(1, nv + 1):
+        if vk[a] == 0:
+            w = vi[a]
+            wc[a] = abs(ux[a - 1] * wall_n[w, 0] + uy[a - 1] * wall_n[w, 1])
+    return nv, n_walls, l2
+
+
+@nb.njit(cache=True, inline="always")
+def _rx_image(zr, kb, up, height):
+    if kb == 0:
+        return zr
+    if up:
+        return kb * height + zr if kb % 2 == 0 else (kb + 1) * height - zr
+    return -kb * height + zr if kb % 2 == 0 else -(kb - 1) * height - zr
+
+
+@nb.njit(cache=True)
+def _walk(
+    kb,
+    up,
+    write,
+    nv,
+    n_walls,
+    l2,
+    vx,
+    vy,
+    vc,
+    vk,
+    vi,
+    ux,
+    uy,
+    zt,
+    zr,
+    wedge_u0,
+    wedge_n,
+    wedge_w0,
+    wedge_wn,
+    wall_n,
+    wall_mat,
+    coef,
+    floor_mat,
+    ceil_mat,
+    height,
+    k,
+    max_refl,
+    pts,
+    kinds,
+    codes,
+    dirs,
+):
+    """Steps 2-4 for one vertical variant (kb bounces, ceiling first if ``up``) of a join set
+    up by ``_setup``. Returns (gain complex128, unfolded length [m], interactions). With
+    ``write`` it fills pts (q, 3), kinds (q,), codes (q,) in path order and dirs (2, 3) =
+    departure, arrival-from."""
+    dz = _rx_image(zr, kb, up, height) - zt
+    s_tot = np.sqrt(l2 * l2 + dz * dz)
+    c = l2 / s_tot
+    sz = dz / s_tot
+    shadow = n_walls + kb >= max_refl
+    dx, dy, dd = c * ux[0], c * uy[0], sz
+    if write:
+        dirs[0, 0], dirs[0, 1], dirs[0, 2] = dx, dy, dd
+    hh = np.sqrt(max(1.0 - sz * sz, 0.0))
+    e0, e1, e2 = -sz * dx / hh + 0j, -sz * dy / hh + 0j, hh + 0j
+    amp = 1.0
+    first = True
+    prev_c = 0.0
+    seg = 0
+    vz = sz
+    iv = 1  # next vertex
+    ib = 0  # next bounce
+    q = 0
+    while iv <= nv or ib < kb:
+        s_b = np.inf
+        if ib < kb:
+            hgt = (ib + 1) * height if up else -ib * height
+            s_b = l2 * (hgt - zt) / dz
+        if iv <= nv and vc[iv] <= s_b:
+            # A wall or an edge at vertex iv.
+            seg += 1
+            ox, oy, oz = c * ux[seg], c * uy[seg], vz
+            if vk[iv] == 0:
+                w = vi[iv]
+                nx, ny = wall_n[w, 0], wall_n[w, 1]
+                cos = abs(dx * nx + dy * ny)
+                r_s, r_p = table_reflection(coef, wall_mat[w], cos)
+                e0, e1, e2 = _reflect(e0, e1, e2, dx, dy, dd, nx, ny, 0.0, ox, oy, oz, r_s, r_p)
+                code = w
+            else:
+                ed = vi[iv]
+                n = wedge_n[ed]
+                phi_i = _ccw(wedge_u0[ed, 0], wedge_u0[ed, 1], -ux[seg - 1], -uy[seg - 1])
+                phi_d = _ccw(wedge_u0[ed, 0], wedge_u0[ed, 1], ux[seg], uy[seg])
+                nxt = l2
+                for b in range(iv + 1, nv + 1):
+                    if vk[b] == 1:
+                        nxt = vc[b]
+                        break
+                big_s = vc[iv] / c
+                ls = (vc[iv] - prev_c) / c
+                sn = (nxt - vc[iv]) / c
+                if first:
+                    amp = amp / (2.0 * k * big_s)
+                    first = False
+                amp = amp * np.sqrt(big_s / (sn * (big_s + sn)))
+                two_kl = 2.0 * k * ls * sn * c * c / (ls + sn)
+                bm, bp = phi_d - phi_i, phi_d + phi_i
+                d1 = wedge_term(bm, 1, n, two_kl, False)
+                d2 = wedge_term(bm, -1, n, two_kl, False)
+                d3 = wedge_term(bp, 1, n, two_kl, shadow)
+                d4 = wedge_term(bp, -1, n, two_kl, shadow)
+                pref = -_E_MJ_PI4 / (2.0 * n * np.sqrt(2.0 * np.pi * k) * c)
+                cos0 = c * 0.5 * (abs(np.sin(phi_i)) + abs(np.sin(phi_d)))
+                cosn = c * 0.5 * (abs(np.sin(n * np.pi - phi_i)) + abs(np.sin(n * np.pi - phi_d)))
+                r0_te, r0_tm = table_reflection(coef, wall_mat[wedge_w0[ed]], cos0)
+                rn_te, rn_tm = table_reflection(coef, wall_mat[wedge_wn[ed]], cosn)
+                d_s = pref * (d1 + d2 + rn_te * d3 + r0_te * d4)
+                d_h = pref * (d1 + d2 + rn_tm * d3 + r0_tm * d4)
+                # Edge-fixed bases: phi' = -(z x d)/|z x d|, beta0' = phi' x d; phi = (z x o)/|.|,
+                # beta0 = phi x o.
+                hi = np.sqrt(dx * dx + dy * dy)
+                fpx, fpy = dy / hi, -dx / hi
+                bpx, bpy, bpz = fpy * dd, -fpx * dd, fpx * dy - fpy * dx
+                ho = np.sqrt(ox * ox + oy * oy)
+                fx, fy = -oy / ho, ox / ho
+                bx, by, bz = fy * oz, -fx * oz, fx * oy - fy * ox
+                a_b = (e0 * bpx + e1 * bpy + e2 * bpz) * d_s
+                a_f = (e0 * fpx + e1 * fpy) * d_h
+                e0, e1, e2 = -a_b * bx - a_f * fx, -a_b * by - a_f * fy, -a_b * bz
+                prev_c = vc[iv]
+                code = -9
+            if write:
+                zz = zt + dz * vc[iv] / l2
+                zz = zz % (2.0 * height)
+                if zz > height:
+                    zz = 2.0 * height - zz
+                pts[q, 0], pts[q, 1], pts[q, 2] = vx[iv], vy[iv], zz
+                kinds[q] = 0 if vk[iv] == 0 else 1
+                codes[q] = code
+            iv += 1
+        else:
+            # Floor (even crossings) or ceiling bounce ib.
+            floor = ((ib + 1) % 2 == 0) if up else (ib % 2 == 0)
+            ox, oy, oz = dx, dy, -dd
+            nz = 1.0 if floor else -1.0
+            mat = floor_mat if floor else ceil_mat
+            r_s, r_p = table_reflection(coef, mat, abs(dd))
+            e0, e1, e2 = _reflect(e0, e1, e2, dx, dy, dd, 0.0, 0.0, nz, ox, oy, oz, r_s, r_p)
+            vz = -vz
+            if write:
+                f = (s_b - vc[seg]) / (vc[seg + 1] - vc[seg])
+                pts[q, 0] = vx[seg] + f * (vx[seg + 1] - vx[seg])
+                pts[q, 1] = vy[seg] + f * (vy[seg + 1] - vy[seg])
+                pts[q, 2] = 0.0 if floor else height
+                kinds[q] = 0
+                codes[q] = -1 if floor else -2
+            ib += 1
+        dx, dy, dd = ox, oy, oz
+        q += 1
+    hh = np.sqrt(max(1.0 - dd * dd, 0.0))
+    proj = e0 * (-dd * dx / hh) + e1 * (-dd * dy / hh) + e2 * hh
+    if write:
+        dirs[1, 0], dirs[1, 1], dirs[1, 2] = -dx, -dy, -dd
+    gain = amp * np.exp(-1j * k * s_tot) * proj
+    return gain, s_tot, q
