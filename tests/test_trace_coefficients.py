@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from scipy.special import fresnel, jv, modfresnelm
 
+from wdtgen.constants import SPEED_OF_LIGHT
 from wdtgen.scene.materials import material
 from wdtgen.trace.coefficients import (
-    SPEED_OF_LIGHT,
     diffracted_field_gain,
     fresnel_halfspace,
     slab_coefficients,

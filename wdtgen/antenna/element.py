@@ -23,11 +23,11 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ..constants import SPEED_OF_LIGHT
 from ..errors import ConfigError
 from ..validate import check_choice, check_number
 
 MODELS = ("isotropic", "3gpp-38.901", "cavity-patch")
-SPEED_OF_LIGHT_M_S = 299_792_458.0
 
 
 def _sinc(x: np.ndarray) -> np.ndarray:
@@ -88,7 +88,7 @@ class ElementPattern:
     # -- geometry of the cavity patch (Balanis eqs. 14-6 .. 14-7) ---------------------------------
     def patch_dimensions_m(self) -> tuple[float, float]:
         """(width W, effective length Le) [m] of the cavity patch at ``frequency_hz``."""
-        lam = SPEED_OF_LIGHT_M_S / self.frequency_hz
+        lam = SPEED_OF_LIGHT / self.frequency_hz
         er, h = self.eps_r, self.height_m
         w = self.width_m or lam / 2 * np.sqrt(2 / (er + 1))
         eps_eff = (er + 1) / 2 + (er - 1) / 2 / np.sqrt(1 + 12 * h / w)
@@ -106,7 +106,7 @@ class ElementPattern:
             a_db = self.max_gain_dbi - np.minimum(-(a_v + a_h), self.front_back_db)
             return 10.0 ** (a_db / 10.0)
         # cavity patch
-        lam = SPEED_OF_LIGHT_M_S / self.frequency_hz
+        lam = SPEED_OF_LIGHT / self.frequency_hz
         k = 2 * np.pi / lam
         w, le = self.patch_dimensions_m()
         a, e = np.radians(az), np.radians(el)

@@ -40,12 +40,13 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ..constants import wrap_rad
 from ..errors import ConfigError
 from ..lattice import Lattice
 from .astar import AStar
 from .grid import descent_table, geodesic_distance
 from .inflation import enclosed_region, inflate, nearest_passable, soft_penalty
-from .sim import FORWARD, TURN_LEFT, TURN_RIGHT, wrap_angle
+from .sim import FORWARD, TURN_LEFT, TURN_RIGHT
 from .visibility import new_obstacle_near, visible
 
 
@@ -161,7 +162,7 @@ DEFAULT_PLANNER = PlannerConfig()
 def local_action(pose: np.ndarray, stg_xy: np.ndarray, tolerance_deg: float = 15.0) -> int:
     """Turn toward ``stg_xy`` until it is within ``tolerance_deg`` of the heading, then forward."""
     d = np.arctan2(stg_xy[1] - pose[1], stg_xy[0] - pose[0])
-    delta = float(wrap_angle(d - pose[2]))
+    delta = float(wrap_rad(d - pose[2]))
     if abs(delta) <= np.radians(tolerance_deg):
         return FORWARD
     return TURN_LEFT if delta > 0 else TURN_RIGHT
@@ -476,7 +477,7 @@ class Navigator:
                 if np.hypot(*d) >= R:
                     return float(np.arctan2(d[1], d[0]))
         if attempt >= 1:
-            return float(wrap_angle(est_pose[2] + np.radians(90.0) * max(attempt - 1, 1)))
+            return float(wrap_rad(est_pose[2] + np.radians(90.0) * max(attempt - 1, 1)))
         k = int(np.ceil(R / self.res))
         r0, c0 = (int(v) for v in lat.clipped_cell(est_pose[:2]))
         sl = (slice(max(r0 - k, 0), r0 + k + 1), slice(max(c0 - k, 0), c0 + k + 1))
@@ -490,7 +491,7 @@ class Navigator:
                 push = (v[keep] / d2[keep, None]).sum(axis=0)
                 if np.hypot(*push) > 1e-9:
                     return float(np.arctan2(push[1], push[0]))
-        return float(wrap_angle(est_pose[2] + np.pi))
+        return float(wrap_rad(est_pose[2] + np.pi))
 
     def _escape_actions(self, est_pose: np.ndarray, obstacles: np.ndarray) -> list[int]:
         if self._wedged_at is not None and np.hypot(*(self._wedged_at - est_pose[:2])) < 0.15:
@@ -498,7 +499,7 @@ class Navigator:
         else:
             self._wedged_at, self._attempt = np.array(est_pose[:2], np.float64), 0
         heading = self.escape_heading(est_pose, obstacles, self._attempt % 5)
-        delta = float(wrap_angle(heading - est_pose[2]))
+        delta = float(wrap_rad(heading - est_pose[2]))
         n_turn = int(round(abs(delta) / np.radians(10.0)))
         turn = TURN_LEFT if delta > 0 else TURN_RIGHT
         return [turn] * n_turn + [FORWARD] * self.config.escape_steps

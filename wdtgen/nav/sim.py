@@ -162,11 +162,6 @@ class NavConfig:
 DEFAULT_NAV = NavConfig()
 
 
-def wrap_angle(a: np.ndarray) -> np.ndarray:
-    """Angles [rad] wrapped into (-pi, pi] (:func:`wdtgen.constants.wrap_rad`)."""
-    return wrap_rad(a)
-
-
 def map_lattice(scene: WirelessScene, config: NavConfig) -> Lattice:
     """The estimated map's lattice: ``map_resolution_m`` cells aligned to multiples of the
     resolution, covering the floorplan plus ``map_margin_m``."""
@@ -343,7 +338,7 @@ class NavSim:
         step_xy = new_xy - pose[:, :2]
         self.collided[which] = bumped
         self.true_pose[which, :2] = new_xy
-        self.true_pose[which, 2] = wrap_angle(pose[:, 2] + dth)
+        self.true_pose[which, 2] = wrap_rad(pose[:, 2] + dth)
         self.last_step_m[which] = np.hypot(step_xy[:, 0], step_xy[:, 1])
         self.path_length_m[which] += self.last_step_m[which]
         # odometry: the measured motion (what the wheels did) with noise, in the robot frame
@@ -357,7 +352,7 @@ class NavSim:
         ce, se = np.cos(e_head), np.sin(e_head)
         self.est_pose[which, 0] = est[:, 0] + m_along * ce - m_across * se
         self.est_pose[which, 1] = est[:, 1] + m_along * se + m_across * ce
-        self.est_pose[which, 2] = wrap_angle(est[:, 2] + m_dth)
+        self.est_pose[which, 2] = wrap_rad(est[:, 2] + m_dth)
         self.n_actions[which] += 1
         self.sense(which, localise=cfg.scan_matching and self.mapping)
 
@@ -388,7 +383,7 @@ class NavSim:
                 self.lattice.resolution_m,
                 cfg.logodds_clamp,
             )
-            self.est_pose[which, 2] = wrap_angle(self.est_pose[which, 2])
+            self.est_pose[which, 2] = wrap_rad(self.est_pose[which, 2])
         if cfg.target_detector:
             self._detect(which)
         if self.mapping:
@@ -402,7 +397,7 @@ class NavSim:
         tgt = sc.tx_position[self.target[which], :2]
         rel = tgt - pose[:, :2]
         dist = np.hypot(rel[:, 0], rel[:, 1])
-        bearing = wrap_angle(np.arctan2(rel[:, 1], rel[:, 0]) - pose[:, 2])
+        bearing = wrap_rad(np.arctan2(rel[:, 1], rel[:, 0]) - pose[:, 2])
         cand = (np.abs(bearing) <= np.radians(cfg.detector_fov_deg) / 2 + 1e-9) & (
             dist <= cfg.detector_range_m
         )

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..antenna.array import wrap_deg
-from ..antenna.element import SPEED_OF_LIGHT_M_S
+from ..constants import SPEED_OF_LIGHT
 from ..trace.paths import Paths, link_states
 
 
@@ -80,7 +80,7 @@ def random_indoor_paths(
     link is NLOS) with probability ``p_blocked``. Reflections: uniform random directions, excess
     path length 0.5-20 m, extra loss 6-25 dB; the AoD/AoA pair is independent (indoor clutter).
     """
-    lam = SPEED_OF_LIGHT_M_S / carrier_hz
+    lam = SPEED_OF_LIGHT / carrier_hz
     n, k = n_links, max_paths
     d = rng.uniform(*distance_m, n)
     n_ref = rng.integers(n_reflections[0], n_reflections[1] + 1, n)
@@ -111,7 +111,7 @@ def random_indoor_paths(
     gain, length, phase, valid = take(gain), take(length), take(phase), take(valid)
     return _assemble(
         (gain * phase).astype(np.complex64),
-        length / SPEED_OF_LIGHT_M_S,
+        length / SPEED_OF_LIGHT,
         take(aoa_az),
         take(aoa_el),
         take(aod_az),
@@ -134,7 +134,7 @@ def planted_paths(
     rotation, AoDs permuted), gains ``step_db`` apart starting at free space over
     ``distance_m``, delays ``delay_step_s`` apart (inside the default +-5 sample window),
     elevation 0."""
-    lam = SPEED_OF_LIGHT_M_S / carrier_hz
+    lam = SPEED_OF_LIGHT / carrier_hz
     g0 = lam / (4 * np.pi * distance_m)
     sep = 360.0 / n_paths
     links = []

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..antenna.array import wrap_deg
-from ..antenna.element import SPEED_OF_LIGHT_M_S as C0
+from ..constants import SPEED_OF_LIGHT as C0
 from ..extract.estimates import Estimates
 from ..pipeline.units import Unit, make_units, map_key
 from ..store import TIMING_PREFIX, StaticData, StoreLayout, map_attrs, unit_arrays

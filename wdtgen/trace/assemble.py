@@ -24,7 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .geometry import SPEED_OF_LIGHT, azimuth_elevation_deg
+from ..constants import SPEED_OF_LIGHT
+from .geometry import azimuth_elevation_deg
 from .paths import Paths, link_states
 
 

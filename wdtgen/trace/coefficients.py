@@ -37,8 +37,7 @@ from typing import Literal
 import numpy as np
 from scipy.special import fresnel
 
-#: Speed of light in vacuum [m/s].
-SPEED_OF_LIGHT = 299_792_458.0
+from ..constants import SPEED_OF_LIGHT
 
 #: Above this argument the UTD transition function uses its asymptotic series (8 terms,
 #: truncation error < 1e-13 relative); below, scipy's Fresnel integrals (no cancellation there).

@@ -20,11 +20,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..constants import SPEED_OF_LIGHT
 from ..scene.model import WALL, Scene
 from .config import MIN_WEDGE_TURN_RAD, OCCLUSION_EPS_M, RASTER_WEDGE_TOLERANCE_M
-
-#: Speed of light in vacuum [m/s].
-SPEED_OF_LIGHT = 299_792_458.0
 
 
 @dataclass(frozen=True, eq=False)
