@@ -11,16 +11,12 @@ pytest.importorskip("skfmm")
 
 from wdtgen.lattice import Lattice  # noqa: E402
 from wdtgen.nav.astar import AStar  # noqa: E402
+from wdtgen.nav.goals import frontier_cells, heading_goal, local_action  # noqa: E402
 from wdtgen.nav.grid import DenseRayCaster, geodesic_distance, ray_cast_reference  # noqa: E402
 from wdtgen.nav.inflation import inflate, nearest_passable  # noqa: E402
-from wdtgen.nav.planning import (  # noqa: E402
-    Navigator,
-    PlannerConfig,
-    frontier_cells,
-    heading_goal,
-    local_action,
-)
-from wdtgen.nav.sim import FORWARD, TURN_LEFT, TURN_RIGHT  # noqa: E402
+from wdtgen.nav.planner_config import PlannerConfig  # noqa: E402
+from wdtgen.nav.planning import Navigator  # noqa: E402
+from wdtgen.nav.sim_config import FORWARD, TURN_LEFT, TURN_RIGHT  # noqa: E402
 
 
 def _room():

@@ -14,7 +14,8 @@ pytest.importorskip("skfmm")
 from wdtgen.nav import HierarchicalNav, NavConfig, PlannerConfig  # noqa: E402
 from wdtgen.nav.agents import oracle_actions, run_oracle  # noqa: E402
 from wdtgen.nav.classifier import LinkStateMLP, confusion_matrix, encode, train_classifier  # noqa: E402
-from wdtgen.nav.hierarchy import GlobalPolicy, run_policy_episodes  # noqa: E402
+from wdtgen.nav.hierarchy import run_policy_episodes  # noqa: E402
+from wdtgen.nav.observation import GlobalPolicy  # noqa: E402
 from wdtgen.nav.policies import (  # noqa: E402
     HeadingOraclePolicy,
     RandomPolicy,

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from wdtgen.nav.hierarchy import EpisodeRecord
+from wdtgen.nav.records import EpisodeRecord
 from wdtgen.study.metrics import episode_row, npl, spl, summarise
 
 

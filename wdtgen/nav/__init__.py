@@ -11,17 +11,14 @@ metrics, reports) lives in :mod:`wdtgen.study`.
 """
 
 from .agents import OracleAgent, oracle_actions, run_oracle
-from .hierarchy import (
-    EpisodeRecord,
-    GlobalObservation,
-    GlobalPolicy,
-    HierarchicalNav,
-    StepRecord,
-    run_policy_episodes,
-)
-from .planning import Navigator, PlannerConfig
+from .hierarchy import HierarchicalNav, run_policy_episodes
+from .observation import GlobalObservation, GlobalPolicy
+from .planner_config import PlannerConfig
+from .planning import Navigator
+from .records import EpisodeRecord, StepRecord
 from .scene import CATEGORY_NAMES, LOS, NLOS1, NLOS2, OUTAGE, WirelessScene, load_scene
-from .sim import ACTION_NAMES, FORWARD, TURN_LEFT, TURN_RIGHT, NavConfig, NavSim
+from .sim import NavSim
+from .sim_config import ACTION_NAMES, FORWARD, TURN_LEFT, TURN_RIGHT, NavConfig
 
 ENV_ID = "wdtgen/WIN-v0"
 

@@ -15,10 +15,13 @@ import weakref
 import numpy as np
 
 from ..lattice import Lattice
-from .hierarchy import EpisodeRecord
-from .planning import DEFAULT_PLANNER, GridPlanner, PlannerConfig, local_action
+from .goals import local_action
+from .grid_planner import GridPlanner
+from .planner_config import DEFAULT_PLANNER, PlannerConfig
+from .records import EpisodeRecord
 from .scene import WirelessScene
-from .sim import DEFAULT_NAV, FORWARD, TURN_LEFT, NavConfig, NavSim
+from .sim import NavSim
+from .sim_config import DEFAULT_NAV, FORWARD, TURN_LEFT, NavConfig
 
 _ORACLE_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 

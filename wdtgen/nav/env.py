@@ -29,7 +29,8 @@ from gymnasium import spaces
 from ..errors import ConfigError
 from .agents import oracle_planner
 from .scene import WirelessScene, load_scene
-from .sim import NavConfig, NavSim
+from .sim import NavSim
+from .sim_config import NavConfig
 
 
 def load_scenes(scenes) -> list[WirelessScene]:

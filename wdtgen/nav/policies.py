@@ -29,10 +29,11 @@ import numpy as np
 from ..constants import LOS, NLOS1, NLOS2
 from .astar import AStar
 from .classifier import LinkStateMLP
+from .goals import frontier_cells
 from .grid import line_of_sight
-from .hierarchy import GlobalObservation
 from .inflation import inflate
-from .planning import DEFAULT_PLANNER, PlannerConfig, frontier_cells
+from .observation import GlobalObservation
+from .planner_config import DEFAULT_PLANNER, PlannerConfig
 
 _SEARCH: dict[tuple[int, int], AStar] = {}
 

@@ -37,8 +37,8 @@ from ..atomic import atomic_path
 from ..configuration import from_dict, to_dict, to_toml
 from ..errors import ConfigError, InputError, StoreError
 from ..nav.hierarchy import HierarchicalNav
-from ..nav.planning import PlannerConfig
-from ..nav.sim import NavConfig
+from ..nav.planner_config import PlannerConfig
+from ..nav.sim_config import NavConfig
 from .env import TaskGeometry, observation_aoa_rad
 from .features import encode_wireless, wireless_array
 from .model import NetConfig, PolicyNet

@@ -8,8 +8,8 @@ from dataclasses import dataclass, field
 
 from ..configuration import from_dict, to_dict
 from ..errors import ConfigError
-from ..nav.planning import PlannerConfig
-from ..nav.sim import NavConfig
+from ..nav.planner_config import PlannerConfig
+from ..nav.sim_config import NavConfig
 
 
 @dataclass(frozen=True)

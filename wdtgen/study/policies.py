@@ -28,7 +28,7 @@ from pathlib import Path
 
 from ..errors import ConfigError
 from ..nav.classifier import LinkStateMLP, train_classifier
-from ..nav.planning import PlannerConfig
+from ..nav.planner_config import PlannerConfig
 from ..nav.policies import (
     BearingOraclePolicy,
     HeadingOraclePolicy,

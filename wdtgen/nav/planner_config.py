@@ -1,0 +1,121 @@
+"""The planner's configuration (:class:`PlannerConfig`, shared by the
+:class:`~wdtgen.nav.planning.Navigator`, the oracle agents and the baselines) and its documented
+defaults.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ..errors import ConfigError
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Hierarchical planning settings (lengths [m], angles [deg]).
+
+    global_interval        H_l: local actions of a global step unless its goal is reached (50)
+    ltg_near_m / ltg_far_m long-term goal distance along the global heading when the link-state
+                           estimate is LOS / first-order NLOS (2.5 m) or higher-order NLOS or
+                           outage (7.5 m); the goal is placed at the full distance
+    stg_distance_m         short-term goal distance along the path (0.25 m)
+    turn_tolerance_deg     local controller dead band (15 deg)
+    obstacle_threshold     obstacle probability above which a mapped cell blocks (0.5)
+    inflation_m            obstacle inflation [m]; None: the robot radius minus the floorplan's
+                           navigable margin (what the map is already eroded by), plus safety_m
+    safety_m               extra hard inflation beyond the robot's footprint (0.05 m, a cell)
+    soft_zone_m / soft_weight  optional soft zone within soft_zone_m of a mapped obstacle
+                           (beyond the inflation): entering a cell there costs up to
+                           1 + soft_weight times its length (0.3 m; weight 0 = off: on the
+                           Gibson test maps weight 1-3 halved the collisions but did not lower
+                           NPL)
+    goal_tolerance_m       the long-term goal counts as reached within this distance (0.3 m)
+    lookahead_m            string-pulling horizon along the path (3 m)
+    replan_deviation_m     replan when the robot is farther than this from its path (0.3 m)
+    escape_radius_m        obstacles within this distance define the back-out direction (0.5 m)
+    escape_steps           forward actions of a back-out (2)
+    narrow_penalty         the inflation zone is passable at this extra cost per cell (12), so
+                           passages narrower than the inflation (common in the Gibson navigable
+                           maps) are used when the way round is much longer; 0: blocked
+    replan_on_inflation    replan when a new obstacle comes within the inflation radius of the
+                           remaining path (True), or only when it lands on the path (False)
+    detour_factor / detour_slack_m / min_progress_m  goal placement along the heading ray
+                           (1.5, 0.5 m, 1.0 m; module docstring, step 2)
+    """
+
+    global_interval: int = 50
+    ltg_near_m: float = 2.5
+    ltg_far_m: float = 7.5
+    stg_distance_m: float = 0.25
+    turn_tolerance_deg: float = 15.0
+    obstacle_threshold: float = 0.5
+    inflation_m: float | None = None
+    safety_m: float = 0.05
+    soft_zone_m: float = 0.3
+    soft_weight: float = 0.0
+    narrow_penalty: float = 12.0
+    replan_on_inflation: bool = True
+    goal_tolerance_m: float = 0.3
+    lookahead_m: float = 3.0
+    replan_deviation_m: float = 0.3
+    escape_radius_m: float = 0.5
+    escape_steps: int = 2
+    detour_factor: float = 1.5
+    detour_slack_m: float = 0.5
+    min_progress_m: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("global_interval", "escape_steps"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ConfigError(f"planner config: {name} must be an integer >= 1, got {v!r}")
+        for name in (
+            "ltg_near_m",
+            "ltg_far_m",
+            "stg_distance_m",
+            "turn_tolerance_deg",
+            "goal_tolerance_m",
+            "lookahead_m",
+            "replan_deviation_m",
+            "escape_radius_m",
+            "detour_factor",
+            "min_progress_m",
+        ):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and np.isfinite(v) and v > 0):
+                raise ConfigError(f"planner config: {name} must be a number > 0, got {v!r}")
+        if not 0.0 < self.obstacle_threshold < 1.0:
+            raise ConfigError(
+                f"planner config: obstacle_threshold must be in (0, 1), got "
+                f"{self.obstacle_threshold}"
+            )
+        for name in (
+            "inflation_m",
+            "safety_m",
+            "detour_slack_m",
+            "soft_zone_m",
+            "soft_weight",
+            "narrow_penalty",
+        ):
+            v = getattr(self, name)
+            if v is not None and not (isinstance(v, int | float) and np.isfinite(v) and v >= 0):
+                raise ConfigError(f"planner config: {name} must be a number >= 0, got {v!r}")
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    def inflation_for(self, robot_radius_m: float, navigable_margin_m: float) -> float:
+        """Obstacle inflation [m] for a robot on a floorplan already eroded by the margin."""
+        if self.inflation_m is not None:
+            return float(self.inflation_m)
+        return max(float(robot_radius_m) - float(navigable_margin_m), 0.0) + self.safety_m
+
+    def goal_distance(self, link_state: int) -> float:
+        """The long-term goal distance [m] for a link-state estimate (0..3)."""
+        return self.ltg_far_m if int(link_state) >= 2 else self.ltg_near_m
+
+
+#: The documented defaults.
+DEFAULT_PLANNER = PlannerConfig()
