@@ -26,7 +26,7 @@ import numpy as np  # noqa: E402
 from wdtgen.nav import NavConfig, NavSim, run_policy_episodes  # noqa: E402
 from wdtgen.nav.grid import DenseRayCaster  # noqa: E402
 from wdtgen.nav.policies import VslamPolicy  # noqa: E402
-from wdtgen.nav.testfield import geometric_scene  # noqa: E402
+from wdtgen.testing.navfield import geometric_scene  # noqa: E402
 
 
 def best(fn, repeat):

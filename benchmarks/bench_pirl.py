@@ -17,12 +17,12 @@ import time
 import numpy as np
 import torch
 
-from wdtgen.nav.testfield import geometric_scene
 from wdtgen.pirl.env import NavGlobalEnv, StandinGlobalEnv
 from wdtgen.pirl.features import encode_wireless, strongest_aoa_deg, wireless_array
 from wdtgen.pirl.model import PolicyNet
 from wdtgen.pirl.ppo import Episode, PPOConfig, ppo_update
 from wdtgen.pirl.train import task_order
+from wdtgen.testing.navfield import geometric_scene
 
 
 def best_of(fn, repeat):

@@ -13,7 +13,7 @@ from wdtgen.errors import ConfigError, StoreError  # noqa: E402
 from wdtgen.nav import ENV_ID, FORWARD, NavConfig, NavSim, WirelessScene  # noqa: E402
 from wdtgen.nav.hierarchy import run_policy_episodes  # noqa: E402
 from wdtgen.nav.policies import VslamPolicy  # noqa: E402
-from wdtgen.nav.testfield import (
+from wdtgen.testing.navfield import (
     geometric_scene,  # noqa: E402
     room_scene,  # noqa: E402
 )

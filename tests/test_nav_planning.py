@@ -191,7 +191,7 @@ def test_goal_in_an_enclosed_pocket_moves_to_reach():
 def test_navigator_drives_a_real_robot_through_a_door():
     """The 0.10 m robot, noise on, a 0.8 m door between two rooms: reached every time."""
     from wdtgen.nav import HierarchicalNav, NavConfig
-    from wdtgen.nav.testfield import room_scene
+    from wdtgen.testing.navfield import room_scene
 
     sc = room_scene(size_m=(6.0, 4.0), targets_xy=((5.0, 1.0),), start_xy=(1.0, 3.0))
     free = sc.free.copy()

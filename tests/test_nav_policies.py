@@ -22,7 +22,7 @@ from wdtgen.nav.policies import (  # noqa: E402
     VslamPolicy,
     WanPolicy,
 )
-from wdtgen.nav.testfield import geometric_scene, geometry_only_scene  # noqa: E402
+from wdtgen.testing.navfield import geometric_scene, geometry_only_scene  # noqa: E402
 
 
 @pytest.mark.parametrize("name", ["synth-A", "synth-P", "demo"])

@@ -47,8 +47,8 @@ def test_train_smoke_resume_and_report(cli, tmp_path):
     import numpy as np
 
     from wdtgen.nav import GlobalPolicy, NavConfig, PlannerConfig, run_policy_episodes
-    from wdtgen.nav.testfield import geometric_scene
     from wdtgen.study.policies import policy_spec
+    from wdtgen.testing.navfield import geometric_scene
 
     spec = policy_spec(str(run / "pirl.pt"), PlannerConfig())
     assert spec.kind == "learned" and spec.sensors == ()

@@ -8,8 +8,8 @@ import pytest
 pytest.importorskip("skfmm")
 
 from wdtgen.errors import ConfigError  # noqa: E402
-from wdtgen.nav.testfield import room_scene  # noqa: E402
 from wdtgen.pirl.env import TaskGeometry  # noqa: E402
+from wdtgen.testing.navfield import room_scene  # noqa: E402
 
 
 @pytest.fixture(scope="module")

@@ -19,7 +19,7 @@ from wdtgen.pirl.rewards import (
     step_reward,
     wrap_angle_rad,
 )
-from wdtgen.pirl.testing import open_room_scene
+from wdtgen.testing.navfield import room_scene as open_room_scene
 
 
 def _step(heading_deg=0.0, d0=5.0, d1=3.0, states=(0, 0), aoa_deg=0.0, nu_deg=90.0, ok=False):

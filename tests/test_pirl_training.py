@@ -13,11 +13,11 @@ pytest.importorskip("skfmm")
 
 from wdtgen.errors import ConfigError, InputError  # noqa: E402
 from wdtgen.nav import NavConfig  # noqa: E402
-from wdtgen.nav.testfield import room_scene as open_room_scene  # noqa: E402
 from wdtgen.pirl.policy import PIRLPolicy  # noqa: E402
 from wdtgen.pirl.ppo import PPOConfig, gae  # noqa: E402
 from wdtgen.pirl.rewards import RewardConfig  # noqa: E402
 from wdtgen.pirl.train import TrainConfig, Trainer, build_schedule  # noqa: E402
+from wdtgen.testing.navfield import room_scene as open_room_scene  # noqa: E402
 
 
 @pytest.fixture(autouse=True)

@@ -152,5 +152,14 @@ def evaluate_cmd(
     if no_noise:
         data["nav"].update(actuation_noise=False, odometry_noise=False, range_sigma_m=0.0)
     cfg = replace_dotted(from_dict(EvalConfig, data), parse_overrides(sets))
-    evaluate(cfg, out_dir, log=lambda s: click.echo(s, err=True), progress=progress)
+    test_scene = None
+    if cfg.test_field:
+        from ..testing.navfield import geometric_scene as test_scene
+    evaluate(
+        cfg,
+        out_dir,
+        log=lambda s: click.echo(s, err=True),
+        progress=progress,
+        test_scene=test_scene,
+    )
     click.echo(f"wrote {out_dir}/results.md, summary.csv, episodes.csv, config.toml and plots")

@@ -183,7 +183,16 @@ def train_pirl_cmd(
             "NOTE: --test-field: training on the geometric TEST field (not ray-traced data)",
             err=True,
         )
-    trainer = Trainer(cfg, out_dir, resume=resume, progress=lambda s: click.echo(s, err=True))
+    test_scene = None
+    if cfg.test_field:
+        from ..testing.navfield import geometric_scene as test_scene
+    trainer = Trainer(
+        cfg,
+        out_dir,
+        resume=resume,
+        progress=lambda s: click.echo(s, err=True),
+        test_scene=test_scene,
+    )
     st = trainer.train(max_updates=max_updates)
     finished = st["stage"] >= len(trainer.schedule)
     word = "finished" if finished else "stopped"
@@ -253,6 +262,7 @@ def pirl_results_cmd(runs, eval_dirs, secondary_dirs, stores_dir, map_name, out,
     (--secondary-eval)."""
     _need_torch()
     from ..study.pirl_report import write_results
+    from ..testing.navfield import geometric_scene
 
     path = write_results(
         list(runs),
@@ -262,5 +272,6 @@ def pirl_results_cmd(runs, eval_dirs, secondary_dirs, stores_dir, map_name, out,
         map_name=map_name,
         notes=notes,
         secondary_dirs=list(secondary_dirs),
+        test_scene=geometric_scene,
     )
     click.echo(f"wrote {path}")

@@ -14,7 +14,7 @@ receiver-grid point. It is loaded from a store in exactly one place, :func:`load
   (Habitat top-down maps mark the navigable area of an agent of radius 0.1 m; procedural and mesh
   floorplans mark the true floor, margin 0), so the robot's radius is not counted twice.
 
-Tests build scenes from procedural floorplans with :func:`wdtgen.nav.testfield.geometric_scene`.
+Tests build scenes from procedural floorplans with :func:`wdtgen.testing.navfield.geometric_scene`.
 """
 
 from __future__ import annotations
@@ -29,7 +29,16 @@ from ..constants import CATEGORY_NAMES, LOS, NLOS1, NLOS2, OUTAGE, category_of
 from ..errors import ConfigError, StoreError
 from ..lattice import Lattice
 
-__all__ = ["CATEGORY_NAMES", "LOS", "NLOS1", "NLOS2", "OUTAGE", "WirelessScene", "load_scene"]
+__all__ = [
+    "CATEGORY_NAMES",
+    "LOS",
+    "NLOS1",
+    "NLOS2",
+    "OUTAGE",
+    "WirelessScene",
+    "load_scene",
+    "test_field_scene",
+]
 
 #: Radius [m] of the agent the Habitat navigation meshes (and so the Gibson top-down maps' free
 #: cells) are eroded for.
@@ -305,6 +314,19 @@ def navigable_margin_of(source: str) -> float:
     if "topdownmap" in s or s.endswith((".out", ".npy", ".png")):
         return HABITAT_AGENT_RADIUS_M
     return 0.0
+
+
+def test_field_scene(test_scene, map_name: str, n_tx: int) -> WirelessScene:
+    """``test_scene(map_name, n_tx=n_tx)``: the scene of a map on the geometric TEST field (not
+    ray-traced data). The field is a test double (:func:`wdtgen.testing.navfield.geometric_scene`)
+    that no stage imports; the caller passes it in, as the ``--test-field`` options of the CLI do.
+    """
+    if test_scene is None:
+        raise ConfigError(
+            "test_field needs the test double: pass test_scene="
+            "wdtgen.testing.navfield.geometric_scene (the CLI's --test-field does)"
+        )
+    return test_scene(map_name, n_tx=n_tx)
 
 
 def load_scene(path, name: str | None = None) -> WirelessScene:

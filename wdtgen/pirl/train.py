@@ -102,7 +102,7 @@ class TrainConfig:
 
     maps               training map names (resolved, e.g. ``Bowlus``)
     stores_dir         directory of ``<map>.zarr`` stores; None with ``test_field``
-    test_field         use the geometric TEST field of :mod:`wdtgen.nav.testfield` (no store)
+    test_field         use the geometric TEST field of :mod:`wdtgen.testing.navfield` (no store)
     targets_per_map    targets per map (10)
     max_episodes       episode cap per task (1000)
     success_window / success_needed  the task-end criterion (6 of the last 10)
@@ -186,14 +186,17 @@ def smoke_config(**overrides) -> TrainConfig:
 
 
 # --- scenes and tasks -----------------------------------------------------------------------
-def load_scene(map_name: str, stores_dir: str | None, test_field: bool, n_tx: int = 10):
+def load_scene(
+    map_name: str, stores_dir: str | None, test_field: bool, n_tx: int = 10, test_scene=None
+):
     """The :class:`~wdtgen.nav.scene.WirelessScene` of a map: from ``stores_dir/<map>.zarr`` (the
     one store loader, :func:`wdtgen.nav.scene.load_scene`) or, with ``test_field``, the
-    geometric TEST field (not ray-traced data)."""
+    geometric TEST field (not ray-traced data) that ``test_scene`` builds
+    (:func:`wdtgen.nav.scene.test_field_scene`)."""
     if test_field:
-        from ..nav.testfield import geometric_scene
+        from ..nav.scene import test_field_scene
 
-        return geometric_scene(map_name, n_tx=n_tx, seed=0)
+        return test_field_scene(test_scene, map_name, n_tx)
     from ..nav.scene import load_scene as load_store_scene
 
     path = Path(stores_dir) / f"{map_name}.zarr"
@@ -251,8 +254,10 @@ class Trainer:
         resume: bool = False,
         progress=None,
         scenes: dict | None = None,
+        test_scene=None,
     ):
         self.out = Path(out_dir)
+        self.test_scene = test_scene  # the TEST field's scene factory (``cfg.test_field``)
         self.progress = progress or (lambda msg: None)
         ckpt_path = self.out / "checkpoint.pt"
         if resume and ckpt_path.exists():
@@ -318,7 +323,10 @@ class Trainer:
 
     def _scene(self, m: str):
         if m not in self.scenes:
-            self._add_scene(m, load_scene(m, self.cfg.stores_dir, self.cfg.test_field))
+            self._add_scene(
+                m,
+                load_scene(m, self.cfg.stores_dir, self.cfg.test_field, test_scene=self.test_scene),
+            )
         return self.scenes[m]
 
     def _truncate_logs(self) -> None:

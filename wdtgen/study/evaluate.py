@@ -27,7 +27,7 @@ from ..configuration import to_toml
 from ..errors import ConfigError, OutputError, StoreError
 from ..nav.agents import oracle_actions
 from ..nav.hierarchy import run_policy_episodes
-from ..nav.scene import WirelessScene, load_scene
+from ..nav.scene import WirelessScene, load_scene, test_field_scene
 from ..nav.sim import NavSim
 from .config import EvalConfig
 from .metrics import episode_row, summarise, write_csv, write_summary_csv
@@ -68,12 +68,11 @@ def check_output_dir(out_dir: str | Path, create: bool = False) -> Path:
     return out
 
 
-def load_checked_scene(map_name: str, cfg: EvalConfig) -> WirelessScene:
-    """The scene of one map, checked for the evaluation (module docstring, step 1)."""
+def load_checked_scene(map_name: str, cfg: EvalConfig, test_scene=None) -> WirelessScene:
+    """The scene of one map, checked for the evaluation (module docstring, step 1); with
+    ``cfg.test_field``, ``test_scene`` builds it (:func:`wdtgen.nav.scene.test_field_scene`)."""
     if cfg.test_field:
-        from ..nav.testfield import geometric_scene
-
-        scene = geometric_scene(map_name, n_tx=cfg.n_targets)
+        scene = test_field_scene(test_scene, map_name, cfg.n_targets)
     else:
         path = Path(cfg.stores_dir) / f"{map_name}.zarr"
         if not path.exists():
@@ -153,20 +152,21 @@ def evaluate(
     out_dir: str | Path,
     log: Callable[[str], None] = print,
     progress: bool = True,
+    test_scene=None,
 ) -> dict:
     """Run the protocol (module docstring) and write its outputs into ``out_dir``; returns the
-    summary."""
+    summary. ``test_scene``: the TEST field's scene factory, needed with ``cfg.test_field``."""
     t_start = time.perf_counter()
     for p in cfg.policies:
         check_policy_name(p)
     out = check_output_dir(out_dir)
     if cfg.test_field:
         log("NOTE: --test-field: the geometric TEST field, not ray-traced data")
-    scenes = [load_checked_scene(m, cfg) for m in cfg.maps]
+    scenes = [load_checked_scene(m, cfg, test_scene) for m in cfg.maps]
     needs_train = "wan" in cfg.policies
     if needs_train and not cfg.train_maps:
         raise ConfigError("the wan policy needs --train-maps for its link-state classifier")
-    train = [load_checked_scene(m, cfg) for m in cfg.train_maps] if needs_train else []
+    train = [load_checked_scene(m, cfg, test_scene) for m in cfg.train_maps] if needs_train else []
     specs = []
     for p in cfg.policies:
         specs.append(

@@ -49,7 +49,7 @@ def spl(success: bool, shortest_m: float, path_length_m: float) -> float:
 
 
 def episode_row(policy: str, kind: str, record, oracle_actions: int) -> dict:
-    """One CSV row of an :class:`~wdtgen.nav.hierarchy.EpisodeRecord`."""
+    """One CSV row of an :class:`~wdtgen.nav.records.EpisodeRecord`."""
     return {
         "policy": policy,
         "kind": kind,

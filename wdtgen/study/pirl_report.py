@@ -508,11 +508,13 @@ def write_results(
     secondary_dirs=(),
     title: str = "Gibson split: trained on A..O, zero-shot on P..U",
     secondary_title: str = "Procedural catalogue: trained on synth-A..O, zero-shot on synth-P..U",
+    test_scene=None,
 ) -> Path:
     """Write the report to ``out`` (plots beside it): the runs, the main zero-shot evaluation
     (``eval_dirs``) with the goal check and the ablations, the secondary one
     (``secondary_dirs``), sample efficiency and interpretability. ``notes`` (provenance
-    remarks) go under the main heading. Returns the path."""
+    remarks) go under the main heading. Without ``stores_dir`` the interpretability map comes from
+    the TEST field's scene factory ``test_scene``. Returns the path."""
     from ..pirl.train import load_scene
 
     out = Path(out)
@@ -573,7 +575,7 @@ def write_results(
     if pirl:
         pol = pirl[0]["path"] / f"{pirl[0]['kind']}.pt"
         if pol.exists():
-            scene = load_scene(map_name, stores_dir, stores_dir is None)
+            scene = load_scene(map_name, stores_dir, stores_dir is None, test_scene=test_scene)
             md += interpretability(pol, scene, out.parent)
     if scene is not None and len(infos) > 1:
         md += [

@@ -7,6 +7,9 @@ Nothing in a pipeline stage imports this package; it stands in for stages instea
 * :mod:`.stores`: a free-space unit computation (tracer + estimator double) and small rooms,
   built into real stores by the real runner;
 * :mod:`.compare`: byte-level comparison of two stores (determinism and resume checks).
+* :mod:`.navfield`: the geometric TEST field, wireless scenes for the navigation stack and PIRL
+  without a store (``geometric_scene``, ``room_scene``, ``geometry_only_scene``); the CLI's
+  ``--test-field`` options pass it to the evaluation and the trainer.
 """
 
 from .compare import store_differences

@@ -22,8 +22,8 @@ from functools import lru_cache
 import numpy as np
 
 from ..floorplan import load_floorplan, rx_grid
-from .grid import geodesic_distance, line_of_sight
-from .scene import LOS, NLOS1, NLOS2, OUTAGE, WirelessScene
+from ..nav.grid import geodesic_distance, line_of_sight
+from ..nav.scene import LOS, NLOS1, NLOS2, OUTAGE, WirelessScene
 
 
 def _wrap_deg(a: np.ndarray) -> np.ndarray:
@@ -318,6 +318,6 @@ def geometry_only_scene(map_name: str = "synth-A", n_tx: int = 10, seed: int = 0
 
 
 def _margin(source: str) -> float:
-    from .scene import navigable_margin_of
+    from ..nav.scene import navigable_margin_of
 
     return navigable_margin_of(source)
