@@ -21,7 +21,7 @@ from wdtgen.pirl.env import NavGlobalEnv, StandinGlobalEnv
 from wdtgen.pirl.features import encode_wireless, strongest_aoa_deg, wireless_array
 from wdtgen.pirl.model import PolicyNet
 from wdtgen.pirl.ppo import Episode, PPOConfig, ppo_update
-from wdtgen.pirl.train import task_order
+from wdtgen.pirl.tasks import task_order
 from wdtgen.testing.navfield import geometric_scene
 
 

@@ -39,7 +39,7 @@ def test_train_smoke_resume_and_report(cli, tmp_path):
         assert (run / name).stat().st_size > 0
     # the run's config.toml holds every setting, the nav and planner sections included
     from wdtgen.configuration import from_dict, load_toml
-    from wdtgen.pirl.train import TrainConfig
+    from wdtgen.pirl.train_config import TrainConfig
 
     cfg = from_dict(TrainConfig, load_toml(run / "config.toml"))
     assert cfg.nav.max_actions == 400 and cfg.planner.global_interval == 50
@@ -78,7 +78,7 @@ def test_train_needs_a_data_source(cli, tmp_path):
 
 
 def test_goal_check_and_training_seed_spread():
-    from wdtgen.study.pirl_report import goal_check, over_training_seeds
+    from wdtgen.study.pirl_zero_shot import goal_check, over_training_seeds
 
     def st(npl, succ=1.0):
         return {

@@ -16,7 +16,9 @@ from wdtgen.nav import NavConfig  # noqa: E402
 from wdtgen.pirl.policy import PIRLPolicy  # noqa: E402
 from wdtgen.pirl.ppo import PPOConfig, gae  # noqa: E402
 from wdtgen.pirl.rewards import RewardConfig  # noqa: E402
-from wdtgen.pirl.train import TrainConfig, Trainer, build_schedule  # noqa: E402
+from wdtgen.pirl.tasks import build_schedule  # noqa: E402
+from wdtgen.pirl.train import Trainer  # noqa: E402
+from wdtgen.pirl.train_config import TrainConfig  # noqa: E402
 from wdtgen.testing.navfield import room_scene as open_room_scene  # noqa: E402
 
 

@@ -145,7 +145,8 @@ def train_pirl_cmd(
     import torch
 
     from ..configuration import from_dict, load_toml, parse_overrides, replace_dotted, to_dict
-    from ..pirl.train import TrainConfig, Trainer, smoke_config
+    from ..pirl.train import Trainer
+    from ..pirl.train_config import TrainConfig, smoke_config
 
     torch.set_num_threads(1)
     base = load_toml(config_file) if config_file else {}

@@ -27,223 +27,26 @@ from __future__ import annotations
 import csv
 import json
 import time
-from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 import torch
 
 from ..atomic import atomic_path
-from ..configuration import from_dict, to_dict, to_toml
-from ..errors import ConfigError, InputError, StoreError
+from ..configuration import to_toml
+from ..constants import CATEGORY_NAMES
+from ..errors import ConfigError, InputError
 from ..nav.hierarchy import HierarchicalNav
-from ..nav.planner_config import PlannerConfig
-from ..nav.sim_config import NavConfig
 from .env import TaskGeometry, observation_aoa_rad
 from .features import encode_wireless, wireless_array
-from .model import NetConfig, PolicyNet
-from .ppo import Episode, PPOConfig, ppo_update
-from .rewards import RewardConfig, StepPhysics, step_reward
-
-EPISODE_FIELDS = (
-    "stage",
-    "phase",
-    "task",
-    "map",
-    "tx",
-    "category",
-    "episode",
-    "seed",
-    "success",
-    "n_actions",
-    "n_global",
-    "return",
-    "cost_dist",
-    "cost_ls",
-    "cost_aoa",
-    "cost_snr",
-)
-UPDATE_FIELDS = (
-    "update",
-    "stage",
-    "episodes_total",
-    "transitions",
-    "policy_loss",
-    "value_loss",
-    "entropy",
-    "ls_loss",
-    "approx_kl",
-    "clip_frac",
-    "ls_acc",
-    "seconds",
-)
-TASK_FIELDS = (
-    "stage",
-    "phase",
-    "task",
-    "map",
-    "tx",
-    "category",
-    "episodes",
-    "solved",
-    "success_last10",
-)
-CATEGORY_NAMES = ("LOS", "NLOS1", "NLOS2")
+from .logs import EPISODE_FIELDS, TASK_FIELDS, UPDATE_FIELDS
+from .model import PolicyNet
+from .ppo import Episode, ppo_update
+from .rewards import StepPhysics, step_reward
+from .tasks import build_schedule, episode_seed, load_scene, task_order
+from .train_config import TrainConfig
 
 
-def _training_nav() -> NavConfig:
-    return NavConfig(max_actions=500)
-
-
-@dataclass(frozen=True)
-class TrainConfig:
-    """Everything a training run depends on (written to config.json / config.toml and the
-    checkpoint).
-
-    maps               training map names (resolved, e.g. ``Bowlus``)
-    stores_dir         directory of ``<map>.zarr`` stores; None with ``test_field``
-    test_field         use the geometric TEST field of :mod:`wdtgen.testing.navfield` (no store)
-    targets_per_map    targets per map (10)
-    max_episodes       episode cap per task (1000)
-    success_window / success_needed  the task-end criterion (6 of the last 10)
-    n_envs             robots per batch (episodes of one task run side by side)
-    rotation           rotation training; None = on for ``nprl`` only
-    rotation_max       cap on the tasks revisited after each main task (None: the study's
-                       floor((k + 1) / 2), quadratic in the number of tasks)
-    random_start       episodes start at a seeded random free position and heading (True;
-                       from the map's fixed start the recurrent policy memorises one trajectory
-                       per task instead of reading W(p))
-    seed               run seed
-    checkpoint_every   also checkpoint after every N updates (tasks always end with one)
-    reward, ppo, net   reward, PPO and network settings
-    nav, planner       the navigation task trained in (``nav.max_actions`` caps an episode: 500
-                       by default for training; evaluation uses 2000); the planner's global
-                       interval is ``ppo.local_steps``
-    """
-
-    maps: tuple[str, ...] = ("synth-A",)
-    stores_dir: str | None = None
-    test_field: bool = False
-    targets_per_map: int = 10
-    max_episodes: int = 1000
-    success_window: int = 10
-    success_needed: int = 6
-    n_envs: int = 8
-    rotation: bool | None = None
-    rotation_max: int | None = None
-    random_start: bool = True
-    seed: int = 0
-    checkpoint_every: int = 10
-    reward: RewardConfig = field(default_factory=RewardConfig)
-    ppo: PPOConfig = field(default_factory=PPOConfig)
-    net: NetConfig = field(default_factory=NetConfig)
-    nav: NavConfig = field(default_factory=_training_nav)
-    planner: PlannerConfig = field(default_factory=PlannerConfig)
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "maps", tuple(self.maps))
-        if not self.maps:
-            raise ConfigError("training needs at least one map")
-        if not self.test_field and not self.stores_dir:
-            raise ConfigError("give --stores DIR (with DIR/<map>.zarr) or --test-field")
-        if not 1 <= self.success_needed <= self.success_window:
-            raise ConfigError("need 1 <= success_needed <= success_window")
-        for name in ("targets_per_map", "max_episodes", "n_envs", "checkpoint_every"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise ConfigError(f"{name} must be an integer >= 1, got {v!r}")
-
-    @property
-    def use_rotation(self) -> bool:
-        return self.reward.kind == "nprl" if self.rotation is None else bool(self.rotation)
-
-    @property
-    def nav_planner(self) -> PlannerConfig:
-        """The planner with the global interval H_l = ``ppo.local_steps``."""
-        return replace(self.planner, global_interval=int(self.ppo.local_steps))
-
-    def to_dict(self) -> dict:
-        return to_dict(self)
-
-    @classmethod
-    def from_dict(cls, d: dict) -> TrainConfig:
-        return from_dict(cls, d)
-
-
-def smoke_config(**overrides) -> TrainConfig:
-    """A tiny budget for CI: one small procedural map, 2 targets, 6 episodes per task at most."""
-    base = TrainConfig(
-        maps=("synth-A",),
-        test_field=True,
-        targets_per_map=2,
-        max_episodes=6,
-        n_envs=2,
-        checkpoint_every=1,
-        ppo=PPOConfig(rollout_steps=32, epochs=2),
-        nav=NavConfig(max_actions=400),
-    )
-    return replace(base, **overrides)
-
-
-# --- scenes and tasks -----------------------------------------------------------------------
-def load_scene(
-    map_name: str, stores_dir: str | None, test_field: bool, n_tx: int = 10, test_scene=None
-):
-    """The :class:`~wdtgen.nav.scene.WirelessScene` of a map: from ``stores_dir/<map>.zarr`` (the
-    one store loader, :func:`wdtgen.nav.scene.load_scene`) or, with ``test_field``, the
-    geometric TEST field (not ray-traced data) that ``test_scene`` builds
-    (:func:`wdtgen.nav.scene.test_field_scene`)."""
-    if test_field:
-        from ..nav.scene import test_field_scene
-
-        return test_field_scene(test_scene, map_name, n_tx)
-    from ..nav.scene import load_scene as load_store_scene
-
-    path = Path(stores_dir) / f"{map_name}.zarr"
-    if not path.exists():
-        raise StoreError(
-            f"no store {path}; build it with `wdtgen build --map {map_name}` or pass "
-            "--test-field for the geometric test field"
-        )
-    return load_store_scene(path, name=map_name)
-
-
-def task_order(scene, limit: int) -> list[tuple[int, int]]:
-    """[(tx, category)] of a scene: LOS first, then first-order, then higher-order NLOS targets
-    (outage targets last), stable in target index. With ``limit`` below the number of targets,
-    ``limit`` of them evenly spaced over that order (so a reduced budget still spans the
-    categories)."""
-    cats = sorted((scene.category_of(t), t) for t in range(scene.n_tx))
-    if limit < len(cats):
-        pick = np.unique(np.round(np.linspace(0, len(cats) - 1, limit)).astype(int))
-        cats = [cats[i] for i in pick]
-    return [(t, c) for c, t in cats]
-
-
-def build_schedule(
-    n_tasks: int, rotation: bool, seed: int, rotation_max: int | None = None
-) -> list[tuple[int, str]]:
-    """[(task index, phase 'main' | 'rotation')] of the whole run (deterministic in ``seed``).
-    After task k, rotation revisits floor((k + 1) / 2) finished tasks (at most
-    ``rotation_max`` when given: the study's schedule grows quadratically, 5,775 stages for 150
-    tasks)."""
-    out: list[tuple[int, str]] = []
-    for k in range(n_tasks):
-        out.append((k, "main"))
-        if rotation and k >= 1:
-            rng = np.random.default_rng(np.random.SeedSequence([seed, k, 0x0207]))
-            n = (k + 1) // 2 if rotation_max is None else min((k + 1) // 2, int(rotation_max))
-            pick = rng.choice(k + 1, size=n, replace=False)
-            out += [(int(j), "rotation") for j in pick]
-    return out
-
-
-def episode_seed(seed: int, stage: int, episode: int) -> int:
-    """Integer environment seed of one episode (a function of run seed, stage, episode)."""
-    return int(np.random.SeedSequence([seed, stage, episode, 0xE915]).generate_state(1)[0])
-
-
-# --- the trainer ------------------------------------------------------------------------------
 class Trainer:
     """Runs :class:`TrainConfig` in ``out_dir``; ``resume=True`` continues from checkpoint.pt."""
 

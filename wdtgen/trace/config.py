@@ -26,6 +26,13 @@ MIN_WEDGE_TURN_RAD = 0.2618  # 15 degrees
 #: On raster (pixel-exact) wall outlines the diffracting wedges are the corners of the outline
 #: simplified at this tolerance [m]: the building's corners, not every 5 cm pixel step.
 RASTER_WEDGE_TOLERANCE_M = 0.05
+#: Angles closer than this to a face (phi = 0 or n pi) count as on the face: no diffraction [rad].
+PHI_EPS = 1e-9
+#: Points closer than this to an edge (horizontally) get no diffracted path from it [m].
+MIN_EDGE_DISTANCE_M = 1e-6
+#: Offset of an edge's discovery origin into its free angle [m] (rays from the vertex itself
+#: would start on the wedge's own faces).
+EDGE_ORIGIN_OFFSET_M = 1e-5
 #: Strict-mode tolerance on the law of reflection (|cos in - cos out|, coplanarity).
 STRICT_ANGLE_TOL = 1e-6
 

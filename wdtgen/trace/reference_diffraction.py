@@ -35,12 +35,9 @@ from . import field
 from .assemble import Detail, PathGroup
 from .checks import CEILING_CODE, FLOOR_CODE, check_reflection_paths, inside_free_region
 from .coefficients import utd_wedge_coefficients
-from .config import CONTAINMENT_EPS_M, SIDE_EPS_M
+from .config import CONTAINMENT_EPS_M, MIN_EDGE_DISTANCE_M, PHI_EPS, SIDE_EPS_M
 from .geometry import Geometry, ccw_angle
 from .paths import DIFFRACTION, REFLECTION
-
-_PHI_EPS = 1e-9
-_MIN_EDGE_DISTANCE_M = 1e-6
 
 
 def _mirror(x: np.ndarray, p0: np.ndarray, n: np.ndarray) -> np.ndarray:
@@ -152,9 +149,9 @@ def _edge_ok(geom, e, before, p, after) -> tuple[np.ndarray, np.ndarray, np.ndar
     u0 = np.broadcast_to(geom.wedge_u0[e], din.shape)
     phi_i = ccw_angle(u0, -din)
     phi_d = ccw_angle(u0, dout)
-    ok = (phi_i > _PHI_EPS) & (phi_i < n_pi - _PHI_EPS) & (phi_d > _PHI_EPS)
-    ok &= (phi_d < n_pi - _PHI_EPS) & (np.hypot(din[:, 0], din[:, 1]) > _MIN_EDGE_DISTANCE_M)
-    ok &= np.hypot(dout[:, 0], dout[:, 1]) > _MIN_EDGE_DISTANCE_M
+    ok = (phi_i > PHI_EPS) & (phi_i < n_pi - PHI_EPS) & (phi_d > PHI_EPS)
+    ok &= (phi_d < n_pi - PHI_EPS) & (np.hypot(din[:, 0], din[:, 1]) > MIN_EDGE_DISTANCE_M)
+    ok &= np.hypot(dout[:, 0], dout[:, 1]) > MIN_EDGE_DISTANCE_M
     return ok, phi_i, phi_d
 
 

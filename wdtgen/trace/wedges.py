@@ -34,19 +34,12 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from .config import EDGE_ORIGIN_OFFSET_M, MIN_EDGE_DISTANCE_M, PHI_EPS
 from .discovery import discover_sectors
 from .geometry import Geometry, WallRays, ccw_angle
 from .image2d import images, solve, solve_sources
 from .kernels import utd_bounds
 from .paths import DIFFRACTION, REFLECTION
-
-#: Angles closer than this to a face (phi = 0 or n pi) count as on the face: no diffraction [rad].
-PHI_EPS = 1e-9
-#: Points closer than this to an edge (horizontally) get no diffracted path from it [m].
-MIN_EDGE_DISTANCE_M = 1e-6
-#: Offset of an edge's discovery origin into its free angle [m] (rays from the vertex itself
-#: would start on the wedge's own faces).
-EDGE_ORIGIN_OFFSET_M = 1e-5
 
 
 @dataclass(frozen=True, eq=False)
