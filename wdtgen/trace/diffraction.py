@@ -49,11 +49,11 @@ from __future__ import annotations
 import numpy as np
 
 from .assemble import Detail, PathGroup
+from .chains import Chains
 from .checks import check_reflection_paths
 from .diffraction_bounds import TopK, head_bins, head_offsets, suffix_envelope
 from .diffraction_search import _search
 from .geometry import Geometry
-from .wedges import Chains
 
 
 class Joins:

@@ -7,8 +7,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from .chains import Chains
 from .geometry import Geometry
-from .wedges import Chains
 
 #: Heads of an (edge, walls) group are binned by their incidence angle phi_i over the free angle;
 #: a bin with at least BIN_MIN_HEADS heads is first bounded as a whole (``utd_bound_interval``).

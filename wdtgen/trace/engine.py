@@ -29,15 +29,17 @@ import numpy as np
 from ..errors import ConfigError
 from ..scene.model import Scene
 from .assemble import Output, PathGroup
+from .chains import concat
 from .config import TraceConfig
 from .diffraction import Joins
 from .diffraction_bounds import TopK, reflection_envelope
 from .discovery import discover_sequences
+from .edge_chains import EdgeCache, extend_heads, tails
 from .geometry import Geometry, WallRays
 from .kernels import coefficient_table
 from .paths import Paths
 from .specular import specular_groups
-from .wedges import EdgeCache, concat, extend_heads, tails, tx_heads
+from .wedges import tx_heads
 
 
 def _check_points(scene: Scene, tx_position, rx_positions) -> tuple[np.ndarray, np.ndarray]:
