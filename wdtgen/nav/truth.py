@@ -34,11 +34,6 @@ class Truth:
     free_run: object
     distance_from_robot: object
 
-    def off_floor_m(self, xy) -> np.ndarray:
-        """(k,) distance [m] from world points to the nearest cell of the configuration space
-        the distances are measured in (0 on it)."""
-        return self.distance_to_target.off_floor(xy)
-
     @property
     def bearing_rad(self) -> float:
         """The straight-line bearing to the target (through walls)."""

@@ -1,6 +1,4 @@
-"""Grid visibility and proximity tests (numba): line of sight on a passable mask, cells near a mask,
-new obstacles near a path.
-"""
+"""Grid visibility tests (numba): line of sight on a passable mask, new obstacles near a path."""
 
 from __future__ import annotations
 
@@ -50,29 +48,6 @@ def visible(passable, origin_xy_m, res: float, xy, pts, prefix: bool = False) ->
         np.ascontiguousarray(pts, np.float64).reshape(-1, 2),
         0.5,
         bool(prefix),
-    )
-
-
-@nb.njit(cache=True)
-def _near_any(mask, cells, radius):
-    H, W = mask.shape
-    for i in range(cells.shape[0]):
-        r0, c0 = cells[i] // W, cells[i] % W
-        for dr in range(-radius, radius + 1):
-            for dc in range(-radius, radius + 1):
-                r, c = r0 + dr, c0 + dc
-                inside = 0 <= r < H and 0 <= c < W
-                if inside and mask[r, c] and dr * dr + dc * dc <= radius * radius:
-                    return True
-    return False
-
-
-def near_any(mask: np.ndarray, cells: np.ndarray, radius_cells: int) -> bool:
-    """True when a ``mask`` cell lies within ``radius_cells`` of one of the flat ``cells``."""
-    return bool(
-        _near_any(
-            np.ascontiguousarray(mask, np.bool_), np.asarray(cells, np.int64), int(radius_cells)
-        )
     )
 
 

@@ -108,11 +108,6 @@ class Scene:
     def n_faces(self) -> int:
         return int(self.faces.shape[0])
 
-    @property
-    def wall_length_m(self) -> np.ndarray:
-        """(W,) float64 [m]."""
-        return np.linalg.norm(self.wall_end - self.wall_start, axis=1)
-
     def bounds(self) -> np.ndarray:
         """(2, 3) float64 [m]: min and max corner of the mesh."""
         return np.stack([self.vertices.min(axis=0), self.vertices.max(axis=0)])

@@ -27,7 +27,6 @@ VIEWS = {
     "angular-spread": "RMS angular spread of the azimuth of arrival [deg]",
     "paths": "the stored paths of one link (--rx), coloured by path gain",
 }
-WHAT = tuple(VIEWS)
 
 LINK_COLOURS = ("#2ca02c", "#ff7f0e", "#d62728", "#ff69b4")  # LOS, NLOS1, NLOS2, outage
 LINK_NAMES = ("LOS", "first-order NLOS", "higher-order NLOS", "outage")

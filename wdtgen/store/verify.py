@@ -81,10 +81,6 @@ class VerifyReport:
     def ok(self) -> bool:
         return not self.damages
 
-    def damaged_units(self) -> list[tuple[int, int]]:
-        """Sorted (tx, block) units with any damage."""
-        return sorted({(d.tx, d.block) for d in self.damages if d.block is not None})
-
     def format(self, limit: int = 30) -> str:
         head = (
             f"{self.path}: {len(self.variables)} variables, {self.chunks_read} chunks "

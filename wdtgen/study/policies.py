@@ -38,7 +38,6 @@ from ..nav.policies import (
 )
 
 BUILTIN_POLICIES = ("oracle", "heading-oracle", "bearing-oracle", "wan", "vslam", "random")
-KINDS = ("oracle", "diagnostic", "baseline", "learned")
 
 
 @dataclass

@@ -72,14 +72,6 @@ def _limit(heap, size, best, r, range_factor):
     return lim
 
 
-@nb.njit(cache=True)
-def limits(heap, size, best, range_factor):
-    out = np.empty(len(best))
-    for r in range(len(best)):
-        out[r] = _limit(heap, size, best, r, range_factor)
-    return out
-
-
 @nb.njit(cache=True, inline="always")
 def _env(table, mat, c):
     """Upper bound of max(|r_te|, |r_tm|) of material ``mat`` at incidence cosine c."""
@@ -122,8 +114,8 @@ class TopK:
     """Per link of a block: the powers of its K strongest candidates so far (min-heaps) and the
     strongest; ``range_factor`` = 10^(-diffraction_range_db / 10) (0 keeps every range).
 
-    A diffracted candidate below ``limits`` can neither be among the K paths a link keeps nor be
-    its strongest path, so skipping it leaves the output bitwise unchanged."""
+    A diffracted candidate below its link's limit (``_limit``) can neither be among the K paths
+    the link keeps nor be its strongest path, so skipping it leaves the output bitwise unchanged."""
 
     def __init__(self, n_links: int, k: int, range_db: float | None) -> None:
         self.heap = np.zeros((n_links, k))

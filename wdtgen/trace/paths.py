@@ -13,7 +13,6 @@ import numpy as np
 
 #: ``kinds`` codes, in path order from TX to RX.
 REFLECTION, DIFFRACTION, TRANSMISSION = 0, 1, 2
-KIND_NAMES = ("reflection", "diffraction", "transmission")
 
 #: ``link_state`` codes.
 LOS, NLOS1, NLOS2, OUTAGE = 0, 1, 2, 3

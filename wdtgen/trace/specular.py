@@ -235,7 +235,7 @@ def variant_group(
     if polarization == "jones":
         # Full polarisation tracking needs the interactions in path order for every candidate.
         every = build(np.arange(len(base.rx)))
-        pts_all, code_all, kinds_all, aod_all, _ = every
+        _, code_all, kinds_all, aod_all, _ = every
         gain = field.jones_gain(
             geom, aod_all, facet_normals(geom, code_all), code_all, kinds_all, s_tot
         )
