@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-from wdtgen.errors import ConfigError
+from ..errors import ConfigError
 
 METHODS = ("cp", "svd")
 
