@@ -88,19 +88,27 @@ def parse_overrides(items) -> dict:
     return out
 
 
+def dotted_section(data: dict, key: str) -> tuple[dict, str, str]:
+    """(section dict, section path, last name) of a dotted ``key`` in the nested ``data``:
+    ``"nav.max_actions"`` -> (data["nav"], "nav", "max_actions"); :class:`ConfigError` for an
+    unknown section."""
+    parts = key.split(".")
+    node = data
+    for p in parts[:-1]:
+        if not isinstance(node.get(p), dict):
+            raise ConfigError(f"unknown configuration section {p!r} in {key!r}")
+        node = node[p]
+    return node, ".".join(parts[:-1]), parts[-1]
+
+
 def replace_dotted(config, overrides: dict):
     """A copy of ``config`` with dotted keys replaced, e.g. ``{"nav.max_actions": 500}``."""
     data = to_dict(config)
     for key, value in overrides.items():
-        parts = key.split(".")
-        node = data
-        for p in parts[:-1]:
-            if not isinstance(node.get(p), dict):
-                raise ConfigError(f"unknown configuration section {p!r} in {key!r}")
-            node = node[p]
-        if parts[-1] not in node:
+        node, _, name = dotted_section(data, key)
+        if name not in node:
             raise ConfigError(f"unknown configuration key {key!r}")
-        node[parts[-1]] = value
+        node[name] = value
     return from_dict(type(config), data)
 
 

@@ -29,6 +29,18 @@ from ..constants import CATEGORY_NAMES, LOS, NLOS1, NLOS2, OUTAGE, category_of
 from ..errors import ConfigError, StoreError
 from ..lattice import Lattice
 
+#: Store variables the navigation reads (checked for damage before an evaluation).
+NAV_VARIABLES = (
+    "tx_position",
+    "rx_position",
+    "rx_grid_index",
+    "link_state",
+    "est_snr_db",
+    "est_aoa_az_deg",
+    "est_aod_az_deg",
+    "floor_map",
+)
+
 __all__ = [
     "CATEGORY_NAMES",
     "LOS",
@@ -229,17 +241,7 @@ class WirelessScene:
         and the root attribute ``targets`` (``start_xy_m``, ``category``).
         """
         map_name = name or str(ds.attrs.get("map_name", "map"))
-        need = (
-            "tx_position",
-            "rx_position",
-            "rx_grid_index",
-            "link_state",
-            "est_snr_db",
-            "est_aoa_az_deg",
-            "est_aod_az_deg",
-            "floor_map",
-        )
-        missing = [v for v in need if v not in ds.variables]
+        missing = [v for v in NAV_VARIABLES if v not in ds.variables]
         if missing:
             raise StoreError(
                 f"{map_name}: the store lacks the variables {missing} a navigation scene needs"
@@ -254,7 +256,7 @@ class WirelessScene:
                 f"{map_name}: floor_map lacks the attribute {exc}; not a wdtgen store?"
             ) from exc
         free = np.asarray(fm.values) == 1
-        values = {v: np.asarray(ds[v].values) for v in need if v != "floor_map"}
+        values = {v: np.asarray(ds[v].values) for v in NAV_VARIABLES if v != "floor_map"}
         if np.any(values["link_state"] < 0):
             raise StoreError(
                 f"{map_name}: link_state holds -1 (links not computed yet): the store is "

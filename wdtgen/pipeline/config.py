@@ -16,6 +16,7 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 from ..channel import ChannelConfig
+from ..configuration import dotted_section
 from ..errors import ConfigError
 from ..extract import ExtractConfig
 from ..floorplan import RxGridConfig, WallConfig
@@ -180,13 +181,8 @@ class BuildConfig:
         """A copy with dotted keys replaced, e.g. ``{"trace.max_reflections": 4, "seed": 1}``."""
         data = self.to_dict()
         for key, value in overrides.items():
-            parts = key.split(".")
-            node = data
-            for p in parts[:-1]:
-                if not isinstance(node.get(p), dict):
-                    raise ConfigError(f"unknown configuration section {p!r} in {key!r}")
-                node = node[p]
-            name = RENAMED_KEYS.get(".".join(parts[:-1]), {}).get(parts[-1], parts[-1])
+            node, section, last = dotted_section(data, key)
+            name = RENAMED_KEYS.get(section, {}).get(last, last)
             if name not in node:
                 raise ConfigError(
                     f"unknown configuration key {key!r}; `wdtgen config show` lists them all"

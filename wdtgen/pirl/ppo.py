@@ -24,6 +24,7 @@ import torch
 from torch import nn
 
 from ..errors import ConfigError
+from .logs import UPDATE_STATS
 
 
 @dataclass(frozen=True)
@@ -133,18 +134,7 @@ def ppo_update(
         )
     mean_len = float(np.mean([len(e) for e in eps]))
     per_mb = max(1, int(round(cfg.minibatch / mean_len)))
-    stats: dict[str, list[float]] = {
-        k: []
-        for k in (
-            "policy_loss",
-            "value_loss",
-            "entropy",
-            "ls_loss",
-            "approx_kl",
-            "clip_frac",
-            "ls_acc",
-        )
-    }
+    stats: dict[str, list[float]] = {k: [] for k in UPDATE_STATS}
     for _ in range(cfg.epochs):
         order = torch.randperm(len(data), generator=generator).tolist()
         for s in range(0, len(order), per_mb):

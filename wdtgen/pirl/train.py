@@ -39,7 +39,7 @@ from ..errors import ConfigError, InputError
 from ..nav.hierarchy import HierarchicalNav
 from .env import TaskGeometry, observation_aoa_rad
 from .features import encode_wireless, wireless_array
-from .logs import EPISODE_FIELDS, TASK_FIELDS, UPDATE_FIELDS
+from .logs import EPISODE_FIELDS, TASK_FIELDS, UPDATE_FIELDS, task_key
 from .model import PolicyNet
 from .ppo import Episode, ppo_update
 from .rewards import StepPhysics, step_reward
@@ -298,12 +298,7 @@ class Trainer:
         for i in range(n):
             out.append(
                 {
-                    "stage": stage,
-                    "phase": phase,
-                    "task": task,
-                    "map": m,
-                    "tx": tx,
-                    "category": CATEGORY_NAMES[cat],
+                    **task_key(stage, phase, task, m, tx, cat),
                     "episode": first_episode + i,
                     "seed": seeds[i],
                     "success": int(info[i]["success"]),
@@ -371,12 +366,7 @@ class Trainer:
                     "tasks",
                     TASK_FIELDS,
                     {
-                        "stage": stage,
-                        "phase": phase,
-                        "task": task,
-                        "map": m,
-                        "tx": tx,
-                        "category": CATEGORY_NAMES[cat],
+                        **task_key(stage, phase, task, m, tx, cat),
                         "episodes": st["episodes"],
                         "solved": int(solved),
                         "success_last10": sum(last),

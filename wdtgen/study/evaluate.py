@@ -27,25 +27,13 @@ from ..configuration import to_toml
 from ..errors import ConfigError, OutputError, StoreError
 from ..nav.agents import oracle_actions
 from ..nav.hierarchy import run_policy_episodes
-from ..nav.scene import WirelessScene, load_scene, test_field_scene
+from ..nav.scene import NAV_VARIABLES, WirelessScene, load_scene, test_field_scene
 from ..nav.sim import NavSim
 from .config import EvalConfig
 from .metrics import episode_row, summarise, write_csv, write_summary_csv
 from .plots import plot_bars, plot_trajectories
 from .policies import PolicySpec, check_policy_name, policy_spec
 from .report import results_markdown
-
-#: Store variables the navigation reads (checked for damage before an evaluation).
-NAV_VARIABLES = (
-    "tx_position",
-    "rx_position",
-    "rx_grid_index",
-    "link_state",
-    "est_snr_db",
-    "est_aoa_az_deg",
-    "est_aod_az_deg",
-    "floor_map",
-)
 
 
 def check_output_dir(out_dir: str | Path, create: bool = False) -> Path:
