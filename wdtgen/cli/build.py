@@ -7,7 +7,15 @@ from pathlib import Path
 import click
 
 from ..errors import ConfigError, InputError
-from .options import Point, map_names, map_option, maps_dir_option, maps_option, output_option
+from .options import (
+    Point,
+    map_names,
+    map_option,
+    maps_dir_option,
+    maps_option,
+    output_option,
+    set_option,
+)
 
 
 def _parse_value(text: str):
@@ -100,13 +108,7 @@ def resolve_config(
     "--start", type=Point(2), help="Agent start [m] of auto targets [default: most open RX point]."
 )
 @_config_option("A TOML file (see `wdtgen config show`) or an existing store to rebuild.")
-@click.option(
-    "--set",
-    "sets",
-    multiple=True,
-    metavar="KEY=VALUE",
-    help="Override one setting, e.g. --set trace.max_reflections=4 (repeatable).",
-)
+@set_option("Override one setting, e.g. --set trace.max_reflections=4 (repeatable).")
 @click.option("--seed", type=click.IntRange(min=0), default=None, help="Run seed [default 0].")
 @click.option(
     "--max-reflections",

@@ -4,11 +4,7 @@ from __future__ import annotations
 
 import click
 
-
-def _maps(spec: str, maps_dir) -> list[str]:
-    from ..floorplan import expand_map_range, study_map_name
-
-    return [study_map_name(m, maps_dir) for m in expand_map_range(spec)]
+from .options import config_file_option, map_names, set_option, stores_option, test_field_option
 
 
 @click.command("evaluate")
@@ -21,19 +17,10 @@ def _maps(spec: str, maps_dir) -> list[str]:
     "random, or a checkpoint (a .npz link-state classifier for wan, a PIRL .pt). Repeat to "
     "compare policies.",
 )
-@click.option(
-    "--stores",
-    "stores_dir",
-    type=click.Path(file_okay=False),
-    default=None,
-    help="Folder of <map>.zarr stores (built by `wdtgen build`).",
-)
-@click.option(
-    "--test-field",
-    is_flag=True,
-    default=None,
-    help="Use the geometric TEST field on the floorplans instead of stores (not ray-traced "
-    "data; for tests and demos).",
+@stores_option("Folder of <map>.zarr stores (built by `wdtgen build`).")
+@test_field_option(
+    "Use the geometric TEST field on the floorplans instead of stores (not ray-traced "
+    "data; for tests and demos)."
 )
 @click.option(
     "--maps",
@@ -57,20 +44,10 @@ def _maps(spec: str, maps_dir) -> list[str]:
     show_envvar=True,
     help="Folder of Gibson maps (resolves study labels to their names).",
 )
-@click.option(
-    "--config",
-    "config_file",
-    type=click.Path(dir_okay=False),
-    default=None,
-    help="A TOML file of evaluation settings (e.g. the config.toml of an earlier run).",
-)
-@click.option(
-    "--set",
-    "sets",
-    multiple=True,
-    metavar="KEY=VALUE",
-    help="Override one setting, e.g. --set nav.robot_radius_m=0.12 or "
-    "--set planner.global_interval=25 (repeatable).",
+@config_file_option("A TOML file of evaluation settings (e.g. the config.toml of an earlier run).")
+@set_option(
+    "Override one setting, e.g. --set nav.robot_radius_m=0.12 or "
+    "--set planner.global_interval=25 (repeatable)."
 )
 @click.option("--workers", type=int, default=None, help="Processes evaluating maps in parallel.")
 @click.option(
@@ -138,10 +115,10 @@ def evaluate_cmd(
     if test_field:
         data["test_field"], data["stores_dir"] = True, None
     if maps_spec is not None or not data.get("maps"):
-        data["maps"] = _maps(maps_spec or "P..U", maps_dir)
+        data["maps"] = map_names(maps_spec or "P..U", maps_dir)
     if train_spec is not None or not data.get("train_maps"):
         want_wan = "wan" in (data.get("policies") or [])
-        data["train_maps"] = _maps(train_spec or "A..O", maps_dir) if want_wan else []
+        data["train_maps"] = map_names(train_spec or "A..O", maps_dir) if want_wan else []
     for key, value in (("seeds", seeds), ("workers", workers)):
         if value is not None:
             data[key] = value

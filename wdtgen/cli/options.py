@@ -6,6 +6,10 @@
   :func:`map_names` (study labels ``A``..``U`` become Gibson names when present);
 * ``@output_option(kind, help, ...)``: ``-o/--output`` a file or a folder -> parameter ``output``
   (or ``dest``);
+* ``@stores_option(help)``: ``--stores DIR`` (a folder of ``<map>.zarr`` stores) -> ``stores_dir``;
+* ``@test_field_option(help)``: ``--test-field`` (the geometric TEST field) -> ``test_field``;
+* ``@config_file_option(help)``: ``--config FILE`` (a TOML file) -> ``config_file``;
+* ``@set_option(help)``: ``--set KEY=VALUE`` (repeatable) -> ``sets``;
 * ``Point(n)``: the click type of ``X,Y[,Z]`` coordinates [m].
 """
 
@@ -114,3 +118,28 @@ def output_option(
         show_default=default is not None,
         help=help,
     )
+
+
+def stores_option(help: str) -> Callable:
+    """``--stores DIR`` -> parameter ``stores_dir`` (None when not given)."""
+    return click.option(
+        "--stores", "stores_dir", type=click.Path(file_okay=False), default=None, help=help
+    )
+
+
+def test_field_option(help: str) -> Callable:
+    """``--test-field`` -> parameter ``test_field`` (None when not given, so a --config file
+    keeps its own value)."""
+    return click.option("--test-field", is_flag=True, default=None, help=help)
+
+
+def config_file_option(help: str) -> Callable:
+    """``--config FILE`` (a TOML file of settings) -> parameter ``config_file``."""
+    return click.option(
+        "--config", "config_file", type=click.Path(dir_okay=False), default=None, help=help
+    )
+
+
+def set_option(help: str) -> Callable:
+    """``--set KEY=VALUE`` (repeatable) -> parameter ``sets``."""
+    return click.option("--set", "sets", multiple=True, metavar="KEY=VALUE", help=help)

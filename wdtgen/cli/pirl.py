@@ -5,7 +5,14 @@ from __future__ import annotations
 import click
 
 from ..errors import ConfigError
-from .options import maps_dir_option
+from .options import (
+    config_file_option,
+    map_names,
+    maps_dir_option,
+    set_option,
+    stores_option,
+    test_field_option,
+)
 
 
 def _need_torch() -> None:
@@ -17,26 +24,11 @@ def _need_torch() -> None:
         ) from None
 
 
-def _maps(spec: str, maps_dir) -> tuple[str, ...]:
-    from ..floorplan import expand_map_range, study_map_name
-
-    return tuple(study_map_name(m, maps_dir) for m in expand_map_range(spec))
-
-
 @click.command("train-pirl")
-@click.option(
-    "--stores",
-    "stores_dir",
-    type=click.Path(file_okay=False),
-    default=None,
-    help="Folder of <map>.zarr stores (wdtgen build).",
-)
-@click.option(
-    "--test-field",
-    is_flag=True,
-    default=None,
-    help="Use the geometric TEST field on the floorplans instead of stores "
-    "(not ray-traced data; for demos and CI).",
+@stores_option("Folder of <map>.zarr stores (wdtgen build).")
+@test_field_option(
+    "Use the geometric TEST field on the floorplans instead of stores "
+    "(not ray-traced data; for demos and CI)."
 )
 @click.option(
     "--maps",
@@ -78,20 +70,8 @@ def _maps(spec: str, maps_dir) -> tuple[str, ...]:
     "must read W(p) rather than memorise one path per task) or the map's fixed start.",
 )
 @click.option("--seed", type=int, default=None, help="Run seed [0].")
-@click.option(
-    "--config",
-    "config_file",
-    type=click.Path(dir_okay=False),
-    default=None,
-    help="A TOML file of training settings (e.g. the config.toml of a run).",
-)
-@click.option(
-    "--set",
-    "sets",
-    multiple=True,
-    metavar="KEY=VALUE",
-    help="Override one setting, e.g. --set ppo.lr=1e-4 or --set nav.robot_radius_m=0.12.",
-)
+@config_file_option("A TOML file of training settings (e.g. the config.toml of a run).")
+@set_option("Override one setting, e.g. --set ppo.lr=1e-4 or --set nav.robot_radius_m=0.12.")
 @click.option(
     "--smoke",
     is_flag=True,
@@ -159,7 +139,7 @@ def train_pirl_cmd(
     if test_field:
         data["test_field"], data["stores_dir"] = True, None
     if maps_spec is not None or not base:
-        maps = _maps(maps_spec or "A..O", maps_dir)
+        maps = tuple(map_names(maps_spec or "A..O", maps_dir))
         data["maps"] = list(maps[:1] if smoke else maps)
     if not data.get("stores_dir") and not data.get("test_field"):
         raise ConfigError("give --stores DIR (holding <map>.zarr) or --test-field")
@@ -227,13 +207,7 @@ def train_pirl_cmd(
     type=click.Path(file_okay=False, exists=True),
     help="Evaluation folders of the second, larger test (the procedural catalogue); repeat.",
 )
-@click.option(
-    "--stores",
-    "stores_dir",
-    type=click.Path(file_okay=False),
-    default=None,
-    help="Stores for the interpretability positions (else the geometric TEST field).",
-)
+@stores_option("Stores for the interpretability positions (else the geometric TEST field).")
 @click.option(
     "--map",
     "map_name",
