@@ -27,7 +27,16 @@ import numpy as np
 
 from .distance import _distances
 from .frontier import _frontier_search
-from .heap import _SQRT2, _octile, _pop, _push
+from .heap import (
+    _SQRT2,
+    _neighbours,
+    _octile,
+    _open,
+    _pop,
+    _push_grow,
+    _reset,
+    _unpadded_path,
+)
 from .reach import _ray_reach
 
 
@@ -38,18 +47,11 @@ def _astar(blocked, penalty, W, start, goal, g, parent, closed, touched):
     ``parent`` (-1), ``closed`` (False) are work arrays of the
     same size in their reset state, ``touched`` an int64 scratch list; all are reset before
     returning, so one allocation serves every search on the grid."""
-    n_touched = 0
-    heap_k = np.empty(4096)
-    heap_v = np.empty(4096, np.int64)
     gr, gc = goal // W, goal % W
-    g[start] = 0.0
-    touched[n_touched] = start
-    n_touched += 1
     sr, sc = start // W, start % W
-    n = _push(heap_k, heap_v, 0, _octile(sr, sc, gr, gc), start)
-    off = np.array([-W - 1, -W, -W + 1, -1, 1, W - 1, W, W + 1], np.int64)
-    odr = np.array([-1, -1, -1, 0, 0, 1, 1, 1], np.int64)
-    odc = np.array([-1, 0, 1, -1, 1, -1, 0, 1], np.int64)
+    heap_k, heap_v, n = _open(start, _octile(sr, sc, gr, gc), g, touched)
+    n_touched = 1
+    off, odr, odc = _neighbours(W)
     reached = -1
     while n > 0:
         _, cur, n = _pop(heap_k, heap_v, n)
@@ -79,13 +81,9 @@ def _astar(blocked, penalty, W, start, goal, g, parent, closed, touched):
                     n_touched += 1
                 g[nb_] = cand
                 parent[nb_] = cur
-                if n == heap_k.shape[0]:  # grow the heap
-                    k2 = np.empty(2 * n)
-                    v2 = np.empty(2 * n, np.int64)
-                    k2[:n] = heap_k
-                    v2[:n] = heap_v
-                    heap_k, heap_v = k2, v2
-                n = _push(heap_k, heap_v, n, cand + _octile(r + odr[k], c + odc[k], gr, gc), nb_)
+                heap_k, heap_v, n = _push_grow(
+                    heap_k, heap_v, n, cand + _octile(r + odr[k], c + odc[k], gr, gc), nb_
+                )
     if reached < 0:  # goal in another component: the settled cell nearest to it
         best = np.inf
         for j in range(n_touched):
@@ -95,23 +93,9 @@ def _astar(blocked, penalty, W, start, goal, g, parent, closed, touched):
                 if d < best:
                     best = d
                     reached = i
-    length = 0
-    cur = reached
-    while cur >= 0:
-        length += 1
-        cur = parent[cur]
-    path = np.empty(length, np.int64)
-    cur = reached
-    for i in range(length - 1, -1, -1):
-        # back to unpadded flat indices
-        path[i] = (cur // W - 1) * (W - 2) + (cur % W - 1)
-        cur = parent[cur]
+    path = _unpadded_path(parent, reached, W)
     cost = g[reached]
-    for j in range(n_touched):
-        i = touched[j]
-        g[i] = np.inf
-        parent[i] = -1
-        closed[i] = False
+    _reset(touched, n_touched, g, parent, closed)
     return path, cost
 
 

@@ -7,7 +7,15 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .heap import _SQRT2, _pop, _push
+from .heap import (
+    _SQRT2,
+    _neighbours,
+    _open,
+    _pop,
+    _push_grow,
+    _reset,
+    _unpadded_path,
+)
 
 
 @nb.njit(cache=True)
@@ -39,16 +47,9 @@ def _ray_reach(
         bound[k] = slope * ray_t[k] + offset if (ray_ok[k] and ray_t[k] >= t_min) else -1.0
         if bound[k] >= 0:
             mark[ray[k]] = k  # the farthest qualifying sample of each cell
-    n_touched = 0
-    heap_k = np.empty(4096)
-    heap_v = np.empty(4096, np.int64)
-    g[start] = 0.0
-    touched[0] = start
+    heap_k, heap_v, n = _open(start, 0.0, g, touched)
     n_touched = 1
-    n = _push(heap_k, heap_v, 0, 0.0, start)
-    off = np.array([-W - 1, -W, -W + 1, -1, 1, W - 1, W, W + 1], np.int64)
-    odr = np.array([-1, -1, -1, 0, 0, 1, 1, 1], np.int64)
-    odc = np.array([-1, 0, 1, -1, 1, -1, 0, 1], np.int64)
+    off, odr, odc = _neighbours(W)
     best = -1
     need = limit
     pops = 0
@@ -84,33 +85,12 @@ def _ray_reach(
                     n_touched += 1
                 g[nb_] = cand
                 parent[nb_] = cur
-                if n == heap_k.shape[0]:
-                    k2 = np.empty(2 * n)
-                    v2 = np.empty(2 * n, np.int64)
-                    k2[:n] = heap_k
-                    v2[:n] = heap_v
-                    heap_k, heap_v = k2, v2
-                n = _push(heap_k, heap_v, n, cand, nb_)
+                heap_k, heap_v, n = _push_grow(heap_k, heap_v, n, cand, nb_)
         kk = mark[cur]  # a settled sample that qualifies
         if kk > best and gcur <= bound[kk]:
             best = kk
     for k in range(n_ray):
         mark[ray[k]] = -1
-    length = 0
-    if best >= 0:
-        cur = ray[best]
-        while cur >= 0:
-            length += 1
-            cur = parent[cur]
-    path = np.empty(length, np.int64)
-    if best >= 0:
-        cur = ray[best]
-        for i in range(length - 1, -1, -1):
-            path[i] = (cur // W - 1) * (W - 2) + (cur % W - 1)
-            cur = parent[cur]
-    for j in range(n_touched):
-        i = touched[j]
-        g[i] = np.inf
-        parent[i] = -1
-        closed[i] = False
+    path = _unpadded_path(parent, ray[best] if best >= 0 else -1, W)
+    _reset(touched, n_touched, g, parent, closed)
     return best, path
