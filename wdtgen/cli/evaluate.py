@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import click
 
-from .options import config_file_option, map_names, set_option, stores_option, test_field_option
+from .options import (
+    config_file_option,
+    map_names,
+    output_option,
+    set_option,
+    stores_option,
+    test_field_option,
+)
 
 
 @click.command("evaluate")
@@ -59,14 +66,11 @@ from .options import config_file_option, map_names, set_option, stores_option, t
 @click.option("--max-actions", type=int, default=None, help="Action cap per episode [2000].")
 @click.option("--no-noise", is_flag=True, help="Disable actuation and odometry noise.")
 @click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
-@click.option(
-    "-o",
-    "--output",
-    "out_dir",
-    required=True,
-    type=click.Path(file_okay=False),
-    help="Folder for episodes.csv, summary.csv, results.md, config.toml, npl_spl.png and "
+@output_option(
+    "dir",
+    "Folder for episodes.csv, summary.csv, results.md, config.toml, npl_spl.png and "
     "trajectories_<map>.png.",
+    dest="out_dir",
 )
 def evaluate_cmd(
     policies,

@@ -9,6 +9,7 @@ from .options import (
     config_file_option,
     map_names,
     maps_dir_option,
+    output_option,
     set_option,
     stores_option,
     test_field_option,
@@ -84,14 +85,11 @@ def _need_torch() -> None:
     default=None,
     help="Stop (with a checkpoint) after this many PPO updates in this call.",
 )
-@click.option(
-    "-o",
-    "--output",
-    "out_dir",
-    required=True,
-    type=click.Path(file_okay=False),
-    help="Run folder: checkpoint.pt, <reward>.pt, episodes.csv, updates.csv, "
+@output_option(
+    "dir",
+    "Run folder: checkpoint.pt, <reward>.pt, episodes.csv, updates.csv, "
     "tasks.csv, config.json, config.toml.",
+    dest="out_dir",
 )
 def train_pirl_cmd(
     stores_dir,

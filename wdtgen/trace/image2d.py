@@ -131,15 +131,26 @@ def solve(
         return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, m, 2))
     args = (np.ascontiguousarray(seq, dtype=np.int64), np.ascontiguousarray(img), a, u, n, length)
     counts = _count(*args, rx)
-    offsets = np.zeros(len(seq), dtype=np.int64)
-    np.cumsum(counts[:-1], out=offsets[1:])
-    total = int(counts.sum())
-    out_seq = np.empty(total, dtype=np.int64)
-    out_rx = np.empty(total, dtype=np.int64)
-    out_pts = np.empty((total, m, 2))
+    offsets, out_seq, out_rx, out_pts = _outputs(counts, m)
+    total = len(out_seq)
     if total:
         _fill(*args, rx, offsets, out_seq, out_rx, out_pts)
     return out_seq, out_rx, out_pts
+
+
+def _outputs(counts: np.ndarray, m: int):
+    """The fill pass's output arrays for ``counts`` solutions per sequence of ``m`` walls: the
+    start offset of each sequence (N,) and (total,) sequence index, (total,) receiver index,
+    (total, m, 2) reflection points."""
+    offsets = np.zeros(len(counts), dtype=np.int64)
+    np.cumsum(counts[:-1], out=offsets[1:])
+    total = int(counts.sum())
+    return (
+        offsets,
+        np.empty(total, dtype=np.int64),
+        np.empty(total, dtype=np.int64),
+        np.empty((total, m, 2)),
+    )
 
 
 #: Receiver grid cell of ``solve_sources`` [m].
@@ -275,12 +286,8 @@ def solve_sources(
     )
     dummy_i = np.zeros(0, np.int64)
     counts = _multi(*args, dummy_i, dummy_i, dummy_i, np.zeros((0, m, 2)), False)
-    offsets = np.zeros(len(seq), dtype=np.int64)
-    np.cumsum(counts[:-1], out=offsets[1:])
-    total = int(counts.sum())
-    out_seq = np.empty(total, dtype=np.int64)
-    out_rx = np.empty(total, dtype=np.int64)
-    out_pts = np.empty((total, m, 2))
+    offsets, out_seq, out_rx, out_pts = _outputs(counts, m)
+    total = len(out_seq)
     if total:
         _multi(*args, offsets, out_seq, out_rx, out_pts, True)
     return out_seq, out_rx, out_pts

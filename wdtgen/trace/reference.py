@@ -31,12 +31,12 @@ from .checks import (
     FLOOR_CODE,
     check_reflection_paths,
     facet_normals,
-    inside_free_region,
 )
-from .config import CONTAINMENT_EPS_M, OCCLUSION_EPS_M, SIDE_EPS_M, TraceConfig
+from .config import OCCLUSION_EPS_M, SIDE_EPS_M, TraceConfig
 from .geometry import Geometry
 from .paths import REFLECTION, TRANSMISSION, Paths
 from .reference_diffraction import diffraction_groups_reference
+from .reference_roots import backtrack
 
 
 def segment_crossings(
@@ -125,7 +125,6 @@ def trace_reference(
 
 def _sequence_group(geom, tx, rx, seq, codes, p0, nrm, n_tr, depth, polarization, strict):
     m = len(seq)
-    h = geom.height_m
     # Step 2: images.
     img = [tx]
     for f in seq:
@@ -134,27 +133,8 @@ def _sequence_group(geom, tx, rx, seq, codes, p0, nrm, n_tr, depth, polarization
             return None
         img.append(img[-1] - 2.0 * d * nrm[f])
     # Step 3: back-track all receivers.
-    x = rx.copy()
-    ok = np.ones(len(rx), dtype=bool)
-    pts = np.zeros((len(rx), m, 3))
-    for j in range(m - 1, -1, -1):
-        f = seq[j]
-        hh = (x - p0[f]) @ nrm[f]
-        dvec = img[j + 1] - x
-        den = dvec @ nrm[f]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            lam = -hh / den
-        ok &= (hh > SIDE_EPS_M) & (den < 0) & (lam > 0) & (lam < 1)
-        p = x + np.where(ok, lam, 0.0)[:, None] * dvec
-        code = codes[f]
-        if code >= 0:
-            t = (p[:, :2] - geom.a[code]) @ geom.u[code]
-            ok &= (t >= -CONTAINMENT_EPS_M) & (t <= geom.length[code] + CONTAINMENT_EPS_M)
-            ok &= (p[:, 2] >= 0.0) & (p[:, 2] <= h)
-        else:
-            ok &= inside_free_region(geom, p[:, :2])
-        pts[:, j] = p
-        x = p
+    imgs = np.broadcast_to(np.asarray(img)[None], (len(rx), m + 1, 3))
+    pts, ok = backtrack(geom, rx, imgs, seq, codes, p0, nrm)
     idx = np.flatnonzero(ok)
     if len(idx) == 0:
         return None

@@ -37,7 +37,7 @@ from .config import SIDE_EPS_M
 from .geometry import Geometry
 from .paths import DIFFRACTION, REFLECTION
 from .reference_chain_field import chain_field
-from .reference_roots import _backtrack, _edge_ok, _image_chain, _root_1d, _root_2d, _sequences
+from .reference_roots import _edge_ok, _image_chain, _root_1d, _root_2d, _sequences, backtrack
 
 
 def _group(geom, tx, rx, link, chain, kinds, ident, max_refl, depth, strict) -> PathGroup | None:
@@ -161,13 +161,13 @@ def _single(
     z[live] = _root_1d(r1, i1[2], r2[live], j[live, 2])
     ok = ok & (z >= 0.0) & (z <= h)
     p = np.column_stack([np.broadcast_to(pe, (n_rx, 2)), z])
-    pts1, ok1 = _backtrack(
+    pts1, ok1 = backtrack(
         geom, p, np.broadcast_to(img1, (n_rx, *img1.shape[1:])), s1, codes, p0, nrm
     )
     ok &= ok1
     imgp, okp = _image_chain(p, s2, p0, nrm)
     ok &= okp
-    pts2, ok2 = _backtrack(geom, rx, imgp, s2, codes, p0, nrm)
+    pts2, ok2 = backtrack(geom, rx, imgp, s2, codes, p0, nrm)
     ok &= ok2
     idx = np.flatnonzero(ok)
     if len(idx) == 0:
@@ -236,11 +236,11 @@ def _double(geom, tx, rx, seqs, rx_img, codes, p0, nrm, occ, max_refl, depth, st
                                 pa = np.column_stack([np.broadcast_to(p1, (n_rx, 2)), za])
                                 pb = np.column_stack([np.broadcast_to(p2, (n_rx, 2)), zb])
                                 ia = np.broadcast_to(img1, (n_rx, *img1.shape[1:]))
-                                q1, o1 = _backtrack(geom, pa, ia, s1, codes, p0, nrm)
+                                q1, o1 = backtrack(geom, pa, ia, s1, codes, p0, nrm)
                                 ima, oa = _image_chain(pa, s2, p0, nrm)
-                                q2, o2 = _backtrack(geom, pb, ima, s2, codes, p0, nrm)
+                                q2, o2 = backtrack(geom, pb, ima, s2, codes, p0, nrm)
                                 imb, ob = _image_chain(pb, s3, p0, nrm)
-                                q3, o3 = _backtrack(geom, rx, imb, s3, codes, p0, nrm)
+                                q3, o3 = backtrack(geom, rx, imb, s3, codes, p0, nrm)
                                 ok &= o1 & oa & o2 & ob & o3
                                 idx = np.flatnonzero(ok)
                                 if len(idx) == 0:

@@ -35,9 +35,10 @@ def _image_chain(src: np.ndarray, seq, p0, nrm) -> tuple[np.ndarray, np.ndarray]
     return np.stack(imgs, axis=1), ok
 
 
-def _backtrack(geom, end: np.ndarray, imgs: np.ndarray, seq, codes, p0, nrm):
+def backtrack(geom, end: np.ndarray, imgs: np.ndarray, seq, codes, p0, nrm):
     """Reflection points (N, m, 3) of the chain source -> seq -> end, source images
-    ``imgs (N, m + 1, 3)``; (N,) bool valid (``reference._sequence_group`` step 3)."""
+    ``imgs (N, m + 1, 3)``; (N,) bool valid: each point strictly between its neighbours and
+    inside its facet (``reference._sequence_group`` step 3, the diffracted chains' step 3)."""
     m = len(seq)
     x = end.copy()
     ok = np.ones(len(end), dtype=bool)
