@@ -9,6 +9,7 @@ import numba as nb
 import numpy as np
 
 from .coefficients import _E_MJ_PI4
+from .field import jones_reflect
 from .kernels import table_reflection, wedge_term
 
 #: Facet code of a diffraction vertex in per-interaction code arrays (walls >= 0, -1 floor,
@@ -20,28 +21,6 @@ EDGE_CODE = -9
 def _ccw(ux, uy, dx, dy):
     a = np.arctan2(ux * dy - uy * dx, ux * dx + uy * dy)
     return a + 2.0 * np.pi if a < 0.0 else a
-
-
-@nb.njit(cache=True, inline="always")
-def _reflect(e0, e1, e2, dx, dy, dz, nx, ny, nz, ox, oy, oz, r_s, r_p):
-    """Jones update of the field (e0, e1, e2) at a facet of normal n, direction d -> o, TE/TM
-    coefficients r_s, r_p (the basis of ``field.jones_gain``). Returns the new field."""
-    sx, sy, sz = dy * nz - dz * ny, dz * nx - dx * nz, dx * ny - dy * nx
-    sn = np.sqrt(sx * sx + sy * sy + sz * sz)
-    if sn < 1e-12:
-        h = np.sqrt(max(1.0 - dz * dz, 0.0))
-        if h > 1e-12:
-            vx, vy, vz = -dz * dx / h, -dz * dy / h, h
-        else:
-            vx, vy, vz = 1.0, 0.0, 0.0
-        sx, sy, sz = dy * vz - dz * vy, dz * vx - dx * vz, dx * vy - dy * vx
-        sn = np.sqrt(sx * sx + sy * sy + sz * sz)
-    sx, sy, sz = sx / sn, sy / sn, sz / sn
-    pix, piy, piz = sy * dz - sz * dy, sz * dx - sx * dz, sx * dy - sy * dx
-    pox, poy, poz = sy * oz - sz * oy, sz * ox - sx * oz, sx * oy - sy * ox
-    a_s = (e0 * sx + e1 * sy + e2 * sz) * r_s
-    a_p = (e0 * pix + e1 * piy + e2 * piz) * r_p
-    return a_s * sx + a_p * pox, a_s * sy + a_p * poy, a_s * sz + a_p * poz
 
 
 @nb.njit(cache=True)
@@ -190,7 +169,9 @@ def _walk(
                 nx, ny = wall_n[w, 0], wall_n[w, 1]
                 cos = abs(dx * nx + dy * ny)
                 r_s, r_p = table_reflection(coef, wall_mat[w], cos)
-                e0, e1, e2 = _reflect(e0, e1, e2, dx, dy, dd, nx, ny, 0.0, ox, oy, oz, r_s, r_p)
+                e0, e1, e2 = jones_reflect(
+                    e0, e1, e2, dx, dy, dd, nx, ny, 0.0, ox, oy, oz, r_s, r_p
+                )
                 code = w
             else:
                 ed = vi[iv]
@@ -251,7 +232,7 @@ def _walk(
             nz = 1.0 if floor else -1.0
             mat = floor_mat if floor else ceil_mat
             r_s, r_p = table_reflection(coef, mat, abs(dd))
-            e0, e1, e2 = _reflect(e0, e1, e2, dx, dy, dd, 0.0, 0.0, nz, ox, oy, oz, r_s, r_p)
+            e0, e1, e2 = jones_reflect(e0, e1, e2, dx, dy, dd, 0.0, 0.0, nz, ox, oy, oz, r_s, r_p)
             vz = -vz
             if write:
                 f = (s_b - vc[seg]) / (vc[seg + 1] - vc[seg])

@@ -104,6 +104,30 @@ def vertical_polarisation(d: np.ndarray) -> np.ndarray:
     return v
 
 
+@nb.njit(cache=True, inline="always")
+def jones_reflect(e0, e1, e2, dx, dy, dz, nx, ny, nz, ox, oy, oz, r_s, r_p):
+    """Jones update of the field (e0, e1, e2) at a facet of normal n, direction d -> o, TE/TM
+    coefficients r_s, r_p (the basis of :func:`jones_gain`). Returns the new field."""
+    # e_perp = d x n (any unit vector perpendicular to d at normal incidence).
+    sx, sy, sz = dy * nz - dz * ny, dz * nx - dx * nz, dx * ny - dy * nx
+    sn = np.sqrt(sx * sx + sy * sy + sz * sz)
+    if sn < 1e-12:
+        h = np.sqrt(max(1.0 - dz * dz, 0.0))
+        if h > 1e-12:  # d x (vertical polarisation of d)
+            vx, vy, vz = -dz * dx / h, -dz * dy / h, h
+        else:
+            vx, vy, vz = 1.0, 0.0, 0.0
+        sx, sy, sz = dy * vz - dz * vy, dz * vx - dx * vz, dx * vy - dy * vx
+        sn = np.sqrt(sx * sx + sy * sy + sz * sz)
+    sx, sy, sz = sx / sn, sy / sn, sz / sn
+    # e_par = e_perp x d for the incident and for the outgoing wave.
+    pix, piy, piz = sy * dz - sz * dy, sz * dx - sx * dz, sx * dy - sy * dx
+    pox, poy, poz = sy * oz - sz * oy, sz * ox - sx * oz, sx * oy - sy * ox
+    a_s = (e0 * sx + e1 * sy + e2 * sz) * r_s
+    a_p = (e0 * pix + e1 * piy + e2 * piz) * r_p
+    return a_s * sx + a_p * pox, a_s * sy + a_p * poy, a_s * sz + a_p * poz
+
+
 @nb.njit(cache=True)
 def _jones_kernel(dirs, normals, active, r_s, r_p):
     """Received complex amplitude (N,) of the field tracked along ``dirs (N, q + 1, 3)``."""
@@ -123,26 +147,10 @@ def _jones_kernel(dirs, normals, active, r_s, r_p):
                 continue
             nx, ny, nz = normals[i, j, 0], normals[i, j, 1], normals[i, j, 2]
             ox, oy, oz = dirs[i, j + 1, 0], dirs[i, j + 1, 1], dirs[i, j + 1, 2]
-            # (2) e_perp = d x n (any unit vector perpendicular to d at normal incidence).
-            sx, sy, sz = dy * nz - dz * ny, dz * nx - dx * nz, dx * ny - dy * nx
-            sn = np.sqrt(sx * sx + sy * sy + sz * sz)
-            if sn < 1e-12:
-                h = np.sqrt(max(1.0 - dz * dz, 0.0))
-                if h > 1e-12:  # d x (vertical polarisation of d)
-                    vx, vy, vz = -dz * dx / h, -dz * dy / h, h
-                else:
-                    vx, vy, vz = 1.0, 0.0, 0.0
-                sx, sy, sz = dy * vz - dz * vy, dz * vx - dx * vz, dx * vy - dy * vx
-                sn = np.sqrt(sx * sx + sy * sy + sz * sz)
-            sx, sy, sz = sx / sn, sy / sn, sz / sn
-            # e_par = e_perp x d for the incident and for the outgoing wave.
-            pix, piy, piz = sy * dz - sz * dy, sz * dx - sx * dz, sx * dy - sy * dx
-            pox, poy, poz = sy * oz - sz * oy, sz * ox - sx * oz, sx * oy - sy * ox
-            a_s = (e[0] * sx + e[1] * sy + e[2] * sz) * r_s[i, j]
-            a_p = (e[0] * pix + e[1] * piy + e[2] * piz) * r_p[i, j]
-            e[0] = a_s * sx + a_p * pox
-            e[1] = a_s * sy + a_p * poy
-            e[2] = a_s * sz + a_p * poz
+            # (2) TE / TM basis of the facet (e_perp = d x n), reflected or transmitted field.
+            e[0], e[1], e[2] = jones_reflect(
+                e[0], e[1], e[2], dx, dy, dz, nx, ny, nz, ox, oy, oz, r_s[i, j], r_p[i, j]
+            )
             dx, dy, dz = ox, oy, oz
         # (3) RX: project on the vertical polarisation of the arrival direction.
         h = np.sqrt(max(1.0 - dz * dz, 0.0))
