@@ -180,26 +180,38 @@ def geometric_scene(map_name: str = "synth-A", n_tx: int = 10, seed: int = 0) ->
     """A :class:`WirelessScene` of a built-in (procedural) or file floorplan with the geometric
     TEST field of this module and ``n_tx`` seeded targets (TX height 1.5 m). Cached: treat the
     returned scene as read-only."""
+    fp, rx, start, tx_xy = _floorplan_targets(map_name, n_tx, seed)
+    free, res, origin = fp.free, fp.resolution_m, fp.origin_xy_m
+    field = geometric_field(free, res, origin, rx.positions[:, :2], tx_xy, seed)
+    return _scene(fp, rx, start, tx_xy, "test-field", seed, field)
+
+
+def _floorplan_targets(map_name: str, n_tx: int, seed: int):
+    """(floorplan, RX grid, start pose (3,), target positions (n, 2) [m]) of a map: the build's
+    start rule (the most open RX point) and ``n_tx`` seeded targets."""
     fp = load_floorplan(map_name)
     rx = rx_grid(fp)
-    free, res, origin = fp.free, fp.resolution_m, fp.origin_xy_m
-    from ..pipeline.targets import default_start  # the build's rule: the most open RX point
+    from ..pipeline.targets import default_start
 
     start = np.array([*default_start(fp, rx), 0.0])
-    tx_xy = pick_targets(free, res, origin, start[:2], n_tx, seed)
-    field = geometric_field(free, res, origin, rx.positions[:, :2], tx_xy, seed)
-    tx = np.hstack([tx_xy, np.full((len(tx_xy), 1), 1.5)])
+    tx_xy = pick_targets(fp.free, fp.resolution_m, fp.origin_xy_m, start[:2], n_tx, seed)
+    return fp, rx, start, tx_xy
+
+
+def _scene(fp, rx, start, tx_xy, kind: str, seed: int, field: dict) -> WirelessScene:
+    """The TEST scene of a floorplan with targets ``tx_xy`` at 1.5 m and the per-link ``field``
+    arrays; ``kind`` names the double in the scene's source."""
     return WirelessScene(
         name=fp.name,
-        free=free,
-        resolution_m=res,
-        origin_xy_m=origin,
+        free=fp.free,
+        resolution_m=fp.resolution_m,
+        origin_xy_m=fp.origin_xy_m,
         rx_position=rx.positions,
         rx_grid_index=rx.index,
-        tx_position=tx,
+        tx_position=np.hstack([tx_xy, np.full((len(tx_xy), 1), 1.5)]),
         start_pose=start,
         navigable_margin_m=_margin(fp.source),
-        source=f"test-field:{fp.source}",
+        source=f"{kind}:{fp.source}",
         metadata={"test_data": True, "seed": seed},
         **field,
     )
@@ -285,36 +297,21 @@ def geometry_only_scene(map_name: str = "synth-A", n_tx: int = 10, seed: int = 0
     floorplan with ``n_tx`` seeded targets and no wireless field (every path missing); the link
     state is LOS where the segment RX -> TX is unobstructed, else higher-order NLOS. A hundred
     times cheaper than :func:`geometric_scene` on a Gibson map."""
-    fp = load_floorplan(map_name)
-    rx = rx_grid(fp)
+    fp, rx, start, tx_xy = _floorplan_targets(map_name, n_tx, seed)
     free, res, origin = fp.free, fp.resolution_m, fp.origin_xy_m
-    from ..pipeline.targets import default_start
-
-    start = np.array([*default_start(fp, rx), 0.0])
-    tx_xy = pick_targets(free, res, origin, start[:2], n_tx, seed)
     T, R = len(tx_xy), len(rx.positions)
     ls = np.full((T, R), NLOS2, np.int8)
     for t in range(T):
         los = line_of_sight(free, res, origin, tx_xy[t][None], rx.positions[:, :2], step_m=res)
         ls[t, los] = LOS
     nan = np.full((T, R, 5), np.nan, np.float32)
-    return WirelessScene(
-        name=fp.name,
-        free=free,
-        resolution_m=res,
-        origin_xy_m=origin,
-        rx_position=rx.positions,
-        rx_grid_index=rx.index,
-        tx_position=np.hstack([tx_xy, np.full((T, 1), 1.5)]),
-        est_snr_db=nan,
-        est_aoa_az_deg=nan.copy(),
-        est_aod_az_deg=nan.copy(),
-        link_state=ls,
-        start_pose=start,
-        navigable_margin_m=_margin(fp.source),
-        source=f"test-geometry:{fp.source}",
-        metadata={"test_data": True, "seed": seed},
-    )
+    field = {
+        "est_snr_db": nan,
+        "est_aoa_az_deg": nan.copy(),
+        "est_aod_az_deg": nan.copy(),
+        "link_state": ls,
+    }
+    return _scene(fp, rx, start, tx_xy, "test-geometry", seed, field)
 
 
 def _margin(source: str) -> float:
