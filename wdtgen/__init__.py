@@ -2,7 +2,9 @@
 
 The package reads top to bottom as the pipeline (see ``docs/architecture.md``)::
 
-    floorplan -> scene -> trace -> antenna -> channel -> extract -> store -> pipeline -> nav -> pirl
+    floorplan -> scene -> trace -+
+                                 +-> channel -> extract -> store -> pipeline -> nav -> pirl -> study
+    antenna ---------------------+
 """
 
 from __future__ import annotations
