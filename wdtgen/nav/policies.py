@@ -30,7 +30,7 @@ from ..constants import LOS, NLOS1, NLOS2
 from .astar import AStar
 from .classifier import LinkStateMLP
 from .goals import frontier_cells
-from .grid import line_of_sight
+from .grid import cells, line_of_sight
 from .inflation import inflate
 from .observation import GlobalObservation
 from .planner_config import DEFAULT_PLANNER, PlannerConfig
@@ -67,8 +67,8 @@ def frontier_heading(
     passable = ~inflate(obstacles, inflation_m / res)
     h, w = passable.shape
     xy = obs.pose[:2]
-    r = min(max(int(np.rint((origin[1] - xy[1]) / res)), 0), h - 1)
-    c = min(max(int(np.rint((xy[0] - origin[0]) / res)), 0), w - 1)
+    r, c = cells(np.asarray(xy, np.float64), res, origin)
+    r, c = min(max(int(r), 0), h - 1), min(max(int(c), 0), w - 1)
     sl = (slice(max(r - 1, 0), r + 2), slice(max(c - 1, 0), c + 2))
     passable[sl] |= ~obstacles[sl]
     passable[r, c] = True

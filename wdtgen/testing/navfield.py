@@ -22,7 +22,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..floorplan import load_floorplan, rx_grid
-from ..nav.grid import geodesic_distance, line_of_sight
+from ..nav.grid import cells, geodesic_distance, line_of_sight
 from ..nav.scene import LOS, NLOS1, NLOS2, OUTAGE, WirelessScene
 
 
@@ -85,12 +85,11 @@ def geometric_field(
         axis=1,
     )
     for t, txy in enumerate(tx_xy):
-        r0, c0 = np.rint((origin[1] - txy[1]) / res), np.rint((txy[0] - origin[0]) / res)
+        r0, c0 = cells(txy, res, origin)
         goal = np.zeros(free.shape, bool)
         goal[int(r0), int(c0)] = True
         dist = geodesic_distance(free, goal, res)
-        rows = np.rint((origin[1] - rx_xy[:, 1]) / res).astype(int)
-        cols = np.rint((rx_xy[:, 0] - origin[0]) / res).astype(int)
+        rows, cols = cells(rx_xy, res, origin)
         dgeo = dist[rows, cols]
         los = line_of_sight(free, res, origin, txy[None, :], rx_xy, step_m=res)
         corners = corner_points(free, res, origin, txy)
@@ -115,8 +114,8 @@ def geometric_field(
         hi = state == NLOS2
         if hi.any():
             pts = rx_xy[hi, None, :] + ring[None, :, :]
-            pr = np.clip(np.rint((origin[1] - pts[..., 1]) / res).astype(int), 0, free.shape[0] - 1)
-            pc = np.clip(np.rint((pts[..., 0] - origin[0]) / res).astype(int), 0, free.shape[1] - 1)
+            pr, pc = cells(pts, res, origin)
+            pr, pc = np.clip(pr, 0, free.shape[0] - 1), np.clip(pc, 0, free.shape[1] - 1)
             k = np.argmin(dist[pr, pc], axis=1)
             a0[hi] = np.degrees(np.arctan2(ring[k, 1], ring[k, 0]))
             # departure toward the corner point closest to the straight line
@@ -256,8 +255,7 @@ def room_scene(
     rows = -np.arange(1, int(size_m[1] / rx_pitch_m))  # y = -row * pitch > 0
     gc, gr = np.meshgrid(cols, rows)
     xy = np.stack([gc.ravel() * rx_pitch_m, -gr.ravel() * rx_pitch_m], axis=1)
-    cell_r = np.rint((origin[1] - xy[:, 1]) / resolution_m).astype(int)
-    cell_c = np.rint(xy[:, 0] / resolution_m).astype(int)
+    cell_r, cell_c = cells(xy, resolution_m, origin)
     keep = free[cell_r, cell_c]
     xy, gr, gc = xy[keep], gr.ravel()[keep], gc.ravel()[keep]
     tx = np.asarray(targets_xy, np.float64).reshape(-1, 2)
