@@ -1,6 +1,6 @@
 """The one home of wdtgen's constants and conventions.
 
-* physics: the speed of light;
+* physics: the speed of light, the vacuum permittivity, the thermal noise density;
 * angles: degrees in the data (azimuth in (-180, 180], counter-clockwise from +x), radians inside
   the navigation code (headings in (-pi, pi]); :func:`wrap_deg` / :func:`wrap_rad` are the only
   wrapping functions;
@@ -15,6 +15,10 @@ import numpy as np
 
 #: Speed of light in vacuum [m/s].
 SPEED_OF_LIGHT = 299_792_458.0
+#: Vacuum permittivity [F/m].
+EPS0 = 8.8541878128e-12
+#: Thermal noise power spectral density kT at 290 K [dBm/Hz].
+BOLTZMANN_DBM_HZ = -174.0
 
 #: Link-state codes of the store's ``link_state (tx, rx)`` and the tracer.
 LOS, NLOS1, NLOS2, OUTAGE = 0, 1, 2, 3

@@ -6,9 +6,8 @@ import math
 from dataclasses import asdict, dataclass
 
 from ..antenna.registry import DEFAULT_RX_DEVICE, DEFAULT_TX_DEVICE
+from ..constants import BOLTZMANN_DBM_HZ
 from ..validate import check_int, check_number
-
-BOLTZMANN_DBM_HZ = -174.0
 
 #: Sane ranges (lo, hi, unit) of the numeric settings, checked before anything is computed.
 _RANGES = {

@@ -13,12 +13,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..constants import EPS0
+
 #: ``face_kind`` codes.
 WALL, FLOOR, CEILING = 0, 1, 2
 FACE_KIND_NAMES = ("wall", "floor", "ceiling")
-
-#: Vacuum permittivity [F/m].
-EPS0 = 8.8541878128e-12
 
 
 @dataclass(frozen=True)
