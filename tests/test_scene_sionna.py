@@ -128,15 +128,15 @@ def test_sionna_rt_path_solver_agrees_with_wdtgen(exported):
 def test_layered_material_is_exported_as_its_face_layer_with_a_note(exported):
     """A layer stack (the tracer's stud partition) has no Sionna equivalent: the XML says so."""
     import dataclasses
-    import types
 
     from wdtgen.scene.export import mitsuba_xml
+    from wdtgen.scene.materials import material
 
     scene, _ = exported
-    m = scene.materials[0]
-    stack = types.SimpleNamespace(**dataclasses.asdict(m), layers=(m, m, m))
+    stack = material("stud-partition", scene.frequency_hz)
+    assert len(stack.layers) == 3  # plasterboard, air, plasterboard
     layered = dataclasses.replace(scene, materials=(stack, *scene.materials[1:]))
     xml = mitsuba_xml(layered, {0: "meshes/x.ply"})
     assert "3-layer stack" in xml and "single slabs" in xml
-    root = ET.fromstring(xml)  # still well-formed, the BSDF unchanged
-    assert root.find("bsdf").get("id") == f"mat-wdtgen-{m.name}"
+    root = ET.fromstring(xml)  # still well-formed
+    assert root.find("bsdf").get("id") == "mat-wdtgen-stud-partition"
