@@ -3,7 +3,7 @@
     python benchmarks/link_states.py --maps-dir ../shared/data/gibson-topdown \
         --out results.jsonl [--configs default dd stud1 stud2 raster] [--maps Bowlus,Adrian]
         [--rx-stride 2]
-    python benchmarks/link_states.py --report results.jsonl [--before STORES_DIR]
+    python benchmarks/link_states.py --report results.jsonl [--before STORES_DIR] [--after DIR]
 
 Per map: the auto targets of the default build configuration (10 TXs chosen from the start:
 3 LOS, 3 first-order NLOS, 4 higher-order NLOS; any fallback note is recorded), then for each
@@ -22,6 +22,10 @@ the targets are chosen on the full lattice either way). One JSON line per (map, 
 is appended to ``--out`` (resumable: pairs already there are skipped). ``--report`` prints the
 markdown tables of docs/physics.md; ``--before`` adds the
 link states stored in an existing set of stores (``link_state_counts`` of their attributes).
+``--stores DIR`` takes each map's targets from its finished default build ``DIR/<map>.zarr``
+(its TX positions, categories and fallback notes: the same targets, without choosing them
+again), and ``--report ... --after DIR`` reads the ``default`` column from those stores (every
+RX of the full lattice, full traces, as built) instead of tracing it.
 """
 
 from __future__ import annotations
@@ -66,8 +70,37 @@ def configurations(name: str):
     return scene, trace
 
 
+def stored_targets(path: Path):
+    """(positions (n, 3) [m], categories (n,), notes) of a finished store's targets."""
+    import zarr
+
+    group = zarr.open_group(str(path), mode="r")
+    report = group.attrs["targets"]
+    return np.asarray(group["tx_position"][:]), np.asarray(report["category"]), report["notes"]
+
+
+def stored_rows(stores: str | None) -> dict:
+    """{map: {counts, targets, target_notes}} of the study maps' stores in ``stores``."""
+    out = {}
+    for m in STUDY_MAPS if stores else ():
+        p = Path(stores) / f"{m}.zarr" / "zarr.json"
+        if p.exists():
+            a = json.loads(p.read_text())["attributes"]
+            t = a.get("targets", {})
+            out[m] = {"counts": a["link_state_counts"]}
+            if "category" in t:
+                out[m] |= {"targets": t["category"], "target_notes": t.get("notes", [])}
+    return out
+
+
 def run_map(
-    name: str, maps_dir: str, configs: list[str], done: set, out: Path, stride: int = 1
+    name: str,
+    maps_dir: str,
+    configs: list[str],
+    done: set,
+    out: Path,
+    stride: int = 1,
+    stores: str | None = None,
 ) -> None:
     from wdtgen.floorplan import free_region, load_floorplan, rx_grid
     from wdtgen.pipeline.config import BuildConfig
@@ -81,7 +114,11 @@ def run_map(
     scene = scene_from_region(region, build.scene, name=fp.name)
     rx = rx_grid(fp, build.rx, region=region)
     t0 = time.perf_counter()
-    targets = auto_targets(fp, scene, rx, build.targets, build.trace)
+    if stores:
+        positions, category, notes = stored_targets(Path(stores) / f"{name}.zarr")
+    else:
+        targets = auto_targets(fp, scene, rx, build.targets, build.trace)
+        positions, category, notes = targets.positions, targets.category, targets.report["notes"]
     t_targets = time.perf_counter() - t0
     for cname in configs:
         if (name, cname) in done:
@@ -95,7 +132,7 @@ def run_map(
         tracer = Tracer(scene_c, trace_cfg)
         counts = np.zeros(4, dtype=np.int64)
         t0, c0 = time.perf_counter(), time.process_time()
-        for tx in targets.positions:
+        for tx in positions:
             p = tracer.trace(tx, rx.positions[::stride])
             counts += np.bincount(p.link_state, minlength=4)
         rec = {
@@ -103,8 +140,8 @@ def run_map(
             "config": cname,
             "links": int(counts.sum()),
             "counts": dict(zip(STATES, counts.tolist(), strict=True)),
-            "targets": targets.category.tolist(),
-            "target_notes": targets.report["notes"],
+            "targets": [int(c) for c in category],
+            "target_notes": list(notes),
             "n_walls": int(scene_c.n_walls),
             "rx_stride": stride,
             "seconds": time.perf_counter() - t0,
@@ -121,17 +158,13 @@ def run_map(
         )
 
 
-def report(path: Path, before: str | None) -> str:
+def report(path: Path, before: str | None, after: str | None = None) -> str:
     rows = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
     by = {(r["map"], r["config"]): r for r in rows}
+    for m, row in stored_rows(after).items():  # the default column as built
+        by[(m, "default")] = {**by.get((m, "default"), {}), **row}
     configs = [c for c in CONFIGS if any(k[1] == c for k in by)]
-    old = {}
-    if before:
-        for m in STUDY_MAPS:
-            p = Path(before) / f"{m}.zarr" / "zarr.json"
-            if p.exists():
-                a = json.loads(p.read_text())["attributes"]
-                old[m] = a["link_state_counts"]
+    old = {m: row["counts"] for m, row in stored_rows(before).items()}
     cols = (["before"] if old else []) + configs
     out = []
     for label, idx in (("outage", 3), ("higher-order NLOS", 2)):
@@ -167,7 +200,7 @@ def report(path: Path, before: str | None) -> str:
             v = np.array([counts[s] for s in STATES], dtype=float)
             cells.append(" / ".join(f"{x:.0f}" for x in 100 * v / max(v.sum(), 1)))
         out.append(f"| {m} | " + " | ".join(cells) + " |")
-    d = [by[(m, "default")] for m in STUDY_MAPS if (m, "default") in by]
+    d = [by[(m, "default")] for m in STUDY_MAPS if "targets" in by.get((m, "default"), {})]
     if d:
         ok = sum(r["targets"] == [0, 0, 0, 1, 1, 1, 2, 2, 2, 2] for r in d)
         notes = sum(bool(r["target_notes"]) for r in d)
@@ -176,7 +209,12 @@ def report(path: Path, before: str | None) -> str:
             f"maps; maps with a fallback note: {notes}."
         )
         sec = {
-            c: [by[(m, c)]["cpu_seconds"] / 10 for m in STUDY_MAPS if (m, c) in by] for c in configs
+            c: [
+                by[(m, c)]["cpu_seconds"] / 10
+                for m in STUDY_MAPS
+                if "cpu_seconds" in by.get((m, c), {})
+            ]
+            for c in configs
         }
         out.append(
             "CPU seconds per TX (median over maps, max_paths=1): "
@@ -194,9 +232,11 @@ def main() -> int:
     ap.add_argument("--report", type=Path, default=None)
     ap.add_argument("--before", default=None, help="stores built before (link_state_counts)")
     ap.add_argument("--rx-stride", type=int, default=1, help="every s-th RX lattice point")
+    ap.add_argument("--stores", default=None, help="take the targets from DIR/<map>.zarr")
+    ap.add_argument("--after", default=None, help="default column from these stores (report)")
     a = ap.parse_args()
     if a.report:
-        print(report(a.report, a.before))
+        print(report(a.report, a.before, a.after))
         return 0
     if a.out is None:
         print("--out FILE is needed (JSON lines, appended)", file=sys.stderr)
@@ -208,7 +248,7 @@ def main() -> int:
                 r = json.loads(line)
                 done.add((r["map"], r["config"]))
     for name in a.maps.split(","):
-        run_map(name, a.maps_dir, a.configs, done, a.out, a.rx_stride)
+        run_map(name, a.maps_dir, a.configs, done, a.out, a.rx_stride, a.stores)
     return 0
 
 

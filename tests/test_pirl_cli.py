@@ -42,7 +42,7 @@ def test_train_smoke_resume_and_report(cli, tmp_path):
     from wdtgen.pirl.train import TrainConfig
 
     cfg = from_dict(TrainConfig, load_toml(run / "config.toml"))
-    assert cfg.nav.max_actions == 400 and cfg.planner.global_interval == 50
+    assert cfg.nav.max_actions == 400 and cfg.planner.global_interval == 25
     # the evaluation file is what `wdtgen evaluate --policy <checkpoint>` loads
     import numpy as np
 

@@ -70,7 +70,7 @@ def _maps(spec: str, maps_dir) -> list[str]:
     multiple=True,
     metavar="KEY=VALUE",
     help="Override one setting, e.g. --set nav.robot_radius_m=0.12 or "
-    "--set planner.global_interval=25 (repeatable).",
+    "--set planner.global_interval=50 (repeatable).",
 )
 @click.option("--workers", type=int, default=None, help="Processes evaluating maps in parallel.")
 @click.option(

@@ -10,7 +10,7 @@ link-state estimate from a :class:`GlobalObservation`. :class:`HierarchicalNav` 
    obstacle or out of reach to the nearest reachable cell;
 2. the navigator drives toward it (A* on the estimated map, unknown = free, short-term goals,
    local controller, recovery) until one of the step's ends (:attr:`StepRecord.reason`):
-   ``interval`` after ``H_l = global_interval`` (50) actions, ``goal`` when the long-term goal
+   ``interval`` after ``H_l = global_interval`` (25) actions, ``goal`` when the long-term goal
    is reached, ``detected`` when the target detector (if the sim has one) first sees the target,
    ``success`` when the true position is within the success radius, ``cap`` at ``max_actions``;
 3. when the placed goal leaves the robot nothing to do (it stands on the only reachable cell),

@@ -59,7 +59,8 @@ from .sim import FORWARD, TURN_LEFT, TURN_RIGHT, wrap_angle
 class PlannerConfig:
     """Hierarchical planning settings (lengths [m], angles [deg]).
 
-    global_interval        H_l: local actions of a global step unless its goal is reached (50)
+    global_interval        H_l: local actions of a global step unless its goal is reached (25,
+                           the authors' num_local_steps; Active Neural SLAM's too)
     ltg_near_m / ltg_far_m long-term goal distance along the global heading when the link-state
                            estimate is LOS / first-order NLOS (2.5 m) or higher-order NLOS or
                            outage (7.5 m); the goal is placed at the full distance
@@ -88,7 +89,7 @@ class PlannerConfig:
                            (1.5, 0.5 m, 1.0 m; module docstring, step 2)
     """
 
-    global_interval: int = 50
+    global_interval: int = 25
     ltg_near_m: float = 2.5
     ltg_far_m: float = 7.5
     stg_distance_m: float = 0.25

@@ -34,7 +34,7 @@ class PPOConfig:
     transitions, epochs 10 per update (not given by the study; on the test room 10 epochs
     align the policy about twice as fast per episode as 4), max_grad_norm 0.5, ls_coef 0.5
     (link-state classifier),
-    rollout_steps H_g = 100 global steps collected per update, local_steps H_l = 50 local actions
+    rollout_steps H_g = 100 global steps collected per update, local_steps H_l = 25 local actions
     per global step.
     """
 
@@ -49,7 +49,7 @@ class PPOConfig:
     max_grad_norm: float = 0.5
     ls_coef: float = 0.5
     rollout_steps: int = 100
-    local_steps: int = 50
+    local_steps: int = 25
 
     def __post_init__(self) -> None:
         if not (0 < self.gamma <= 1 and 0 <= self.gae_lambda <= 1 and 0 < self.clip < 1):
