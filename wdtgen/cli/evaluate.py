@@ -54,7 +54,7 @@ from .options import (
 @config_file_option("A TOML file of evaluation settings (e.g. the config.toml of an earlier run).")
 @set_option(
     "Override one setting, e.g. --set nav.robot_radius_m=0.12 or "
-    "--set planner.global_interval=25 (repeatable)."
+    "--set planner.global_interval=50 (repeatable)."
 )
 @click.option("--workers", type=int, default=None, help="Processes evaluating maps in parallel.")
 @click.option(
