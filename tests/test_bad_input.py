@@ -180,3 +180,26 @@ def test_unit_marked_done_with_padding_data(intact, tmp_path):
     found = {(d.variable, d.kind, d.tx, d.block) for d in report.damages}
     assert ("path_gain_db", "padding", 0, 1) in found, report.format()
     assert all(d.tx == 0 and d.block == 1 for d in report.damages)
+
+
+def test_unit_with_no_detected_path_is_stored_not_missing(intact, tmp_path):
+    """A unit whose estimates are all NaN (no path detected in a block of receivers, common in
+    higher-order NLOS) is written as a chunk, so that it verifies intact: zarr skips chunks equal
+    to the fill value unless the *array handle* was opened to write them."""
+    import zarr
+
+    from wdtgen.store import open_group
+    from wdtgen.store.schema import UNIT_VARIABLES
+    from wdtgen.store.write import UnitWriter
+
+    path = _copy(intact, tmp_path)
+    group = zarr.open_group(str(path), mode="r")
+    rx = slice(64, 128)
+    arrays = {n: np.asarray(group[n][1, rx]) for n in UNIT_VARIABLES}
+    for n in (n for n in UNIT_VARIABLES if n.startswith("est_")):
+        arrays[n] = np.full_like(arrays[n], np.nan)
+    with UnitWriter(open_group(path, "r+")) as writer:
+        writer.write(1, rx, arrays)
+    report = verify_store(path)
+    assert report.ok, report.format()
+    assert np.isnan(zarr.open_group(str(path), mode="r")["est_snr_db"][1, rx]).all()

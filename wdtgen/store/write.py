@@ -71,7 +71,13 @@ class UnitWriter:
         self.group = store if isinstance(store, zarr.Group) else open_group(store, "r+")
         self.attrs = self.group.attrs.asdict()
         self.layout = read_layout(self.group)
-        self.arrays = {name: self.group[name] for name in (*schema.UNIT_VARIABLES, "unit_done")}
+        # zarr fixes an array's write_empty_chunks when the handle is opened, not when it
+        # writes: the handles themselves carry it, so that an all-NaN unit (e.g. no path
+        # detected in a block of receivers) is a chunk on disk, and a missing chunk is damage.
+        self.arrays = {
+            name: self.group[name].with_config({"write_empty_chunks": True})
+            for name in (*schema.UNIT_VARIABLES, "unit_done")
+        }
         self._runner: asyncio.Runner | None = None
 
     def check(self, tx_index: int, rx_slice: slice, arrays: Mapping[str, np.ndarray]) -> dict:
