@@ -160,14 +160,27 @@ class RandomPolicy(_Base):
 
 class HeadingOraclePolicy(_Base):
     """DIAGNOSTIC, not a baseline: the bearing of the target's true shortest path and the true
-    link state (from :attr:`GlobalObservation.truth`) every global step."""
+    link state (from :attr:`GlobalObservation.truth`) every global step.
+
+    Progress guard: when the true distance to the target has not dropped by ``progress_m``
+    (0.5 m) over the last two decisions, the heading is the steepest descent of the true distance
+    field within straight view (``descent_m`` = 1.5 m ahead, or as far as the robot can drive).
+    Where the far goal of the best heading lands on different sides of a wall as the robot moves,
+    the memoryless choice flips between two ways round and dithers until the cap (Placida,
+    target 1, with H_l = 25); the descent cannot, as every such step shortens the true way."""
 
     privileged = True
     name = "heading-oracle"
+    progress_m = 0.5
+    descent_m = 1.5
 
     def __init__(self, seed: int = 0, planner: PlannerConfig = DEFAULT_PLANNER):
         self.planner = planner
         super().__init__(seed)
+
+    def reset(self) -> None:
+        super().reset()
+        self._remaining: list[float] = []
 
     def _truth(self, obs: GlobalObservation):
         if obs.truth is None:
@@ -184,6 +197,11 @@ class HeadingOraclePolicy(_Base):
         # (robot -> goal -> target; the goal measured from the true position): the minimum lies
         # on the target's shortest path; 0 when the straight drive along it passes the target
         # (the episode ends there); ties: the straightest
+        self._remaining.append(float(t.distance_to_target(t.pose[None, :2])[0]))
+        if len(self._remaining) >= 3 and (
+            self._remaining[-3] - self._remaining[-1] < self.progress_m
+        ):
+            return self._descent(t, ang, u), link
         goals = t.pose[None, :2] + dist * u
         cost = t.distance_from_robot(goals, 3.0 * dist + 2.0) + t.distance_to_target(goals)
         run = np.minimum(t.free_run(ang, dist), dist) if hasattr(t, "free_run") else None
@@ -197,6 +215,13 @@ class HeadingOraclePolicy(_Base):
         straight = np.abs(np.angle(np.exp(1j * (ang - t.bearing_rad))))
         k = int(np.lexsort((straight, np.round(cost, 2)))[0])
         return float(ang[k]), link
+
+    def _descent(self, t, ang: np.ndarray, u: np.ndarray) -> float:
+        """The heading whose point ``descent_m`` ahead (or the end of the straight run, if
+        shorter) has the smallest true distance to the target."""
+        run = np.minimum(t.free_run(ang, self.descent_m), self.descent_m)
+        pts = t.pose[None, :2] + run[:, None] * u
+        return float(ang[int(np.argmin(t.distance_to_target(pts)))])
 
 
 class BearingOraclePolicy(HeadingOraclePolicy):
