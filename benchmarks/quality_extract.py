@@ -180,7 +180,7 @@ def table(metrics: dict[str, dict], markdown: bool) -> str:
 
 def single_path_table(n_links: int, markdown: bool) -> str:
     """``--single-path``: share of links with exactly one valid component per SNR bin."""
-    from wdtgen.channel.synthetic import planted_paths
+    from wdtgen.testing.paths import planted_paths
 
     rx, tx = load_device("rx-3x-ula-1x8"), load_device("tx-3x-upa-2x4")
     rng = np.random.default_rng(7)
