@@ -9,7 +9,8 @@
 # STORES  folder of <map>.zarr stores (default stores/); missing stores are built (resumable)
 # WORK    folder of training runs and evaluations (default runs/)
 # Environment: JOBS processes at once (default 2, one per core); SEEDS (20); NPRL_ROTATION_MAX
-# (default 4: the tasks NPRL revisits after each main task; the study's floor((k + 1) / 2)
+# (default 1: the tasks NPRL revisits after each main task, 299 stages and 46 min on the shared
+# 2 cores; the study's floor((k + 1) / 2)
 # makes 5,775 stages for 150 tasks); TRAIN_ARGS extra train-pirl options for every run (e.g.
 # "--targets 2 --max-episodes 8" for a rehearsal); OUT (docs/results.md).
 # Every step is skipped when its output exists; an interrupted training resumes from its
@@ -19,7 +20,7 @@ STORES=${1:-stores}
 WORK=${2:-runs}
 JOBS=${JOBS:-2}
 SEEDS=${SEEDS:-20}
-NPRL_ROTATION_MAX=${NPRL_ROTATION_MAX:-4}
+NPRL_ROTATION_MAX=${NPRL_ROTATION_MAX:-1}
 TRAIN_ARGS=${TRAIN_ARGS:-}
 OUT=${OUT:-docs/results.md}
 if [ -z "${WDTGEN_MAPS_DIR:-}" ]; then
