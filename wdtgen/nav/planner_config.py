@@ -7,9 +7,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
-import numpy as np
-
-from ..errors import ConfigError
+from ..validate import check_int, check_number
 
 
 @dataclass(frozen=True)
@@ -69,9 +67,7 @@ class PlannerConfig:
 
     def __post_init__(self) -> None:
         for name in ("global_interval", "escape_steps"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise ConfigError(f"planner config: {name} must be an integer >= 1, got {v!r}")
+            check_int(f"planner.{name}", getattr(self, name), lo=1)
         for name in (
             "ltg_near_m",
             "ltg_far_m",
@@ -84,14 +80,15 @@ class PlannerConfig:
             "detour_factor",
             "min_progress_m",
         ):
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and np.isfinite(v) and v > 0):
-                raise ConfigError(f"planner config: {name} must be a number > 0, got {v!r}")
-        if not 0.0 < self.obstacle_threshold < 1.0:
-            raise ConfigError(
-                f"planner config: obstacle_threshold must be in (0, 1), got "
-                f"{self.obstacle_threshold}"
-            )
+            check_number(f"planner.{name}", getattr(self, name), lo=0.0, lo_open=True)
+        check_number(
+            "planner.obstacle_threshold",
+            self.obstacle_threshold,
+            0.0,
+            1.0,
+            lo_open=True,
+            hi_open=True,
+        )
         for name in (
             "inflation_m",
             "safety_m",
@@ -100,9 +97,8 @@ class PlannerConfig:
             "soft_weight",
             "narrow_penalty",
         ):
-            v = getattr(self, name)
-            if v is not None and not (isinstance(v, int | float) and np.isfinite(v) and v >= 0):
-                raise ConfigError(f"planner config: {name} must be a number >= 0, got {v!r}")
+            if getattr(self, name) is not None:
+                check_number(f"planner.{name}", getattr(self, name), lo=0.0)
 
     def to_dict(self) -> dict:
         return asdict(self)

@@ -6,9 +6,8 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, replace
 
-import numpy as np
-
 from ..errors import ConfigError
+from ..validate import check_int, check_number
 from .scene import WirelessScene
 
 FORWARD, TURN_LEFT, TURN_RIGHT = 0, 1, 2
@@ -94,9 +93,7 @@ class NavConfig:
             "success_radius_m",
         )
         for name in positive:
-            v = getattr(self, name)
-            if isinstance(v, bool) or not (isinstance(v, int | float) and np.isfinite(v) and v > 0):
-                raise ConfigError(f"nav config: {name} must be a number > 0, got {v!r}")
+            check_number(f"nav.{name}", getattr(self, name), lo=0.0, lo_open=True)
         for name in (
             "forward_sigma_m",
             "forward_heading_sigma_deg",
@@ -107,18 +104,11 @@ class NavConfig:
             "map_margin_m",
             "surface_gap_m",
         ):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not (
-                isinstance(v, int | float) and np.isfinite(v) and v >= 0
-            ):
-                raise ConfigError(f"nav config: {name} must be a number >= 0, got {v!r}")
-        m = self.navigable_margin_m
-        if m is not None and not (isinstance(m, int | float) and np.isfinite(m) and m >= 0):
-            raise ConfigError(f"nav config: navigable_margin_m must be None or >= 0, got {m!r}")
-        if isinstance(self.n_rays, bool) or not (isinstance(self.n_rays, int) and self.n_rays >= 1):
-            raise ConfigError(f"nav config: n_rays must be an integer >= 1, got {self.n_rays!r}")
-        if not (isinstance(self.max_actions, int) and self.max_actions >= 1):
-            raise ConfigError(f"nav config: max_actions must be >= 1, got {self.max_actions!r}")
+            check_number(f"nav.{name}", getattr(self, name), lo=0.0)
+        if self.navigable_margin_m is not None:
+            check_number("nav.navigable_margin_m", self.navigable_margin_m, lo=0.0, unit="m")
+        check_int("nav.n_rays", self.n_rays, lo=1)
+        check_int("nav.max_actions", self.max_actions, lo=1)
         if self.fov_deg > 360 or self.detector_fov_deg > 360:
             raise ConfigError("nav config: fov_deg and detector_fov_deg must be <= 360")
         if self.map_resolution_m > 0.10 + 1e-12:
