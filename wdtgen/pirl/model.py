@@ -7,7 +7,12 @@
 
 The moving direction is a categorical distribution over ``n_bins`` world-frame bins, bin k
 centred at k * 360 / n_bins degrees; the link-state estimate is a 3-class classifier trained with
-the true link state (supervised, see :mod:`wdtgen.pirl.ppo`). Actor and critic do not share
+the true link state (supervised, see :mod:`wdtgen.pirl.ppo`). With ``equivariant`` (the
+default) the network works in the frame of the strongest estimated path: every path's AoA and AoD
+are rotated by that path's AoA rounded to a bin, and the direction logits are rolled back by the
+same number of bins, so rotating W(p) by k bins rotates the direction distribution by exactly k
+bins (the navigation problem has this symmetry; a world-frame network must learn it from data,
+and with about 8 episodes per task it does not: see docs/pirl.md). Actor and critic do not share
 weights: with a shared trunk, the value loss on the summed costs (returns of tens) dominated the
 clipped gradient and collapsed the direction distribution within a few updates (entropy 2.1 ->
 0.06 nats in our runs); the recurrent state ``h`` holds both GRU states, (1, B, 2 G).
@@ -32,6 +37,7 @@ class NetConfig:
     hidden: int = 128
     n_bins: int = 36
     n_link_states: int = 3
+    equivariant: bool = True
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -64,14 +70,47 @@ class PolicyNet(nn.Module):
         logits (B, T, 3), value (B, T), h_T (1, B, 2 G))."""
         G = self.cfg.hidden
         logits, ls_logits, ha = self.actor_step(x, h[..., :G].contiguous())
-        zc, hc = self.critic(x, h[..., G:].contiguous())
+        zc, hc = self.critic(self.align(x)[0], h[..., G:].contiguous())
         return logits, ls_logits, self.value(zc).squeeze(-1), torch.cat([ha, hc], dim=-1)
 
     def actor_step(self, x: torch.Tensor, h_actor: torch.Tensor):
         """The actor alone (deployment: no critic): x (B, T, 30), h_actor (1, B, G) ->
         (direction logits, link-state logits, h_actor_T)."""
-        za, ha = self.actor(x, h_actor)
-        return self.direction(za), self.link_state(za), ha
+        xr, shift = self.align(x)
+        za, ha = self.actor(xr, h_actor)
+        logits = self.direction(za)
+        if shift is not None:  # relative bin j -> world bin (j + shift) mod n
+            n = self.cfg.n_bins
+            idx = (torch.arange(n, device=x.device) - shift[..., None]) % n
+            logits = torch.gather(logits, -1, idx)
+        return logits, self.link_state(za), ha
+
+    def align(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """(features in the frame of the strongest valid path, its AoA in bins (B, T) int64),
+        or (x, None) without ``equivariant``. The reference is the valid path with the highest
+        scaled SNR (first on ties); with no valid path the shift is 0 (world frame)."""
+        if not self.cfg.equivariant:
+            return x, None
+        n = self.cfg.n_bins
+        paths = x.reshape(*x.shape[:-1], N_PATHS, PATH_FEATURES)
+        valid = paths[..., 5] > 0.5
+        score = torch.where(valid, paths[..., 0], torch.full_like(paths[..., 0], -1e9))
+        k = score.argmax(-1, keepdim=True)  # (B, T, 1)
+        ref = torch.gather(paths[..., 1:3], -2, k[..., None].expand(*k.shape, 2))[..., 0, :]
+        ang = torch.atan2(ref[..., 0], ref[..., 1])  # strongest AoA [rad]
+        shift = torch.round(ang * (n / (2 * torch.pi))).to(torch.int64) % n
+        shift = torch.where(valid.any(-1), shift, torch.zeros_like(shift))
+        rot = shift.to(x.dtype) * (2 * torch.pi / n)
+        c, s = torch.cos(rot)[..., None], torch.sin(rot)[..., None]  # (B, T, 1)
+
+        def turn(sin_a, cos_a):  # angle - rot
+            return sin_a * c - cos_a * s, cos_a * c + sin_a * s
+
+        s1, c1 = turn(paths[..., 1], paths[..., 2])
+        s2, c2 = turn(paths[..., 3], paths[..., 4])
+        v = paths[..., 5]
+        out = torch.stack([paths[..., 0], s1 * v, c1 * v, s2 * v, c2 * v, v], dim=-1)
+        return out.reshape(x.shape), shift
 
     def bin_centres_rad(self) -> torch.Tensor:
         """(n_bins,) world-frame direction [rad] of each bin."""

@@ -27,9 +27,9 @@ def load_network(path: str | Path) -> tuple[PolicyNet, dict]:
         raise MalformedFileError(f"{path} is not a PIRL policy or checkpoint file: {exc}") from exc
     fmt = obj.get("format", "") if isinstance(obj, dict) else ""
     if fmt.startswith("wdtgen-pirl-policy/"):
-        net_cfg, meta = NetConfig(**obj["net"]), obj
+        net_cfg, meta = _net_config(obj["net"]), obj
     elif fmt.startswith("wdtgen-pirl-checkpoint/"):
-        net_cfg, meta = NetConfig(**obj["config"]["net"]), obj["config"]
+        net_cfg, meta = _net_config(obj["config"]["net"]), obj["config"]
     else:
         raise MalformedFileError(
             f"{path} is not a PIRL policy or checkpoint (format {fmt!r}); "
@@ -39,6 +39,12 @@ def load_network(path: str | Path) -> tuple[PolicyNet, dict]:
     net.load_state_dict(obj["model"])
     net.eval()
     return net, meta
+
+
+def _net_config(d: dict) -> NetConfig:
+    """NetConfig of a saved network; files written before ``equivariant`` existed are
+    world-frame networks."""
+    return NetConfig(**{"equivariant": False, **d})
 
 
 class PIRLPolicy:

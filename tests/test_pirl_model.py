@@ -1,0 +1,76 @@
+"""PIRL network symmetry: rotating the wireless measurement W(p) (every AoA and AoD) by k
+direction bins rotates the direction distribution by exactly k bins and leaves the link-state
+estimate and the value unchanged; a world-frame network (``equivariant=False``) has no such
+guarantee, and old files load as world-frame networks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+
+from wdtgen.pirl.features import encode_wireless  # noqa: E402
+from wdtgen.pirl.model import NetConfig, PolicyNet  # noqa: E402
+from wdtgen.pirl.policy import _net_config  # noqa: E402
+
+
+def _w(rng, n_valid=3):
+    w = np.full((5, 3), np.nan, np.float32)
+    w[:n_valid, 0] = np.sort(rng.uniform(0, 40, n_valid))[::-1]
+    w[:n_valid, 1:] = rng.uniform(-180, 180, (n_valid, 2))
+    return w
+
+
+def _rotate(w, deg):
+    r = w.copy()
+    r[:, 1:] = (r[:, 1:] + deg + 180.0) % 360.0 - 180.0
+    return r
+
+
+def _trained_like(equivariant: bool) -> PolicyNet:
+    torch.manual_seed(0)
+    net = PolicyNet(NetConfig(equivariant=equivariant))
+    with torch.no_grad():  # a far-from-uniform head, as after training
+        net.direction.weight.normal_(0.0, 0.5)
+    return net.eval()
+
+
+def _run(net, ws):
+    x = torch.from_numpy(np.stack([encode_wireless(w) for w in ws]))[:, None]
+    with torch.no_grad():
+        logits, ls, value, _ = net(x, net.initial_state(len(ws)))
+    return torch.softmax(logits[:, 0], -1).numpy(), ls[:, 0].numpy(), value[:, 0].numpy()
+
+
+@pytest.mark.parametrize("k", [1, 5, 18, -7])
+def test_rotating_w_rotates_the_direction_distribution_by_whole_bins(k):
+    rng = np.random.default_rng(k + 100)
+    net = _trained_like(True)
+    ws = [_w(rng, n) for n in (1, 2, 3, 5)]
+    p0, ls0, v0 = _run(net, ws)
+    p1, ls1, v1 = _run(net, [_rotate(w, 10.0 * k) for w in ws])
+    np.testing.assert_allclose(p1, np.roll(p0, k, axis=1), atol=2e-6)
+    np.testing.assert_allclose(ls1, ls0, atol=2e-5)
+    np.testing.assert_allclose(v1, v0, atol=2e-5)
+    # the distribution is not trivially uniform (the check has teeth)
+    assert p0.max() > 3.0 / 36
+
+
+def test_world_frame_network_is_not_equivariant_and_old_files_load_as_world_frame():
+    rng = np.random.default_rng(1)
+    net = _trained_like(False)
+    ws = [_w(rng, 3)]
+    p0, _, _ = _run(net, ws)
+    p1, _, _ = _run(net, [_rotate(w, 50.0) for w in ws])
+    assert np.abs(p1 - np.roll(p0, 5, axis=1)).max() > 1e-3
+    assert _net_config({"hidden": 128}).equivariant is False
+    assert NetConfig().equivariant is True
+
+
+def test_no_valid_path_keeps_the_world_frame():
+    net = _trained_like(True)
+    empty = np.full((5, 3), np.nan, np.float32)
+    x = torch.from_numpy(encode_wireless(empty))[None, None]
+    xr, shift = net.align(x)
+    assert int(shift[0, 0]) == 0 and torch.equal(xr, x)
