@@ -140,7 +140,7 @@ def _logodds(known_free, known_obstacle):
 
 def test_planner_treats_unknown_as_free_and_replans():
     free = _room()[0]
-    nav, lat = _navigator()
+    nav, lat = _navigator(retract_goal=False)
     pose = np.array([0.5, -0.5, 0.0])
     lo = np.zeros(free.shape, np.float32)  # nothing explored: everything unknown
     nav.set_goal(np.array([3.5, -0.5]), pose, lo)
@@ -150,6 +150,22 @@ def test_planner_treats_unknown_as_free_and_replans():
     lo = _logodds(np.zeros_like(free), ~free)
     a = nav.act(pose, lo)
     assert a is not None and nav.path_xy[:, 1].min() < -2.2
+
+
+def test_goal_retracts_in_front_of_a_wall_mapped_on_the_heading_ray():
+    free = _room()[0]
+    nav, lat = _navigator()
+    pose = np.array([0.5, -0.5, 0.0])
+    lo = np.zeros(free.shape, np.float32)  # nothing explored: the goal goes the full 7.5 m
+    goal = nav.set_goal(heading_goal(lat, pose[:2], 0.0, 7.5), pose, lo)
+    assert goal[0] > 3.5
+    # the interior wall is mapped: the goal comes back onto the ray in front of it instead of
+    # being reached round it through the door and the unexplored room
+    lo = _logodds(np.zeros_like(free), ~free)
+    a = nav.act(pose, lo)
+    assert a == FORWARD
+    assert 1.5 < nav.goal[0] < 2.0 and abs(nav.goal[1] + 0.5) < 0.06
+    assert nav.path_xy[:, 1].min() > -0.6
 
 
 def test_goal_placement_goes_as_far_as_the_heading_allows():

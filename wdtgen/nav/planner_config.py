@@ -42,6 +42,10 @@ class PlannerConfig:
                            remaining path (True), or only when it lands on the path (False)
     detour_factor / detour_slack_m / min_progress_m  goal placement along the heading ray
                            (1.5, 0.5 m, 1.0 m; module docstring, step 2)
+    retract_goal           when a newly mapped obstacle blocks the path to a goal placed on the
+                           heading ray, place the goal again on that ray with the current map
+                           (it retracts in front of a wall just seen instead of being reached
+                           round it through unexplored rooms; planning module, step 5)
     """
 
     global_interval: int = 25
@@ -64,6 +68,7 @@ class PlannerConfig:
     detour_factor: float = 1.5
     detour_slack_m: float = 0.5
     min_progress_m: float = 1.0
+    retract_goal: bool = True
 
     def __post_init__(self) -> None:
         for name in ("global_interval", "escape_steps"):

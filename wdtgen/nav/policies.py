@@ -11,10 +11,10 @@
   target once the detector sees it.
 * :class:`RandomPolicy`: uniform random heading and link-state estimate (a sanity floor).
 * :class:`HeadingOraclePolicy` (``heading-oracle``): **a diagnostic of the navigation stack, not
-  a baseline**: every global step it returns the true link state and the heading whose long-term
-  goal (at the goal distance of that link state, 2.5 m / 7.5 m) lies nearest the target along
-  the true shortest path (true geodesic distance): the perfect heading a global policy could give
-  this stack (``privileged = True``). It must reach every target; if it does not, the stack is
+  a baseline**: every global step it returns the true link state and the heading that passes the
+  target, or else costs the fewest true actions to the target through the end of its straight
+  drive (the class docstring): the perfect heading a global policy could give this stack
+  (``privileged = True``). It must reach every target; if it does not, the stack is
   at fault.
   ``BearingOraclePolicy`` (``bearing-oracle``) returns the straight-line bearing instead (through
   walls): a harder diagnostic of how the stack copes with a heading that ignores the walls.
@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..constants import LOS, NLOS1, NLOS2
+from ..constants import LOS, NLOS1, NLOS2, wrap_rad
 from .astar import AStar
 from .classifier import LinkStateMLP
 from .goals import frontier_cells
@@ -161,8 +161,26 @@ class RandomPolicy(_Base):
 
 
 class HeadingOraclePolicy(_Base):
-    """DIAGNOSTIC, not a baseline: the bearing of the target's true shortest path and the true
+    """DIAGNOSTIC, not a baseline: the best heading for this stack by ground truth and the true
     link state (from :attr:`GlobalObservation.truth`) every global step.
+
+    Of 72 headings (5 deg), the one the stack turns into the shortest way on:
+
+    * a goal within sensor range (2.5 m, LOS / first-order NLOS) is mapped on the way there and
+      the planner reaches it by the shortest way: the heading minimises the true length robot ->
+      goal -> target, and a heading whose straight drive passes the target (0.45 m from its
+      success disc) costs 0;
+    * a far goal (7.5 m, higher-order NLOS) lies in unseen space; the robot drives along the ray
+      until a wall across it is mapped, and the navigator then pulls the goal back in front of
+      that wall (``PlannerConfig.retract_goal``). A heading whose straight drive on the true
+      floor passes within ``pass_m`` (0.3 m) of the target wins (the nearest pass); otherwise the
+      one that minimises, in actions, the turns to face it + the straight drive (to where the
+      true floor ends, at least the planner's ``min_progress_m``) + the true shortest way left
+      from where the drive ends.
+
+    Ties: the straightest toward the target. The goal-distance rule was chosen by measurement:
+    on the six test maps' worst targets the straight-drive rule took higher-order NLOS from 2.8
+    to 1.4 x the oracle's actions, but first-order NLOS from 1.2 to 2.5.
 
     Progress guard: when the true distance to the target has not dropped by ``progress_m``
     (0.5 m) over the last two decisions, the heading is the steepest descent of the true distance
@@ -175,6 +193,10 @@ class HeadingOraclePolicy(_Base):
     name = "heading-oracle"
     progress_m = 0.5
     descent_m = 1.5
+    pass_m = 0.3
+    step_m = 0.25  # NavConfig.forward_m
+    turn_deg = 10.0  # NavConfig.turn_deg
+    sensor_range_m = 4.0  # NavConfig.range_m
 
     def __init__(self, seed: int = 0, planner: PlannerConfig = DEFAULT_PLANNER):
         self.planner = planner
@@ -195,28 +217,44 @@ class HeadingOraclePolicy(_Base):
         dist = self.planner.goal_distance(link)
         ang = np.radians(np.arange(0.0, 360.0, 5.0))
         u = np.stack([np.cos(ang), np.sin(ang)], axis=1)
-        # every heading by the true length of the shortest way through its long-term goal
-        # (robot -> goal -> target; the goal measured from the true position): the minimum lies
-        # on the target's shortest path; 0 when the straight drive along it passes the target
-        # (the episode ends there); ties: the straightest
         self._remaining.append(float(t.distance_to_target(t.pose[None, :2])[0]))
         if len(self._remaining) >= 3 and (
             self._remaining[-3] - self._remaining[-1] < self.progress_m
         ):
             return self._descent(t, ang, u), link
-        goals = t.pose[None, :2] + dist * u
-        cost = t.distance_from_robot(goals, 3.0 * dist + 2.0) + t.distance_to_target(goals)
-        run = np.minimum(t.free_run(ang, dist), dist) if hasattr(t, "free_run") else None
-        if run is not None:
-            frac = np.linspace(0.0, 1.0, int(np.ceil(dist / 0.1)) + 1)[1:]
-            pts = (
-                t.pose[None, None, :2] + (run[:, None, None] * frac[None, :, None]) * u[:, None, :]
-            )
-            passing = t.distance_to_target(pts.reshape(-1, 2)).reshape(len(ang), -1).min(axis=1)
-            cost = np.where(passing <= 0.45, 0.0, cost)
+        near = dist <= self.sensor_range_m
+        cost = self._near_cost(t, ang, u, dist) if near else self._far_cost(t, ang, u, dist)
+        if not np.isfinite(cost).any():
+            return self._descent(t, ang, u), link
         straight = np.abs(np.angle(np.exp(1j * (ang - t.bearing_rad))))
         k = int(np.lexsort((straight, np.round(cost, 2)))[0])
         return float(ang[k]), link
+
+    def _near_cost(self, t, ang, u, dist) -> np.ndarray:
+        """(72,) true length robot -> goal -> target [m]; 0 for a drive that passes the target."""
+        goals = t.pose[None, :2] + dist * u
+        cost = t.distance_from_robot(goals, 3.0 * dist + 2.0) + t.distance_to_target(goals)
+        run = np.minimum(t.free_run(ang, dist), dist)
+        frac = np.linspace(0.0, 1.0, int(np.ceil(dist / 0.1)) + 1)[1:]
+        pts = t.pose[None, None, :2] + (run[:, None, None] * frac[None, :, None]) * u[:, None, :]
+        passing = t.distance_to_target(pts.reshape(-1, 2)).reshape(len(ang), -1).min(axis=1)
+        return np.where(passing <= 0.45, 0.0, cost)
+
+    def _far_cost(self, t, ang, u, dist) -> np.ndarray:
+        """(72,) actions through the end of the straight drive (turns + drive + true way left);
+        negative for a drive that passes within ``pass_m`` of the target, inf below
+        ``min_progress_m`` (the navigator places no goal there)."""
+        run = np.minimum(t.free_run(ang, dist), dist)
+        turns = np.maximum(
+            np.degrees(np.abs(wrap_rad(ang - t.pose[2]))) - self.planner.turn_tolerance_deg, 0.0
+        ) / self.turn_deg
+        frac = np.linspace(0.0, 1.0, int(np.ceil(dist / 0.05)) + 1)
+        pts = t.pose[None, None, :2] + (run[:, None, None] * frac[None, :, None]) * u[:, None, :]
+        miss = np.hypot(*(pts - t.target_xy[None, None, :]).transpose(2, 0, 1)).min(axis=1)
+        ends = t.pose[None, :2] + run[:, None] * u
+        cost = turns + (run + t.distance_to_target(ends)) / self.step_m
+        cost = np.where(run >= self.planner.min_progress_m, cost, np.inf)
+        return np.where(miss <= self.pass_m, -1.0 / (1.0 + miss), cost)
 
     def _descent(self, t, ang: np.ndarray, u: np.ndarray) -> float:
         """The heading whose point ``descent_m`` ahead (or the end of the straight run, if
