@@ -68,6 +68,25 @@ def test_world_frame_network_is_not_equivariant_and_old_files_load_as_world_fram
     assert NetConfig().equivariant is True
 
 
+def test_deployed_policy_has_the_stuck_rule_of_wan():
+    from types import SimpleNamespace
+
+    from wdtgen.pirl.policy import PIRLPolicy
+
+    pol = PIRLPolicy(_trained_like(True), deterministic=True, seed=3)
+    w = _w(np.random.default_rng(2), 3)
+    at = lambda xy: SimpleNamespace(wireless=w, pose=np.array([*xy, 0.0]))  # noqa: E731
+    first = pol.act(at((1.0, 1.0)))
+    assert pol.act(at((2.0, 1.0))) == first  # moved 1 m: the same arg max
+    stuck = [pol.act(at((2.1, 1.0))) for _ in range(5)]  # not moving: random far-goal headings
+    assert all(ls == 2 for _, ls in stuck)
+    assert len({round(h, 6) for h, _ in stuck}) == 5 and first[0] not in {h for h, _ in stuck}
+    pol.reset()
+    assert pol.act(at((2.1, 1.0))) == first  # a new episode forgets the last pose
+    # a bare W(p) has no pose: no stuck rule
+    assert pol.act(w) == pol.act(w) == (first[0], first[1])
+
+
 def test_no_valid_path_keeps_the_world_frame():
     net = _trained_like(True)
     empty = np.full((5, 3), np.nan, np.float32)

@@ -94,10 +94,14 @@ def heading_to_detection(obs: GlobalObservation) -> float:
     return float(obs.pose[2] + obs.detection[1])
 
 
+#: A global policy that has not moved this far [m] since its previous call is stuck.
+STUCK_M = 0.5
+
+
 class _Base:
     """Shared seeded randomness and stuck detection."""
 
-    stuck_m = 0.5
+    stuck_m = STUCK_M
     sensors: tuple[str, ...] = ()
     privileged = False
 

@@ -14,6 +14,7 @@ import numpy as np
 import torch
 
 from ..errors import MalformedFileError
+from ..nav.policies import STUCK_M
 from .features import encode_wireless, wireless_array
 from .model import NetConfig, PolicyNet
 
@@ -51,11 +52,19 @@ class PIRLPolicy:
     """Global policy from a trained network. ``deterministic`` (the default) takes the most likely
     direction bin, otherwise one is sampled with ``seed``; the link-state estimate is always the
     arg max (0 LOS, 1 first-order NLOS, 2 higher-order NLOS). It sees only the wireless
-    measurement W(p), as WAN does: no target detector, no ground truth."""
+    measurement W(p), as WAN does: no target detector, no ground truth.
+
+    The stuck rule of WAN and V-SLAM (:class:`wdtgen.nav.policies.WanPolicy`): when the pose
+    estimate of the observation has not moved ``stuck_m`` (0.5 m) since the previous call, the
+    policy is stuck and takes a uniformly random heading (seeded) with the far goal (link-state
+    estimate 2) once; a deterministic policy would otherwise repeat the heading that did not
+    get it anywhere, with the same W(p), until the action cap. Observations without a pose (a
+    bare W(p) array or the Gymnasium dict) skip the rule."""
 
     name = "pirl"
     sensors: tuple[str, ...] = ()
     privileged = False
+    stuck_m = STUCK_M
 
     def __init__(self, net: PolicyNet, deterministic: bool = True, seed: int = 0, meta=None):
         self.net = net
@@ -74,6 +83,17 @@ class PIRLPolicy:
         """Start of an episode: clear the GRU state (and restart the sampling stream)."""
         self._h = torch.zeros(1, 1, self.net.cfg.hidden)  # the actor's GRU state only
         self._gen = torch.Generator().manual_seed(self._seed)
+        self._rng = np.random.default_rng(np.random.SeedSequence([self._seed, 0x901]))
+        self._last_xy: np.ndarray | None = None
+
+    def _stuck(self, observation) -> bool:
+        pose = getattr(observation, "pose", None)
+        if pose is None:
+            return False
+        xy = np.asarray(pose, np.float64)[:2]
+        stuck = self._last_xy is not None and np.hypot(*(xy - self._last_xy)) < self.stuck_m
+        self._last_xy = xy.copy()
+        return bool(stuck)
 
     def distribution(self, observation) -> tuple[np.ndarray, np.ndarray]:
         """(direction probabilities (n_bins,), link-state probabilities (3,)) for one observation,
@@ -89,6 +109,8 @@ class PIRLPolicy:
     def act(self, observation) -> tuple[float, int]:
         """(heading [rad] in the world frame, link-state estimate) for one observation."""
         p, q = self.distribution(observation)
+        if self._stuck(observation):
+            return float(self._rng.uniform(-np.pi, np.pi)), 2
         if self.deterministic:
             k = int(np.argmax(p))
         else:
