@@ -83,6 +83,9 @@ def test_deployed_policy_has_the_stuck_rule_of_wan():
     assert len({round(h, 6) for h, _ in stuck}) == 5 and first[0] not in {h for h, _ in stuck}
     pol.reset()
     assert pol.act(at((2.1, 1.0))) == first  # a new episode forgets the last pose
+    pol.act(at((4.1, 1.0)))
+    h, ls = pol.act(at((2.2, 1.0)))  # back and forth: within 0.5 m of the call before last
+    assert ls == 2 and h != first[0]
     # a bare W(p) has no pose: no stuck rule
     assert pol.act(w) == pol.act(w) == (first[0], first[1])
 

@@ -3,8 +3,9 @@
 
 * :class:`WanPolicy` (wireless-assisted navigation): the link-state classifier labels W(p); in LOS
   or first-order NLOS the robot heads along the AoA of the strongest estimated path (2.5 m goal),
-  otherwise it explores the nearest frontier, biased toward that AoA (7.5 m goal). When it has
-  not moved 0.5 m since the last call it is stuck and takes a random heading once. It sees the
+  otherwise it explores the nearest frontier, biased toward that AoA (7.5 m goal). When it is
+  within 0.5 m of where it was at one of the last two calls (standing still, or back and forth)
+  it is stuck and takes a random heading once. It sees the
   wireless measurement, the map and the pose estimate only.
 * :class:`VslamPolicy` (vision only): frontier exploration, no wireless input; it has the
   camera-like target detector (``sensors = ("target_detector",)``) and heads straight for the
@@ -94,14 +95,22 @@ def heading_to_detection(obs: GlobalObservation) -> float:
     return float(obs.pose[2] + obs.detection[1])
 
 
-#: A global policy that has not moved this far [m] since its previous call is stuck.
+#: A global policy whose pose estimate is within this distance [m] of where it was at one of its
+#: previous two calls is stuck (no net progress: standing still, or going back and forth).
 STUCK_M = 0.5
+
+
+def is_stuck(pose: np.ndarray, recent_xy: list[np.ndarray]) -> tuple[bool, list[np.ndarray]]:
+    """(stuck, updated history): the stuck rule shared by WAN, V-SLAM and PIRL; ``recent_xy``
+    holds the positions [m] of the previous calls (at most two kept)."""
+    xy = np.asarray(pose, np.float64)[:2].copy()
+    stuck = any(np.hypot(*(xy - p)) < STUCK_M for p in recent_xy)
+    return bool(stuck), (recent_xy + [xy])[-2:]
 
 
 class _Base:
     """Shared seeded randomness and stuck detection."""
 
-    stuck_m = STUCK_M
     sensors: tuple[str, ...] = ()
     privileged = False
 
@@ -111,12 +120,11 @@ class _Base:
 
     def reset(self) -> None:
         self.rng = np.random.default_rng(np.random.SeedSequence([self.seed, 0x901]))
-        self.last_xy: np.ndarray | None = None
+        self.recent_xy: list[np.ndarray] = []
 
     def _stuck(self, obs: GlobalObservation) -> bool:
-        stuck = self.last_xy is not None and np.hypot(*(obs.pose[:2] - self.last_xy)) < self.stuck_m
-        self.last_xy = obs.pose[:2].copy()
-        return bool(stuck)
+        stuck, self.recent_xy = is_stuck(obs.pose, self.recent_xy)
+        return stuck
 
 
 class VslamPolicy(_Base):

@@ -14,7 +14,7 @@ import numpy as np
 import torch
 
 from ..errors import MalformedFileError
-from ..nav.policies import STUCK_M
+from ..nav.policies import is_stuck
 from .features import encode_wireless, wireless_array
 from .model import NetConfig, PolicyNet
 
@@ -54,17 +54,17 @@ class PIRLPolicy:
     arg max (0 LOS, 1 first-order NLOS, 2 higher-order NLOS). It sees only the wireless
     measurement W(p), as WAN does: no target detector, no ground truth.
 
-    The stuck rule of WAN and V-SLAM (:class:`wdtgen.nav.policies.WanPolicy`): when the pose
-    estimate of the observation has not moved ``stuck_m`` (0.5 m) since the previous call, the
-    policy is stuck and takes a uniformly random heading (seeded) with the far goal (link-state
-    estimate 2) once; a deterministic policy would otherwise repeat the heading that did not
-    get it anywhere, with the same W(p), until the action cap. Observations without a pose (a
+    The stuck rule of WAN and V-SLAM (:func:`wdtgen.nav.policies.is_stuck`): when the pose
+    estimate of the observation is within 0.5 m of where it was at one of the previous two
+    calls (no net progress: standing still, or back and forth), the policy is stuck and takes a
+    uniformly random heading (seeded) with the far goal (link-state estimate 2) once; a
+    deterministic policy would otherwise repeat the heading that did not get it anywhere until
+    the action cap (Dunmor's targets 6 and 9: two walls 2 m apart, a heading into one of them). Observations without a pose (a
     bare W(p) array or the Gymnasium dict) skip the rule."""
 
     name = "pirl"
     sensors: tuple[str, ...] = ()
     privileged = False
-    stuck_m = STUCK_M
 
     def __init__(self, net: PolicyNet, deterministic: bool = True, seed: int = 0, meta=None):
         self.net = net
@@ -84,16 +84,14 @@ class PIRLPolicy:
         self._h = torch.zeros(1, 1, self.net.cfg.hidden)  # the actor's GRU state only
         self._gen = torch.Generator().manual_seed(self._seed)
         self._rng = np.random.default_rng(np.random.SeedSequence([self._seed, 0x901]))
-        self._last_xy: np.ndarray | None = None
+        self._recent_xy: list[np.ndarray] = []
 
     def _stuck(self, observation) -> bool:
         pose = getattr(observation, "pose", None)
         if pose is None:
             return False
-        xy = np.asarray(pose, np.float64)[:2]
-        stuck = self._last_xy is not None and np.hypot(*(xy - self._last_xy)) < self.stuck_m
-        self._last_xy = xy.copy()
-        return bool(stuck)
+        stuck, self._recent_xy = is_stuck(pose, self._recent_xy)
+        return stuck
 
     def distribution(self, observation) -> tuple[np.ndarray, np.ndarray]:
         """(direction probabilities (n_bins,), link-state probabilities (3,)) for one observation,
