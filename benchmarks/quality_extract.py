@@ -23,6 +23,11 @@ duplicate (a second estimate of an already matched path) counts as an error in b
 
 ``--single-path N``: N synthetic links with one path each, beamformed SNR spread over 0..60 dB;
 per SNR bin the share of links reporting exactly one valid component and its AoA error.
+
+``--noise N``: N pure-noise links (one planted path at -60 dBm TX power, beamformed SNR about
+-23 dB, flagged as not in outage): the share of links reporting a valid component (CP with and
+without the matched-filter detection, SVD) and the distribution of the detection statistic
+(the largest matched-filter cell / N, wdtgen.extract.detect) it is thresholded on.
 """
 
 from __future__ import annotations
@@ -227,6 +232,45 @@ def single_path_table(n_links: int, markdown: bool) -> str:
     return "\n".join(lines)
 
 
+def noise_table(n_links: int, markdown: bool) -> str:
+    """``--noise``: false valid components on pure-noise links, and the detection statistic."""
+    from wdtgen.extract.detect import detect, detect_tables
+    from wdtgen.testing.paths import planted_paths
+
+    rx, tx = load_device("rx-3x-ula-1x8"), load_device("tx-3x-upa-2x4")
+    paths = planted_paths(n_links, np.random.default_rng(8), n_paths=1)
+    cfg = ChannelConfig(tx_power_dbm=-60.0)
+    meas = synthesize(paths, rx, tx, cfg, link_seeds(0, "noise", 0, np.arange(n_links)))
+    snr = path_snr_db(paths, cfg, rx, tx)[:, 0]
+    lines = [
+        f"{n_links} links, true beamformed SNR {np.median(snr):.1f} dB (median), "
+        f"max {snr.max():.1f} dB"
+    ]
+    stat = 10 * np.log10(detect(meas.tensor, detect_tables(rx, tx, 5), meas.noise_power_w)[0])
+    lines.append(
+        "detection statistic max_cell T / N [dB]: "
+        + ", ".join(f"p{p} {np.percentile(stat, p):.2f}" for p in (50, 90, 99, 99.9))
+        + f", max {stat.max():.2f}; default threshold {ExtractConfig().detect_db} dB"
+    )
+    head = ("estimator", "links with a valid component", "valid components")
+    lines += (
+        ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        if markdown
+        else ["  ".join(f"{h:>28}" for h in head)]
+    )
+    for name, ecfg in (
+        ("cp (default)", ExtractConfig()),
+        ("cp, no detection", ExtractConfig(detect_db=None)),
+        ("svd", ExtractConfig(method="svd")),
+    ):
+        v = estimate(meas, rx, tx, ecfg).valid
+        row = (name, f"{v.any(axis=1).mean():.4f} ({v.any(axis=1).sum()})", f"{v.sum()}")
+        lines.append(
+            "| " + " | ".join(row) + " |" if markdown else "  ".join(f"{c:>28}" for c in row)
+        )
+    return "\n".join(lines)
+
+
 def paths_from_rows(paths: Paths, rows: np.ndarray) -> Paths:
     import dataclasses
 
@@ -248,8 +292,12 @@ def main() -> None:
     ap.add_argument("--maps-dir", default=None, help="folder of Gibson maps (or $WDTGEN_MAPS_DIR)")
     ap.add_argument("--synthetic", type=int, default=0, help="N synthetic links, no tracer")
     ap.add_argument("--single-path", type=int, default=0, help="N single-path links by SNR bin")
+    ap.add_argument("--noise", type=int, default=0, help="N pure-noise links: false components")
     ap.add_argument("--markdown", action="store_true")
     a = ap.parse_args()
+    if a.noise:
+        print(noise_table(a.noise, a.markdown))
+        return
     if a.single_path:
         print(single_path_table(a.single_path, a.markdown))
         return

@@ -26,6 +26,12 @@ class ExtractConfig:
                      (docs/antenna-channel.md)
     min_snr_db       ... and its estimated beamformed SNR reaches this [dB] (default 10: weaker
                      components are noise or leakage fits as often as paths)
+    detect_db        links without a valid CP component (the HOSVD start is noise-dominated below
+                     ~17 dB beamformed SNR) get a structured matched-filter scan of the raw tensor
+                     (wdtgen.extract.detect); its peak, if at least this far above the noise power
+                     per sample [dB], starts a rank-1 fit that becomes the link's one valid
+                     component. Calibrated on pure-noise tensors (docs/antenna-channel.md);
+                     None disables the scan. CP only.
     max_iter, tol    ALS iteration cap and relative fit-change tolerance
     ridge            Tikhonov term of the ALS normal equations, relative to their mean diagonal;
                      keeps nearly collinear components (unresolved multipath) from diverging
@@ -51,6 +57,7 @@ class ExtractConfig:
     delay_grid_samples: float = 0.1
     noise_floor_db: float = 12.0
     min_snr_db: float = 10.0
+    detect_db: float | None = 12.5
     max_iter: int = 30
     tol: float = 1e-6
     ridge: float = 0.03
@@ -83,6 +90,12 @@ class ExtractConfig:
             raise ConfigError("ExtractConfig.noise_floor_db must be finite")
         if isinstance(self.min_snr_db, bool) or not isinstance(self.min_snr_db, int | float):
             raise ConfigError("ExtractConfig.min_snr_db must be a number [dB]")
+        if self.detect_db is not None and (
+            isinstance(self.detect_db, bool)
+            or not isinstance(self.detect_db, int | float)
+            or not math.isfinite(self.detect_db)
+        ):
+            raise ConfigError("ExtractConfig.detect_db must be a finite number [dB] or None")
         if self.max_iter < 1 or self.tol <= 0 or self.ridge < 0 or self.n_full_iter < 0:
             raise ConfigError("ExtractConfig: max_iter >= 1, tol > 0, ridge >= 0, n_full_iter >= 0")
         if not (isinstance(self.leakage_db, int | float) and 0 <= self.leakage_db <= 100):

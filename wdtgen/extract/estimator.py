@@ -37,11 +37,13 @@ from ..antenna.device import Device
 from ..channel.synthesize import Measurement
 from ..errors import ConfigError
 from .config import ExtractConfig
-from .cp import cp_batched
+from .cp import als_full, cp_batched, normalise
+from .detect import DetectTables, detect, detect_tables
 from .estimates import Estimates
 from .scan import ScanTables, scan_aoa, scan_aod, scan_delay, scan_tables
 
 _TABLES: dict[tuple, tuple[Device, Device, ScanTables]] = {}
+_DETECT: dict[tuple, tuple[Device, Device, DetectTables]] = {}
 
 
 def _tables(rx: Device, tx: Device, half_window: int, cfg: ExtractConfig) -> ScanTables:
@@ -55,6 +57,17 @@ def _tables(rx: Device, tx: Device, half_window: int, cfg: ExtractConfig) -> Sca
             rx, tx, half_window, cfg.aoa_grid_deg, cfg.aod_grid_deg, cfg.delay_grid_samples
         )
         hit = _TABLES[key] = (rx, tx, tables)
+    return hit[2]
+
+
+def _detect_tables(rx: Device, tx: Device, half_window: int) -> DetectTables:
+    """Detection tables per (devices, window), cached like :func:`_tables`."""
+    key = (id(rx), id(tx), half_window)
+    hit = _DETECT.get(key)
+    if hit is None or hit[0] is not rx or hit[1] is not tx:
+        if len(_DETECT) > 16:
+            _DETECT.clear()
+        hit = _DETECT[key] = (rx, tx, detect_tables(rx, tx, half_window))
     return hit[2]
 
 
@@ -81,7 +94,9 @@ def estimate(
     valid = np.zeros((n_links, e), bool)
     for lo in range(0, n_links, config.chunk_links):
         sl = slice(lo, min(lo + config.chunk_links, n_links))
-        res = _estimate_chunk(x[sl], measurement, rx_device, tx_device, config, tables)
+        res = _estimate_chunk(
+            x[sl], measurement, rx_device, tx_device, config, tables, measurement.link_ok[sl]
+        )
         ok = measurement.link_ok[sl, None] & res["valid"]
         for k in out:
             out[k][sl] = np.where(ok, res[k], np.nan)
@@ -134,52 +149,131 @@ def merge_duplicates(
     return out
 
 
-def _estimate_chunk(x, meas, rx, tx, cfg, tables) -> dict[str, np.ndarray]:
+def _cp_scores(x, fa, fb, fc, tables, n_arrays) -> dict[str, np.ndarray]:
+    """Scans and energies of CP components: x (n, M, D, C), unit factors (n, M | D | C, r).
+
+    Returns (n r,) arrays energy [W] = |<X, a_r o b_r o c_r>|^2, aoa / aod [deg], tau [samples],
+    scan scores s_rx, s_tx, s_d, shares share_rx, share_tx, window pulse energy pulse2, and the
+    delay correlations corr (n, r, D).
+    """
+    n, m, d, c = x.shape
+    r = fa.shape[2]
+    # energy = |<X, a_r o b_r o c_r>|^2 (unit factors): the matched-filter energy of the
+    # component's direction. Unlike w_r^2 it is not shrunk by the ridge term and stays bounded
+    # for degenerate (diverging, mutually cancelling) components CP can fit to noise.
+    fah = np.ascontiguousarray(fa.conj().transpose(0, 2, 1), dtype=x.dtype)
+    proj = np.matmul(fah, x.reshape(n, m, d * c))
+    kr = (fb[:, :, None, :] * fc[:, None, :, :]).reshape(n, d * c, r)
+    energy = np.abs(np.einsum("lrk,lkr->lr", proj, kr.conj().astype(x.dtype))) ** 2
+    aod, s_tx, share_tx = scan_aod(fc.transpose(0, 2, 1).reshape(n * r, c), tables)
+    aoa, s_rx, share_rx = scan_aoa(fa.transpose(0, 2, 1).reshape(n * r, m), tables, n_arrays)
+    tau, s_d, pulse2 = scan_delay(fb.transpose(0, 2, 1).reshape(n * r, d), tables)
+    corr = np.einsum("lrdc,lcr->lrd", proj.reshape(n, r, d, c), fc.conj().astype(x.dtype))
+    return {
+        "energy": energy.reshape(n * r),
+        "aoa": aoa,
+        "aod": aod,
+        "tau": tau,
+        "s_rx": s_rx,
+        "s_tx": s_tx,
+        "s_d": s_d,
+        "share_rx": share_rx,
+        "share_tx": share_tx,
+        "pulse2": pulse2,
+        "corr": corr,
+    }
+
+
+def _svd_scores(x, rx, tx, tables, r) -> dict[str, np.ndarray]:
+    """The study's SVD components of x (n, M, D, C), the same outputs as :func:`_cp_scores`."""
+    n, m, d, c = x.shape
+    x1 = x.reshape(n, m, d * c)
+    g = np.matmul(x1, x1.conj().transpose(0, 2, 1)).astype(np.complex128)
+    lam, u = np.linalg.eigh(g)
+    lam, u = np.maximum(lam[:, ::-1][:, :r], 0.0), u[:, :, ::-1][:, :, :r]
+    v = np.matmul(x1.conj().transpose(0, 2, 1), u.astype(np.complex64)).conj()  # (n, DC, r)
+    v = v / np.sqrt(np.maximum(lam, 1e-300))[:, None, :].astype(np.float32)
+    v = v.reshape(n, d, c, r).transpose(0, 3, 1, 2).reshape(n * r, d, c)
+    e_cw = np.sum(np.abs(v) ** 2, axis=1)  # (n r, C)
+    best = np.argmax(e_cw, axis=1)
+    f_d = v[np.arange(n * r), :, best]
+    e_best = e_cw[np.arange(n * r), best]
+    f_d = f_d / np.sqrt(np.maximum(e_best, 1e-300))[:, None]
+    uh = np.ascontiguousarray(u.conj().transpose(0, 2, 1)).astype(x.dtype)  # (n, r, M)
+    proj = np.matmul(uh, x1).reshape(n * r, d, c)
+    aoa, s_rx, share_rx = scan_aoa(u.transpose(0, 2, 1).reshape(n * r, m), tables, rx.n_arrays)
+    tau, s_d, pulse2 = scan_delay(f_d, tables)
+    return {
+        "energy": lam.reshape(n * r) * 1.0,
+        "aoa": aoa,
+        "aod": tx.codebook.az_deg[best],
+        "tau": tau,
+        "s_rx": s_rx,
+        "s_tx": e_best / np.maximum(e_cw.sum(axis=1), 1e-300),
+        "s_d": s_d,
+        "share_rx": share_rx,
+        "share_tx": np.ones(n * r),
+        "pulse2": pulse2,
+        "corr": proj[np.arange(n * r), :, best].reshape(n, r, d),
+    }
+
+
+def _model_snr(sc: dict, noise: float) -> tuple[np.ndarray, np.ndarray]:
+    """Model energy [W] (n r,) and estimated beamformed SNR [1] (n r,) of scored components."""
+    model = sc["energy"] * sc["s_rx"] * sc["s_tx"] * sc["s_d"]
+    snr = model * sc["share_rx"] * sc["share_tx"] / np.maximum(sc["pulse2"], 1e-12) / noise
+    return model, snr
+
+
+def _detect_weak(x, sc, valid, link_ok, rx, tx, cfg) -> None:
+    """Step 3b, in place: links without a valid CP component get the matched-filter detection.
+
+    Where the strongest scan cell of :func:`wdtgen.extract.detect.detect` exceeds
+    ``cfg.detect_db`` the link's first component becomes the rank-1 fit started there
+    (``n_full_iter`` ALS sweeps on the full tensor) and the only valid one.
+    """
+    n, r = valid.shape
+    weak = np.flatnonzero(link_ok & ~valid.any(axis=1))
+    if cfg.detect_db is None or weak.size == 0:
+        return
+    noise = sc["noise"]
+    stat, a, b, c = detect(x[weak], _detect_tables(rx, tx, x.shape[2] // 2), noise)
+    hit = stat >= 10 ** (cfg.detect_db / 10)
+    if not hit.any():
+        return
+    rows, xh = weak[hit], x[weak[hit]]
+    a, b, c = a[hit, :, None], b[hit, :, None], c[hit, :, None]
+    if cfg.n_full_iter:
+        a, b, c = als_full(xh, a, b, c, cfg.n_full_iter, cfg.ridge)
+    _, a, b, c = normalise(a, b, c)
+    one = _cp_scores(xh, a, b, c, sc["tables"], rx.n_arrays)
+    for k, v in one.items():
+        if k == "corr":
+            sc[k][rows, 0] = v[:, 0]
+        else:
+            sc[k] = sc[k].copy()  # scan outputs may be read-only views
+            sc[k].reshape(n, r)[rows, 0] = v
+    valid[rows, 0] = True
+
+
+def _estimate_chunk(x, meas, rx, tx, cfg, tables, link_ok) -> dict[str, np.ndarray]:
     n, m, d, c = x.shape
     r = cfg.rank
+    noise = meas.noise_power_w
     if cfg.method == "cp":
         _, fa, fb, fc = cp_batched(x, r, cfg.max_iter, cfg.tol, cfg.ridge, cfg.n_full_iter)
-        # energy = |<X, a_r o b_r o c_r>|^2 (unit factors): the matched-filter energy of the
-        # component's direction. Unlike w_r^2 it is not shrunk by the ridge term and stays bounded
-        # for degenerate (diverging, mutually cancelling) components CP can fit to noise.
-        fah = np.ascontiguousarray(fa.conj().transpose(0, 2, 1), dtype=x.dtype)
-        proj = np.matmul(fah, x.reshape(n, m, d * c))
-        kr = (fb[:, :, None, :] * fc[:, None, :, :]).reshape(n, d * c, r)
-        energy = np.abs(np.einsum("lrk,lkr->lr", proj, kr.conj().astype(x.dtype))) ** 2
-        f_rx = fa.transpose(0, 2, 1).reshape(n * r, m)
-        f_d = fb.transpose(0, 2, 1).reshape(n * r, d)
-        f_tx = fc.transpose(0, 2, 1).reshape(n * r, c)
-        aod, s_tx, share_tx = scan_aod(f_tx, tables)
-        corr = np.einsum("lrdc,lcr->lrd", proj.reshape(n, r, d, c), fc.conj().astype(x.dtype))
+        sc = _cp_scores(x, fa, fb, fc, tables, rx.n_arrays)
     else:
-        x1 = x.reshape(n, m, d * c)
-        g = np.matmul(x1, x1.conj().transpose(0, 2, 1)).astype(np.complex128)
-        lam, u = np.linalg.eigh(g)
-        lam, u = np.maximum(lam[:, ::-1][:, :r], 0.0), u[:, :, ::-1][:, :, :r]
-        v = np.matmul(x1.conj().transpose(0, 2, 1), u.astype(np.complex64)).conj()  # (n, DC, r)
-        v = v / np.sqrt(np.maximum(lam, 1e-300))[:, None, :].astype(np.float32)
-        v = v.reshape(n, d, c, r).transpose(0, 3, 1, 2).reshape(n * r, d, c)
-        e_cw = np.sum(np.abs(v) ** 2, axis=1)  # (n r, C)
-        best = np.argmax(e_cw, axis=1)
-        f_d = v[np.arange(n * r), :, best]
-        e_best = e_cw[np.arange(n * r), best]
-        f_d = f_d / np.sqrt(np.maximum(e_best, 1e-300))[:, None]
-        f_rx = u.transpose(0, 2, 1).reshape(n * r, m)
-        energy = lam * 1.0
-        uh = np.ascontiguousarray(u.conj().transpose(0, 2, 1)).astype(x.dtype)  # (n, r, M)
-        proj = np.matmul(uh, x1).reshape(n * r, d, c)
-        corr = proj[np.arange(n * r), :, best].reshape(n, r, d)
-        aod = tx.codebook.az_deg[best]
-        s_tx = e_best / np.maximum(e_cw.sum(axis=1), 1e-300)
-        share_tx = np.ones(n * r)
-    aoa, s_rx, share_rx = scan_aoa(f_rx, tables, rx.n_arrays)
-    tau, s_d, pulse2 = scan_delay(f_d, tables)
-    model = energy.reshape(n * r) * s_rx * s_tx * s_d
-    noise = meas.noise_power_w
-    snr = model * share_rx * share_tx / np.maximum(pulse2, 1e-12) / noise
+        sc = _svd_scores(x, rx, tx, tables, r)
+    model, snr = _model_snr(sc, noise)
     valid = model >= noise * 10 ** (cfg.noise_floor_db / 10)
     valid &= snr >= 10 ** (cfg.min_snr_db / 10)
     valid = valid.reshape(n, r)
+    if cfg.method == "cp":
+        sc.update(noise=noise, tables=tables)
+        _detect_weak(x, sc, valid, link_ok, rx, tx, cfg)
+        model, snr = _model_snr(sc, noise)
+    aoa, aod, tau, corr = sc["aoa"], sc["aod"], sc["tau"], sc["corr"]
     snr = snr.reshape(n, r)
     valid = merge_duplicates(
         valid, snr, aoa.reshape(n, r), aod.reshape(n, r), tau.reshape(n, r), cfg
