@@ -166,6 +166,10 @@ def test_extract_config_validation() -> None:
         ExtractConfig(rank=3, n_paths=5)
     with pytest.raises(ConfigError, match="aoa_grid_deg"):
         ExtractConfig(aoa_grid_deg=2.0)
+    assert ExtractConfig(detect_db=None).detect_db is None
+    for bad in ("12", True, float("nan")):
+        with pytest.raises(ConfigError, match="detect_db"):
+            ExtractConfig(detect_db=bad)
     meas = synthesize(planted_paths(1, np.random.default_rng(0)), RX, TX, ChannelConfig(), [0])
     cut = dataclasses.replace(meas, tensor=meas.tensor[:, :8])
     with pytest.raises(ConfigError, match="does not match"):
@@ -233,7 +237,8 @@ def _share_cell(est, cfg, i):
 def test_no_duplicate_components_when_the_link_has_fewer_paths_than_the_rank(n_paths):
     paths = planted_paths(80, np.random.default_rng(10 + n_paths), n_paths=n_paths)
     ecfg = ExtractConfig()
-    for p_dbm in (23.0, -7.0):  # beamformed SNR about 60 and 30 dB
+    # beamformed SNR of the strongest path about 15 (matched-filter detection), 60 and 30 dB
+    for p_dbm in (-22.0, 23.0, -7.0):
         cfg = ChannelConfig(tx_power_dbm=p_dbm)
         meas = synthesize(paths, RX, TX, cfg, link_seeds(4, "dup", n_paths, range(80)))
         est = estimate(meas, RX, TX, ecfg)
@@ -259,3 +264,75 @@ def test_single_path_links_report_exactly_one_component():
         assert (est.valid.sum(axis=1) == 1).mean() >= 0.99
         e_aoa = _ang_err(est.aoa_az_deg[:, 0], paths.aoa_az_deg[:, 0])
         assert np.median(e_aoa) <= 0.1 if p_dbm > 10 else np.median(e_aoa) <= 0.3
+
+
+def _single_paths_at(n, snr_db, seed):
+    """n single-path links, TX power set so that the median beamformed SNR is ``snr_db``."""
+    paths = planted_paths(n, np.random.default_rng(seed), n_paths=1)
+    p = 23.0 + snr_db - np.median(path_snr_db(paths, ChannelConfig())[:, 0])
+    cfg = ChannelConfig(tx_power_dbm=float(p))
+    meas = synthesize(paths, RX, TX, cfg, link_seeds(6, "weak", seed, range(n)))
+    return paths, meas, path_snr_db(paths, cfg)[:, 0]
+
+
+def test_weak_single_paths_are_detected_exactly_once():
+    """10-15 dB beamformed SNR: the HOSVD start of CP is noise-dominated there; the matched-filter
+    detection finds the path, exactly once."""
+    paths, meas, snr = _single_paths_at(400, 13.0, 31)
+    sel = (snr >= 10.0) & (snr < 15.0)
+    assert sel.sum() > 250
+    est = estimate(meas, RX, TX, ExtractConfig())
+    n_valid = est.valid.sum(axis=1)[sel]
+    assert (n_valid == 1).mean() >= 0.99
+    e_aoa = _ang_err(est.aoa_az_deg[:, 0], paths.aoa_az_deg[:, 0])[sel]
+    assert np.nanmedian(e_aoa) < 1.5 and np.mean(e_aoa > 5.0) <= 0.01
+    e_aod = _ang_err(est.aod_az_deg[:, 0], paths.aod_az_deg[:, 0])[sel]
+    assert np.nanmedian(e_aod) < 3.0
+    # without the detection CP misses most of them
+    plain = estimate(meas, RX, TX, ExtractConfig(detect_db=None))
+    assert (plain.valid.sum(axis=1)[sel] == 1).mean() < 0.6
+
+
+def test_pure_noise_links_give_almost_no_detection():
+    """The detection threshold sits above the matched-filter maximum of (almost) all pure-noise
+    tensors (docs/antenna-channel.md: 0.1 % of links at the default 12.5 dB)."""
+    n = 2000
+    meas = synthesize(
+        paths_from_lists([[]] * n, max_paths=1),
+        RX,
+        TX,
+        ChannelConfig(),
+        link_seeds(7, "n", 0, range(n)),
+    )
+    meas = dataclasses.replace(meas, link_ok=np.ones(n, bool))  # not flagged as outage
+    est = estimate(meas, RX, TX, ExtractConfig())
+    assert est.valid.any(axis=1).mean() <= 0.005
+    assert est.valid.sum(axis=1).max() <= 1
+
+
+def test_estimates_with_detection_are_bitwise_deterministic():
+    """Weak links (detection active) give bitwise identical estimates for a fixed seed, any batch
+    size and any subset."""
+    paths, meas, snr = _single_paths_at(90, 12.0, 41)
+    cfg = ExtractConfig()
+    a = estimate(meas, RX, TX, cfg)
+    assert a.valid.any(axis=1).mean() > 0.8
+    b = estimate(meas, RX, TX, cfg)
+    small = estimate(meas, RX, TX, dataclasses.replace(cfg, chunk_links=7))
+    sub = np.array([77, 3, 40, 41, 12])
+    part = estimate(
+        dataclasses.replace(
+            meas,
+            tensor=meas.tensor[sub],
+            center_delay_s=meas.center_delay_s[sub],
+            link_ok=meas.link_ok[sub],
+        ),
+        RX,
+        TX,
+        cfg,
+    )
+    for name in ("snr_db", "aoa_az_deg", "aod_az_deg", "delay_s", "peak_frac", "valid"):
+        ref = getattr(a, name)
+        np.testing.assert_array_equal(getattr(b, name), ref)
+        np.testing.assert_array_equal(getattr(small, name), ref)
+        np.testing.assert_array_equal(getattr(part, name), ref[sub])
