@@ -41,14 +41,15 @@ SUB_CHUNK = 32  # links per scan batch (memory: SUB_CHUNK x G x T x H float32)
 class DetectTables:
     """Unit-norm model responses on the detection grids (azimuth at elevation 0).
 
-    aoa_deg (G,); rx_conj[a] (G_a, N) conj RX signatures of array a on its grid points rx_idx[a]
-    (G_a,), scaled by 1 / sqrt(sum_a |s_a|^2); rx_sig (G, A, N) signatures (for the init);
+    aoa_deg (G,); rx_conj[a] (G_a, N) conj RX signatures of array a on its grid points
+    rx_start[a] + 0 .. G_a - 1 (mod G, a contiguous arc), scaled by 1 / sqrt(sum_a |s_a|^2);
+    rx_sig (G, A, N) signatures (for the init);
     aod_deg (H,), tx_conj (C, H) conj(B_c) / |B|, tx_resp (H, C) B / |B|;
     delay (T,) [samples], pulse (D, T) p / |p|.
     """
 
     aoa_deg: np.ndarray
-    rx_idx: tuple
+    rx_start: tuple
     rx_conj: tuple
     rx_sig: np.ndarray
     aod_deg: np.ndarray
@@ -63,7 +64,7 @@ def detect_tables(rx: Device, tx: Device, half_window: int) -> DetectTables:
     s = rx.signatures(aoa, 0.0)  # (G, A, N)
     g = np.sum(np.abs(s) ** 2, axis=2)  # (G, A)
     total = g.sum(axis=1)
-    idx = tuple(np.flatnonzero(g[:, a] >= MIN_ARRAY_SHARE * total) for a in range(s.shape[1]))
+    idx = tuple(_arc(g[:, a] >= MIN_ARRAY_SHARE * total) for a in range(s.shape[1]))
     conj = tuple(
         np.ascontiguousarray(s[i, a].conj() / np.sqrt(total[i, None])).astype(np.complex64)
         for a, i in enumerate(idx)
@@ -75,7 +76,7 @@ def detect_tables(rx: Device, tx: Device, half_window: int) -> DetectTables:
     p = np.sinc(d[:, None] - DELAY_GRID[None])
     return DetectTables(
         aoa,
-        idx,
+        tuple(int(i[0]) for i in idx),
         conj,
         s,
         aod,
@@ -84,6 +85,24 @@ def detect_tables(rx: Device, tx: Device, half_window: int) -> DetectTables:
         DELAY_GRID.copy(),
         (p / np.linalg.norm(p, axis=0)).astype(np.complex64),
     )
+
+
+def _arc(mask: np.ndarray) -> np.ndarray:
+    """Indices of the one circular run of True in mask (G,), in order from its start."""
+    g = mask.size
+    start = int(np.flatnonzero(mask & ~np.roll(mask, 1))[0]) if not mask.all() else 0
+    idx = ((start + np.arange(g)) % g)[: int(mask.sum())]
+    if not mask[idx].all():
+        raise ValueError("an RX array must see one contiguous arc of azimuths")
+    return idx
+
+
+def _add_arc(q: np.ndarray, z: np.ndarray, start: int) -> None:
+    """q[:, (start + i) % G] += z[:, i] for q (n, G, ...), z (n, G_a, ...), without a gather."""
+    g, ga = q.shape[1], z.shape[1]
+    head = min(ga, g - start)
+    q[:, start : start + head] += z[:, :head]
+    q[:, : ga - head] += z[:, head:]
 
 
 def scan_score(x: np.ndarray, t: DetectTables) -> np.ndarray:
@@ -98,7 +117,7 @@ def scan_score(x: np.ndarray, t: DetectTables) -> np.ndarray:
     q = np.zeros((n, len(t.aoa_deg), nt * nh), np.float32)
     for a in range(n_arrays):
         z = np.matmul(t.rx_conj[a], y[:, a * ne : (a + 1) * ne])  # (n, G_a, T H)
-        q[:, t.rx_idx[a]] += np.abs(z)
+        _add_arc(q, np.abs(z), t.rx_start[a])
     return q.reshape(n, len(t.aoa_deg), nt, nh)
 
 
@@ -122,8 +141,9 @@ def detect(x: np.ndarray, t: DetectTables, noise_power_w: float):
     s = t.rx_sig[gi]  # (n, A, N)
     pulse = t.pulse[:, ti].T.astype(np.complex128)  # (n, D)
     tx = t.tx_resp[hi]  # (n, C)
-    xa = x.reshape(n, s.shape[1], s.shape[2], *x.shape[2:]).astype(np.complex128)
-    z = np.einsum("lan,landc,ld,lc->la", s.conj(), xa, pulse.conj(), tx.conj())
+    dc = (pulse[:, :, None] * tx[:, None, :]).reshape(n, -1, 1).conj()
+    w = np.matmul(x.reshape(n, m, -1).astype(np.complex128), dc)  # (n, M, 1)
+    z = np.sum(s.conj() * w.reshape(s.shape), axis=2)  # (n, A)
     phase = z / np.maximum(np.abs(z), 1e-300)
     a = (s * phase[:, :, None]).reshape(n, m)
     a /= np.linalg.norm(a, axis=1, keepdims=True)
