@@ -13,6 +13,12 @@ Per link (batched over links):
 3. Model energy: the component energy times the scan scores (its part explained by the array and
    pulse models). Valid when model energy / N >= ``noise_floor_db`` and the SNR of step 4 is at
    least ``min_snr_db``.
+   3b. (``cp``) Links with no valid component (their HOSVD start is noise-dominated, typically
+   below ~17 dB beamformed SNR): structured matched-filter scan of the raw tensor
+   (:mod:`wdtgen.extract.detect`); where its peak reaches ``detect_db`` above N, the rank-1 fit
+   started at the peak (``n_full_iter`` full-tensor ALS sweeps) replaces the first component and
+   is the link's only valid one (the detection threshold replaces ``noise_floor_db`` and
+   ``min_snr_db`` for it). Outage links are not scanned.
 4. SNR = model energy x (best RX array share of the RX signature energy) x (best codeword share)
    / (pulse energy in the window) / N: the beamformed SNR of one path with the best RX array and
    the best codeword, the same definition as :func:`wdtgen.channel.path_snr_db`.
