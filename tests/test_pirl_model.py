@@ -90,6 +90,27 @@ def test_deployed_policy_has_the_stuck_rule_of_wan():
     assert pol.act(w) == pol.act(w) == (first[0], first[1])
 
 
+def test_deployed_policy_explores_a_frontier_when_no_path_is_detected():
+    import dataclasses
+
+    from wdtgen.nav import HierarchicalNav
+    from wdtgen.nav.policies import frontier_heading
+    from wdtgen.pirl.policy import PIRLPolicy
+    from wdtgen.testing.navfield import room_scene
+
+    nav = HierarchicalNav(room_scene(targets_xy=((5.0, 3.0),), start_xy=(1.0, 1.0)))
+    obs = nav.reset([0], [0])[0]
+    empty = dataclasses.replace(obs, wireless=np.full_like(obs.wireless, np.nan))
+    pol = PIRLPolicy(_trained_like(True), seed=1)
+    heading, ls = pol.act(empty)
+    expected = frontier_heading(empty)
+    assert expected is not None and ls == 2 and heading == pytest.approx(expected)
+    pol.reset()  # with a detected path the network decides
+    p, _ = pol.distribution(obs)
+    pol.reset()
+    assert pol.act(obs)[0] == pytest.approx(pol._bins[int(np.argmax(p))])
+
+
 def test_no_valid_path_keeps_the_world_frame():
     net = _trained_like(True)
     empty = np.full((5, 3), np.nan, np.float32)

@@ -14,7 +14,7 @@ import numpy as np
 import torch
 
 from ..errors import MalformedFileError
-from ..nav.policies import is_stuck
+from ..nav.policies import frontier_heading, is_stuck
 from .features import encode_wireless, wireless_array
 from .model import NetConfig, PolicyNet
 
@@ -59,7 +59,10 @@ class PIRLPolicy:
     calls (no net progress: standing still, or back and forth), the policy is stuck and takes a
     uniformly random heading (seeded) with the far goal (link-state estimate 2) once; a
     deterministic policy would otherwise repeat the heading that did not get it anywhere until
-    the action cap (Dunmor's targets 6 and 9: two walls 2 m apart, a heading into one of them). Observations without a pose (a
+    the action cap (Dunmor's targets 6 and 9: two walls 2 m apart, a heading into one of them).
+    With no detected path at all (W(p) empty: outage, or a path too weak to extract) the network
+    has nothing to go by and returns one fixed world bin wherever it is; the policy then explores
+    the nearest frontier with the far goal, as WAN does without an AoA. Observations without a pose (a
     bare W(p) array or the Gymnasium dict) skip the rule."""
 
     name = "pirl"
@@ -109,6 +112,15 @@ class PIRLPolicy:
         p, q = self.distribution(observation)
         if self._stuck(observation):
             return float(self._rng.uniform(-np.pi, np.pi)), 2
+        if not np.isfinite(wireless_array(observation)[:, 0]).any() and hasattr(
+            observation, "logodds"
+        ):
+            # no path detected: W(p) is empty and the network has nothing to go by (its output
+            # is one fixed world bin); explore the nearest frontier as WAN does
+            heading = frontier_heading(observation)
+            if heading is None:
+                heading = float(self._rng.uniform(-np.pi, np.pi))
+            return float(heading), 2
         if self.deterministic:
             k = int(np.argmax(p))
         else:
