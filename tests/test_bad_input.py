@@ -203,3 +203,13 @@ def test_unit_with_no_detected_path_is_stored_not_missing(intact, tmp_path):
     report = verify_store(path)
     assert report.ok, report.format()
     assert np.isnan(zarr.open_group(str(path), mode="r")["est_snr_db"][1, rx]).all()
+
+
+def test_set_none_unsets_an_optional_setting():
+    from wdtgen.configuration import parse_overrides, parse_value
+    from wdtgen.pipeline.config import BuildConfig
+
+    assert parse_value("none") is None and parse_value("NULL") is None
+    assert parse_value("12.5") == 12.5 and parse_value("wan") == "wan"
+    cfg = BuildConfig().replace(parse_overrides(["extract.detect_db=none"]))
+    assert cfg.extract.detect_db is None

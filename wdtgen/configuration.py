@@ -67,8 +67,11 @@ def from_dict(cls, data, section: str = ""):
 
 
 def parse_value(text: str):
-    """A ``--set`` value: a TOML literal (``4``, ``0.1``, ``true``, ``"a"``, ``[1, 2]``), else the
-    text itself (so ``--set policy=wan`` needs no quotes)."""
+    """A ``--set`` value: a TOML literal (``4``, ``0.1``, ``true``, ``"a"``, ``[1, 2]``), ``none``
+    / ``null`` for an unset optional setting (TOML has no null), else the text itself (so ``--set
+    policy=wan`` needs no quotes)."""
+    if text.strip().lower() in ("none", "null"):
+        return None
     try:
         return tomllib.loads(f"v = {text}")["v"]
     except tomllib.TOMLDecodeError:
