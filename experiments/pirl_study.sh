@@ -12,7 +12,8 @@
 # (default 1: the tasks NPRL revisits after each main task, 299 stages and 46 min on the shared
 # 2 cores; the study's floor((k + 1) / 2)
 # makes 5,775 stages for 150 tasks); TRAIN_ARGS extra train-pirl options for every run (e.g.
-# "--targets 2 --max-episodes 8" for a rehearsal); OUT (docs/results.md).
+# "--targets 2 --max-episodes 8" for a rehearsal); BUILD_ARGS extra build options (e.g.
+# "--set extract.detect_db=none" for the stores of docs/results.md); OUT (docs/results.md).
 # Every step is skipped when its output exists; an interrupted training resumes from its
 # checkpoint, an interrupted build from its last unit, an interrupted evaluation reruns.
 set -euo pipefail
@@ -22,6 +23,7 @@ JOBS=${JOBS:-2}
 SEEDS=${SEEDS:-20}
 NPRL_ROTATION_MAX=${NPRL_ROTATION_MAX:-1}
 TRAIN_ARGS=${TRAIN_ARGS:-}
+BUILD_ARGS=${BUILD_ARGS:-}
 OUT=${OUT:-docs/results.md}
 if [ -z "${WDTGEN_MAPS_DIR:-}" ]; then
     echo "set WDTGEN_MAPS_DIR to the folder of the Gibson top-down maps (e.g. ../shared/data/gibson-topdown)" >&2
@@ -30,8 +32,11 @@ fi
 mkdir -p "$STORES" "$WORK"
 
 # 1. stores (wdtgen build skips complete stores and resumes partial ones)
-wdtgen build --maps A..U -o "$STORES" --no-progress > "$WORK/build-gibson.log" 2>&1
-wdtgen build --maps synth-A..synth-U -o "$STORES" --no-progress > "$WORK/build-synth.log" 2>&1
+# shellcheck disable=SC2086  # BUILD_ARGS is a list of options
+wdtgen build --maps A..U -o "$STORES" --no-progress $BUILD_ARGS > "$WORK/build-gibson.log" 2>&1
+# shellcheck disable=SC2086
+wdtgen build --maps synth-A..synth-U -o "$STORES" --no-progress $BUILD_ARGS \
+    > "$WORK/build-synth.log" 2>&1
 
 # 2. training
 train() {  # $1 = run name, $2 = maps, the rest: train-pirl options

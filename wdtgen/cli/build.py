@@ -18,15 +18,6 @@ from .options import (
 )
 
 
-def _parse_value(text: str):
-    import tomllib
-
-    try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
-        return text
-
-
 def _config_option(help: str):
     """``--config FILE|STORE`` -> parameter ``config_file`` (read by ``load_config_file``)."""
     return click.option(
@@ -38,6 +29,7 @@ def resolve_config(
     config_file, sets, seed, max_reflections, diffraction, tx, tx_file, start, walls=None
 ):
     """BuildConfig from --config, then --set overrides, then the dedicated flags."""
+    from ..configuration import parse_value
     from ..pipeline.config import BuildConfig, load_config_file
     from ..pipeline.targets import read_tx_csv
 
@@ -52,7 +44,7 @@ def resolve_config(
                 f"--set expects KEY=VALUE (e.g. trace.max_reflections=4), got {item!r}"
             )
         key, value = item.split("=", 1)
-        overrides[key.strip()] = _parse_value(value.strip())
+        overrides[key.strip()] = parse_value(value.strip())
     if seed is not None:
         overrides["seed"] = seed
     if max_reflections is not None:
