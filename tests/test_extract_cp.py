@@ -176,6 +176,16 @@ def test_extract_config_validation() -> None:
         estimate(cut, RX, TX, ExtractConfig())
 
 
+def _links(meas, rows):
+    """The measurement of the links ``rows`` only."""
+    return dataclasses.replace(
+        meas,
+        tensor=meas.tensor[rows],
+        center_delay_s=meas.center_delay_s[rows],
+        link_ok=meas.link_ok[rows],
+    )
+
+
 @pytest.mark.parametrize("method", ["cp", "svd"])
 def test_estimates_do_not_depend_on_batching(method: str) -> None:
     from wdtgen.testing import random_indoor_paths
@@ -185,17 +195,7 @@ def test_estimates_do_not_depend_on_batching(method: str) -> None:
     full = estimate(meas, RX, TX, ExtractConfig(method=method))
     small = estimate(meas, RX, TX, ExtractConfig(method=method, chunk_links=7))
     sub = np.array([33, 2, 17])
-    part = estimate(
-        dataclasses.replace(
-            meas,
-            tensor=meas.tensor[sub],
-            center_delay_s=meas.center_delay_s[sub],
-            link_ok=meas.link_ok[sub],
-        ),
-        RX,
-        TX,
-        ExtractConfig(method=method),
-    )
+    part = estimate(_links(meas, sub), RX, TX, ExtractConfig(method=method))
     for name in ("snr_db", "aoa_az_deg", "aod_az_deg", "delay_s", "valid"):
         a = getattr(full, name)
         np.testing.assert_array_equal(getattr(small, name), a)
@@ -320,17 +320,7 @@ def test_estimates_with_detection_are_bitwise_deterministic():
     b = estimate(meas, RX, TX, cfg)
     small = estimate(meas, RX, TX, dataclasses.replace(cfg, chunk_links=7))
     sub = np.array([77, 3, 40, 41, 12])
-    part = estimate(
-        dataclasses.replace(
-            meas,
-            tensor=meas.tensor[sub],
-            center_delay_s=meas.center_delay_s[sub],
-            link_ok=meas.link_ok[sub],
-        ),
-        RX,
-        TX,
-        cfg,
-    )
+    part = estimate(_links(meas, sub), RX, TX, cfg)
     for name in ("snr_db", "aoa_az_deg", "aod_az_deg", "delay_s", "peak_frac", "valid"):
         ref = getattr(a, name)
         np.testing.assert_array_equal(getattr(b, name), ref)

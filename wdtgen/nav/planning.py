@@ -88,14 +88,13 @@ class Navigator:
         """(h, w) bool mapped obstacles (probability > threshold) or bump cells."""
         return (logodds > self._logit) | self.collision_map
 
-    def _passable(self, obstacles: np.ndarray, pose: np.ndarray, inflated: bool) -> np.ndarray:
+    def _passable(self, obstacles: np.ndarray, xy: np.ndarray, inflated: bool) -> np.ndarray:
         """Passable cells for a plan from ``xy``, loaded into the search with its per-cell
         penalty. With ``narrow_penalty`` the inflation zone is not blocked but costs that much
         extra per cell, so a passage narrower than the inflation is still used when every other
         way is much longer; :attr:`_inflated_passable` keeps the hard-inflated cells for string
         pulling. The robot's 3 x 3 neighbourhood is passable unless mapped."""
         cfg = self.config
-        xy = pose[:2]
         inflated_map = inflate(obstacles, self.inflation_cells, self._inflated)
         r, c = (int(v) for v in self.lattice.clipped_cell(xy))
         sl = (slice(max(r - 1, 0), r + 2), slice(max(c - 1, 0), c + 2))
@@ -128,11 +127,11 @@ class Navigator:
     ) -> np.ndarray:
         """Place a long-term goal requested at ``goal_xy`` (module docstring, step 2), plan to it
         and return the placed goal (2,) [m]."""
-        pose = np.asarray(est_pose, np.float64)
+        xy = np.asarray(est_pose, np.float64)[:2]
         obstacles = self.obstacles(logodds)
         self.n_plans += 1
         self.escape = []
-        on_ray, path, passable = self._along_ray(goal_xy, pose, obstacles, logodds)
+        on_ray, path, passable = self._along_ray(goal_xy, xy, obstacles, logodds)
         self._ray_end = None
         if on_ray is not None:
             self.requested = on_ray
@@ -140,16 +139,15 @@ class Navigator:
             self._install(path, passable, obstacles)
             return self.goal
         self.requested = np.asarray(goal_xy, np.float64)[:2].copy()
-        self._replan(obstacles, pose)
+        self._replan(obstacles, xy)
         return self.goal
 
-    def _along_ray(self, goal_xy, pose, obstacles, logodds, plan: bool = True):
+    def _along_ray(self, goal_xy, xy, obstacles, logodds, plan: bool = True):
         """(goal (2,) or None, path, passable): the farthest qualifying point of the heading ray
         (module docstring, step 2) and the path to it."""
         cfg, lat = self.config, self.lattice
-        xy = pose[:2]
         goal = np.asarray(goal_xy, np.float64)[:2]
-        passable = self._passable(obstacles, pose, True)
+        passable = self._passable(obstacles, xy, True)
         length = float(np.hypot(*(goal - xy)))
         t = np.arange(0.5 * self.res, length + 1e-9, 0.5 * self.res)
         if t.size == 0:
@@ -193,14 +191,13 @@ class Navigator:
             g = g2 if g2 >= 0 else g
         return g
 
-    def _replan(self, obstacles: np.ndarray, pose: np.ndarray) -> None:
+    def _replan(self, obstacles: np.ndarray, xy: np.ndarray) -> None:
         self.n_plans += 1
         lat = self.lattice
-        xy = pose[:2]
         start = int(lat.flat(xy))
         path = np.zeros(0, np.int64)
         for inflated in (True, False):
-            passable = self._passable(obstacles, pose, inflated)
+            passable = self._passable(obstacles, xy, inflated)
             goal = self._place(passable, start, self.requested)
             path, _ = self.search.search(passable, start, goal)
             if path.size > 1 or goal == start:
@@ -230,14 +227,14 @@ class Navigator:
             logodds, self._logit, self.collision_map, self._obstacles, rest, radius
         )
 
-    def _retract(self, pose: np.ndarray, logodds: np.ndarray) -> bool:
+    def _retract(self, xy: np.ndarray, logodds: np.ndarray) -> bool:
         """A newly mapped obstacle blocks the path to a goal placed on the heading ray: place it
         again on the ray from here to the ray's end with the map as it is now (module
         docstring, step 5; ``retract_goal``). True when a goal was placed."""
         if not self.config.retract_goal or self._ray_end is None:
             return False
         obstacles = self.obstacles(logodds)
-        on_ray, path, passable = self._along_ray(self._ray_end, pose, obstacles, logodds)
+        on_ray, path, passable = self._along_ray(self._ray_end, xy, obstacles, logodds)
         if on_ray is None:
             return False
         self.n_plans += 1
@@ -343,9 +340,8 @@ class Navigator:
             if d[j] > self.config.replan_deviation_m:
                 self._need_plan = True
         if self._need_plan:
-            pose = np.asarray(est_pose, np.float64)
-            if not (blocked and self._retract(pose, logodds)):
-                self._replan(self.obstacles(logodds), pose)
+            if not (blocked and self._retract(xy, logodds)):
+                self._replan(self.obstacles(logodds), xy)
             if self.reached(xy):
                 return None
         cfg = self.config

@@ -35,6 +35,7 @@ from .grid import cells, line_of_sight
 from .inflation import inflate
 from .observation import GlobalObservation
 from .planner_config import DEFAULT_PLANNER, PlannerConfig
+from .sim_config import DEFAULT_NAV, NavConfig
 
 _SEARCH: dict[tuple[int, int], AStar] = {}
 
@@ -206,12 +207,11 @@ class HeadingOraclePolicy(_Base):
     progress_m = 0.5
     descent_m = 1.5
     pass_m = 0.3
-    step_m = 0.25  # NavConfig.forward_m
-    turn_deg = 10.0  # NavConfig.turn_deg
-    sensor_range_m = 4.0  # NavConfig.range_m
 
-    def __init__(self, seed: int = 0, planner: PlannerConfig = DEFAULT_PLANNER):
-        self.planner = planner
+    def __init__(
+        self, seed: int = 0, planner: PlannerConfig = DEFAULT_PLANNER, nav: NavConfig = DEFAULT_NAV
+    ):
+        self.planner, self.nav = planner, nav
         super().__init__(seed)
 
     def reset(self) -> None:
@@ -234,7 +234,7 @@ class HeadingOraclePolicy(_Base):
             self._remaining[-3] - self._remaining[-1] < self.progress_m
         ):
             return self._descent(t, ang, u), link
-        near = dist <= self.sensor_range_m
+        near = dist <= self.nav.range_m
         cost = self._near_cost(t, ang, u, dist) if near else self._far_cost(t, ang, u, dist)
         if not np.isfinite(cost).any():
             return self._descent(t, ang, u), link
@@ -257,14 +257,17 @@ class HeadingOraclePolicy(_Base):
         negative for a drive that passes within ``pass_m`` of the target, inf below
         ``min_progress_m`` (the navigator places no goal there)."""
         run = np.minimum(t.free_run(ang, dist), dist)
-        turns = np.maximum(
-            np.degrees(np.abs(wrap_rad(ang - t.pose[2]))) - self.planner.turn_tolerance_deg, 0.0
-        ) / self.turn_deg
+        turns = (
+            np.maximum(
+                np.degrees(np.abs(wrap_rad(ang - t.pose[2]))) - self.planner.turn_tolerance_deg, 0.0
+            )
+            / self.nav.turn_deg
+        )
         frac = np.linspace(0.0, 1.0, int(np.ceil(dist / 0.05)) + 1)
         pts = t.pose[None, None, :2] + (run[:, None, None] * frac[None, :, None]) * u[:, None, :]
         miss = np.hypot(*(pts - t.target_xy[None, None, :]).transpose(2, 0, 1)).min(axis=1)
         ends = t.pose[None, :2] + run[:, None] * u
-        cost = turns + (run + t.distance_to_target(ends)) / self.step_m
+        cost = turns + (run + t.distance_to_target(ends)) / self.nav.forward_m
         cost = np.where(run >= self.planner.min_progress_m, cost, np.inf)
         return np.where(miss <= self.pass_m, -1.0 / (1.0 + miss), cost)
 

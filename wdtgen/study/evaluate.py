@@ -165,6 +165,7 @@ def evaluate(
                 seed=cfg.classifier_seed,
                 out_dir=None,
                 deterministic=cfg.deterministic,
+                nav=cfg.nav,
             )
         )
         if "accuracy" in specs[-1].info:

@@ -36,6 +36,7 @@ from ..nav.policies import (
     VslamPolicy,
     WanPolicy,
 )
+from ..nav.sim_config import DEFAULT_NAV, NavConfig
 
 BUILTIN_POLICIES = ("oracle", "heading-oracle", "bearing-oracle", "wan", "vslam", "random")
 
@@ -84,6 +85,7 @@ def policy_spec(
     seed: int = 0,
     out_dir: Path | None = None,
     deterministic: bool = True,
+    nav: NavConfig = DEFAULT_NAV,
 ) -> PolicySpec:
     """Resolve a policy name (module docstring). ``wan`` trains its link-state classifier on
     ``train_scenes()`` (confusion matrix in ``info``); ``deterministic`` applies to PIRL."""
@@ -92,11 +94,11 @@ def policy_spec(
         return PolicySpec("oracle", None, kind="oracle")
     if name == "heading-oracle":
         return PolicySpec(
-            name, lambda s: HeadingOraclePolicy(s, planner), kind="diagnostic", privileged=True
+            name, lambda s: HeadingOraclePolicy(s, planner, nav), kind="diagnostic", privileged=True
         )
     if name == "bearing-oracle":
         return PolicySpec(
-            name, lambda s: BearingOraclePolicy(s, planner), kind="diagnostic", privileged=True
+            name, lambda s: BearingOraclePolicy(s, planner, nav), kind="diagnostic", privileged=True
         )
     if name == "vslam":
         return PolicySpec("vslam", lambda s: VslamPolicy(s), sensors=VslamPolicy.sensors)
