@@ -173,6 +173,41 @@ def test_wan_beats_random_on_a_small_map():
     assert out["wan"][1] < 0.5 * out["random"][1]
 
 
+class _Always:
+    """A stand-in link-state classifier that always predicts ``state``."""
+
+    def __init__(self, state: int):
+        self.state = state
+
+    def predict(self, w):
+        return np.full(np.asarray(w).shape[:-2], self.state)
+
+
+def test_wan_explores_in_higher_order_nlos_and_wan_aoa_follows_the_aoa():
+    from dataclasses import replace
+
+    scene = geometric_scene("synth-A", n_tx=2)
+    obs = HierarchicalNav(scene, NavConfig()).reset([0], [0])[0]
+    w = np.full((5, 3), np.nan, np.float32)
+    w[0] = (25.0, 200.0 - 360.0, 30.0)  # one path from -160 deg
+    seen = replace(obs, wireless=w)
+    for state in (0, 1):  # LOS and first-order NLOS: both follow the AoA, near goal
+        for aoa_rule in (False, True):
+            h, ls = WanPolicy(_Always(state), 0, aoa_in_nlos2=aoa_rule).act(seen)
+            assert np.isclose(h, np.radians(-160.0)) and ls == state
+    h, ls = WanPolicy(_Always(2), 0, aoa_in_nlos2=True).act(seen)
+    assert np.isclose(h, np.radians(-160.0)) and ls == 2  # far goal along the AoA
+    # the study's rule explores: a frontier heading biased toward the AoA, not the AoA itself
+    wan = WanPolicy(_Always(2), 0, prefer_weight_m=0.0)
+    h0, ls = wan.act(seen)
+    assert ls == 2 and not np.isclose(h0, np.radians(-160.0))
+    # without an estimated path both explore the same nearest frontier
+    empty = replace(obs, wireless=np.full((5, 3), np.nan, np.float32))
+    a = WanPolicy(_Always(2), 0).act(empty)
+    b = WanPolicy(_Always(2), 0, aoa_in_nlos2=True).act(empty)
+    assert a == b and a[1] == 2
+
+
 def test_vslam_finds_a_target_with_its_detector_only():
     scene = geometric_scene("synth-A", n_tx=4)
     cfg = NavConfig(target_detector=True)

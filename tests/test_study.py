@@ -117,6 +117,30 @@ def test_evaluate_command_writes_tables_plots_and_its_config(tmp_path):
     assert (tmp_path / "b" / "episodes.csv").read_text() == (out / "episodes.csv").read_text()
 
 
+def test_evaluate_trains_one_classifier_for_wan_and_wan_aoa(tmp_path):
+    pytest.importorskip("skfmm")
+    pytest.importorskip("matplotlib")
+    out = tmp_path / "res"
+    args = ["--policy", "oracle", "--policy", "wan", "--policy", "wan-aoa", "--test-field"]
+    args += ["--maps", "synth-A", "--train-maps", "synth-B", "--seeds", "1", "--set", "n_targets=2"]
+    args += ["--max-actions", "200"]
+    r = _cli([*args, "--no-progress", "-o", str(out)])
+    assert r.exit_code == 0, r.output
+    assert "wan-aoa: link-state classifier hold-out accuracy" in r.output
+    import csv
+
+    rows = list(csv.DictReader((out / "episodes.csv").open()))
+    assert {r["policy"] for r in rows} == {"oracle", "wan", "wan-aoa"}
+    assert {r["kind"] for r in rows if r["policy"].startswith("wan")} == {"baseline"}
+    # wan-aoa without training maps is refused like wan
+    from wdtgen.errors import ConfigError
+    from wdtgen.nav import PlannerConfig
+    from wdtgen.study.policies import policy_spec
+
+    with pytest.raises(ConfigError, match="training maps"):
+        policy_spec("wan-aoa", PlannerConfig())
+
+
 def test_evaluate_bad_input_exits_2_before_any_compute_and_writes_nothing(tmp_path):
     pytest.importorskip("skfmm")
     r = _cli(["--policy", "no-such-policy", "--test-field", "-o", str(tmp_path / "a")])

@@ -20,9 +20,9 @@ from .options import (
     "policies",
     multiple=True,
     metavar="NAME|CHECKPOINT",
-    help="oracle, heading-oracle / bearing-oracle (diagnostics of the stack), wan, vslam, "
-    "random, or a checkpoint (a .npz link-state classifier for wan, a PIRL .pt). Repeat to "
-    "compare policies.",
+    help="oracle, heading-oracle / bearing-oracle (diagnostics of the stack), wan, wan-aoa "
+    "(wan following the AoA in higher-order NLOS too), vslam, random, or a checkpoint (a .npz "
+    "link-state classifier for wan, a PIRL .pt). Repeat to compare policies.",
 )
 @stores_option("Folder of <map>.zarr stores (built by `wdtgen build`).")
 @test_field_option(
@@ -105,6 +105,7 @@ def evaluate_cmd(
     from ..configuration import from_dict, load_toml, parse_overrides, replace_dotted, to_dict
     from ..errors import ConfigError
     from ..study import EvalConfig, evaluate
+    from ..study.policies import CLASSIFIER_POLICIES
 
     base = load_toml(config_file) if config_file else {}
     if not policies and not base.get("policies"):
@@ -121,7 +122,7 @@ def evaluate_cmd(
     if maps_spec is not None or not data.get("maps"):
         data["maps"] = map_names(maps_spec or "P..U", maps_dir)
     if train_spec is not None or not data.get("train_maps"):
-        want_wan = "wan" in (data.get("policies") or [])
+        want_wan = any(p in CLASSIFIER_POLICIES for p in data.get("policies") or [])
         data["train_maps"] = map_names(train_spec or "A..O", maps_dir) if want_wan else []
     for key, value in (("seeds", seeds), ("workers", workers)):
         if value is not None:

@@ -1,12 +1,14 @@
 """Global policies that need no RL training: ``wan``, ``vslam``, ``random`` and the diagnostic
 ``heading-oracle``.
 
-* :class:`WanPolicy` (wireless-assisted navigation): the link-state classifier labels W(p); in LOS
-  or first-order NLOS the robot heads along the AoA of the strongest estimated path (2.5 m goal),
-  otherwise it explores the nearest frontier, biased toward that AoA (7.5 m goal). When it is
-  within 0.5 m of where it was at one of the last two calls (standing still, or back and forth)
-  it is stuck and takes a random heading once. It sees the
-  wireless measurement, the map and the pose estimate only.
+* :class:`WanPolicy` (wireless-assisted navigation, the study's rule, ``wan``): the link-state
+  classifier labels W(p); in LOS or first-order NLOS the robot heads along the AoA of the
+  strongest estimated path (2.5 m goal), otherwise it explores the nearest frontier, biased toward
+  that AoA (7.5 m goal). When it is within 0.5 m of where it was at one of the last two calls
+  (standing still, or back and forth) it is stuck and takes a random heading once. It sees the
+  wireless measurement, the map and the pose estimate only. ``wan-aoa``
+  (``aoa_in_nlos2=True``) follows the strongest path's AoA in higher-order NLOS too, with the far
+  goal, and explores only when no path is estimated (W(p) empty).
 * :class:`VslamPolicy` (vision only): frontier exploration, no wireless input; it has the
   camera-like target detector (``sensors = ("target_detector",)``) and heads straight for the
   target once the detector sees it.
@@ -144,11 +146,23 @@ class VslamPolicy(_Base):
 
 
 class WanPolicy(_Base):
-    """Link-state classifier + strongest-path AoA following + frontier exploration."""
+    """Link-state classifier + strongest-path AoA following + frontier exploration.
 
-    def __init__(self, classifier: LinkStateMLP, seed: int = 0, prefer_weight_m: float = 2.0):
+    ``aoa_in_nlos2``: in (estimated) higher-order NLOS follow the strongest path's AoA with the
+    far goal instead of exploring (``wan-aoa``); frontiers are then explored only without an
+    estimated path. The classifier still sets the goal distance (2.5 m in LOS / first-order
+    NLOS, 7.5 m otherwise)."""
+
+    def __init__(
+        self,
+        classifier: LinkStateMLP,
+        seed: int = 0,
+        prefer_weight_m: float = 2.0,
+        aoa_in_nlos2: bool = False,
+    ):
         self.classifier = classifier
         self.prefer_weight_m = prefer_weight_m
+        self.aoa_in_nlos2 = bool(aoa_in_nlos2)
         super().__init__(seed)
 
     def act(self, obs: GlobalObservation) -> tuple[float, int]:
@@ -160,6 +174,8 @@ class WanPolicy(_Base):
             return float(self.rng.uniform(-np.pi, np.pi)), NLOS2
         if link in (LOS, NLOS1) and aoa is not None:
             return float(aoa), link
+        if self.aoa_in_nlos2 and aoa is not None:
+            return float(aoa), NLOS2
         heading = frontier_heading(obs, prefer_rad=aoa, prefer_weight_m=self.prefer_weight_m)
         if heading is None:
             heading = float(aoa) if aoa is not None else float(self.rng.uniform(-np.pi, np.pi))

@@ -32,7 +32,7 @@ from ..nav.sim import NavSim
 from .config import EvalConfig
 from .metrics import episode_row, summarise, write_csv, write_summary_csv
 from .plots import plot_bars, plot_trajectories
-from .policies import PolicySpec, check_policy_name, policy_spec
+from .policies import CLASSIFIER_POLICIES, PolicySpec, check_policy_name, policy_spec
 from .report import results_markdown
 
 
@@ -151,7 +151,7 @@ def evaluate(
     if cfg.test_field:
         log("NOTE: --test-field: the geometric TEST field, not ray-traced data")
     scenes = [load_checked_scene(m, cfg, test_scene) for m in cfg.maps]
-    needs_train = "wan" in cfg.policies
+    needs_train = any(p in CLASSIFIER_POLICIES for p in cfg.policies)
     if needs_train and not cfg.train_maps:
         raise ConfigError("the wan policy needs --train-maps for its link-state classifier")
     train = [load_checked_scene(m, cfg, test_scene) for m in cfg.train_maps] if needs_train else []

@@ -20,6 +20,7 @@ STUDY_REPORTED = {
 TARGETS = {
     "heading-oracle (diagnostic)": {"LOS": 1.15, "NLOS1": 1.30, "NLOS2": 1.50, "success": 1.0},
     "wan": {"LOS": 1.05, "NLOS1": 1.45, "NLOS2": 3.0, "success": 0.98},
+    "wan-aoa": {"LOS": 1.05, "NLOS1": 1.45, "NLOS2": 3.0, "success": 0.98},
     "vslam": {"success": 0.95},
     "pirl": {"LOS": 1.02, "NLOS1": 1.35, "NLOS2": 2.2, "success": 0.99},
 }
@@ -210,7 +211,7 @@ def goal_check(summary: dict) -> list[str]:
     pirl = pirl or ("pirl-s0" if ("pirl-s0", "all", "NLOS2") in summary else None)
     if pirl and (pirl, "all", "NLOS2") in summary:
         mine, spread = summary[(pirl, "all", "NLOS2")]["npl"][:2]
-        for other in ("wan", "vslam", "nprl", "no-snr", "no-ls"):
+        for other in ("wan", "wan-aoa", "vslam", "nprl", "no-snr", "no-ls"):
             st = summary.get((other, "all", "NLOS2"))
             if st is None:
                 continue

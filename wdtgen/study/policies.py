@@ -10,6 +10,7 @@ it gets:
 | ``heading-oracle`` | diagnostic | ground truth (``privileged``): best heading, true link state |
 | ``bearing-oracle`` | diagnostic | ground truth: the straight-line bearing and true link state |
 | ``wan`` | baseline | wireless measurement, map, pose estimate (link-state classifier) |
+| ``wan-aoa`` | baseline | as ``wan``; follows the AoA in higher-order NLOS too |
 | ``vslam`` | baseline | map, pose estimate and the camera-like ``target_detector`` |
 | ``random`` | baseline | nothing useful (a sanity floor) |
 | ``*.npz`` | baseline | a saved WAN link-state classifier |
@@ -38,7 +39,17 @@ from ..nav.policies import (
 )
 from ..nav.sim_config import DEFAULT_NAV, NavConfig
 
-BUILTIN_POLICIES = ("oracle", "heading-oracle", "bearing-oracle", "wan", "vslam", "random")
+BUILTIN_POLICIES = (
+    "oracle",
+    "heading-oracle",
+    "bearing-oracle",
+    "wan",
+    "wan-aoa",
+    "vslam",
+    "random",
+)
+#: Policies that train the link-state classifier on the training maps.
+CLASSIFIER_POLICIES = ("wan", "wan-aoa")
 
 
 @dataclass
@@ -104,7 +115,7 @@ def policy_spec(
         return PolicySpec("vslam", lambda s: VslamPolicy(s), sensors=VslamPolicy.sensors)
     if name == "random":
         return PolicySpec("random", lambda s: RandomPolicy(s))
-    if name == "wan":
+    if name in CLASSIFIER_POLICIES:
         if train_scenes is None:
             raise ConfigError("the wan policy needs training maps for its link-state classifier")
         t0 = time.perf_counter()
@@ -117,7 +128,8 @@ def policy_spec(
         }
         if out_dir is not None:
             info["classifier_path"] = str(model.save(Path(out_dir) / "wan_classifier.npz"))
-        return PolicySpec("wan", lambda s: WanPolicy(model, s), info=info)
+        aoa = name == "wan-aoa"
+        return PolicySpec(name, lambda s: WanPolicy(model, s, aoa_in_nlos2=aoa), info=info)
     path = Path(name)
     if path.suffix == ".npz":
         model = LinkStateMLP.load(path)
