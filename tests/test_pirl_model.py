@@ -117,3 +117,22 @@ def test_no_valid_path_keeps_the_world_frame():
     x = torch.from_numpy(encode_wireless(empty))[None, None]
     xr, shift = net.align(x)
     assert int(shift[0, 0]) == 0 and torch.equal(xr, x)
+
+
+def test_prior_logit_starts_the_policy_on_the_strongest_aoa():
+    rng = np.random.default_rng(3)
+    torch.manual_seed(0)
+    net = PolicyNet(NetConfig(prior_logit=4.0)).eval()
+    ws = [_w(rng, n) for n in (1, 2, 3, 5) for _ in range(10)]
+    p = _run(net, ws)[0]
+    for w, pk in zip(ws, p, strict=True):
+        k = int(np.round(np.radians(w[0, 1]) * 36 / (2 * np.pi))) % 36  # the strongest AoA's bin
+        assert int(np.argmax(pk)) == k
+        assert abs(pk[k] - np.e**4 / (np.e**4 + 35)) < 0.02
+    # the default start is uniform; the prior needs the AoA frame
+    u = _run(PolicyNet(NetConfig()).eval(), ws[:3])[0]
+    assert np.allclose(u, 1 / 36, atol=0.01)
+    from wdtgen.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="equivariant"):
+        NetConfig(prior_logit=4.0, equivariant=False)

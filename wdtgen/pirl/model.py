@@ -25,12 +25,20 @@ from dataclasses import asdict, dataclass
 import torch
 from torch import nn
 
+from ..errors import ConfigError
 from .features import N_PATHS, PATH_FEATURES
 
 
 @dataclass(frozen=True)
 class NetConfig:
-    """Layer sizes: encoder width per path, FC width, GRU hidden size, direction bins."""
+    """Layer sizes: encoder width per path, FC width, GRU hidden size, direction bins.
+
+    ``prior_logit``: initial logit of the direction bin of the strongest path's AoA (relative
+    bin 0 of the equivariant network; all other bins start at 0), so that training starts from
+    the physics prior "head along the strongest path" with probability
+    e^b / (e^b + n_bins - 1) (b = 4: 0.61) instead of a uniform direction; 0 (the default)
+    keeps the uniform start. Needs ``equivariant``.
+    """
 
     encoder: int = 32
     fc: int = 128
@@ -38,6 +46,16 @@ class NetConfig:
     n_bins: int = 36
     n_link_states: int = 3
     equivariant: bool = True
+    prior_logit: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.prior_logit and not self.equivariant:
+            raise ConfigError(
+                "net.prior_logit needs net.equivariant = true (the prior bin is the strongest "
+                "path's AoA in the network's own frame)"
+            )
+        if not 0.0 <= self.prior_logit <= 20.0:
+            raise ConfigError(f"net.prior_logit must lie in [0, 20], got {self.prior_logit!r}")
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -60,6 +78,8 @@ class PolicyNet(nn.Module):
                 nn.init.zeros_(m.bias)
         nn.init.orthogonal_(self.direction.weight, 0.01)
         nn.init.orthogonal_(self.value.weight, 1.0)
+        with torch.no_grad():
+            self.direction.bias[0] = cfg.prior_logit  # relative bin 0: the strongest AoA
 
     def initial_state(self, batch: int) -> torch.Tensor:
         """(1, B, 2 G) zero recurrent state (actor and critic GRU states side by side)."""
