@@ -80,10 +80,12 @@ mkdir -p "$WORK/eval"
         echo "gibson-$r P..U A..O --policy $WORK/$r/$kind.pt"
     done
     echo "gibson-wan P..U A..O --policy wan"
+    echo "gibson-wan-aoa P..U A..O --policy wan-aoa"
     echo "gibson-vslam P..U A..O --policy vslam"
     echo "gibson-heading-oracle P..U A..O --policy heading-oracle"
     echo "synth-pirl synth-P..synth-U synth-A..synth-O --policy $WORK/synth-pirl/pirl.pt"
     echo "synth-wan synth-P..synth-U synth-A..synth-O --policy wan"
+    echo "synth-wan-aoa synth-P..synth-U synth-A..synth-O --policy wan-aoa"
     echo "synth-vslam synth-P..synth-U synth-A..synth-O --policy vslam"
     echo "synth-heading-oracle synth-P..synth-U synth-A..synth-O --policy heading-oracle"
 } | xargs -P "$JOBS" -L1 bash -c 'evaluate "$@"' _
