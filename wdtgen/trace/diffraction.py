@@ -51,14 +51,22 @@ import numpy as np
 from .assemble import Detail, PathGroup
 from .chains import Chains
 from .checks import check_reflection_paths
-from .diffraction_bounds import TopK, head_bins, head_offsets, suffix_envelope
+from .diffraction_bounds import (
+    TopK,
+    group_phi_ranges,
+    head_bins,
+    head_keys,
+    head_offsets,
+    head_wall_bounds,
+    suffix_envelope,
+)
 from .diffraction_search import _search
 from .geometry import Geometry
 
 
 class Joins:
-    """The heads and tails of one TX and receiver block, and the diffracted paths built from
-    them (``_search``)."""
+    """The heads of one TX prepared for the search (sorted, grouped, bounded) and the
+    diffracted paths they form with the tails of a receiver block (``group``, ``_search``)."""
 
     def __init__(
         self,
@@ -66,7 +74,6 @@ class Joins:
         tx: np.ndarray,
         rx: np.ndarray,
         heads: Chains,
-        tails: Chains,
         max_reflections: int,
         depth: int,
         strict: bool,
@@ -86,13 +93,19 @@ class Joins:
         order = np.lexsort((-heads.bound, hbin, heads.n_walls, heads.edge))
         self.heads = heads.take(order)
         self.h_off3 = head_offsets(self.heads, hbin[order], n_e, max_reflections)
-        # Tails grouped by receiver, contiguous in memory (the search reads them link by link).
-        self.tails = tails.take(np.argsort(tails.end, kind="stable"))
-        self.t_idx = np.arange(len(tails), dtype=np.int64)
-        self.counts = np.zeros(4, np.int64)
-        self.t_off = np.searchsorted(self.tails.end, np.arange(len(rx) + 1), "left").astype(
-            np.int64
+        key = head_keys(self.heads, hbin[order], max_reflections)
+        self.h_clo, self.h_wenv, self.h_smax = head_wall_bounds(
+            self.heads, geom, key, max_reflections, self.env_suf
         )
+        self.h_plo3, self.h_phi3 = group_phi_ranges(self.heads, key, n_e, max_reflections)
+        # Per (edge, walls): the largest smax of its heads (a tail skips the pair at once).
+        self.h_emax = np.zeros((n_e, max_reflections + 1))
+        np.maximum.at(
+            self.h_emax,
+            (self.heads.edge, np.minimum(self.heads.n_walls, max_reflections)),
+            self.h_smax,
+        )
+        self.counts = np.zeros(4, np.int64)
 
     def _scene_args(self):
         g = self.geom
@@ -111,15 +124,21 @@ class Joins:
             self.max_refl,
         )
 
-    def group(self, top: TopK) -> PathGroup | None:
-        """Steps 1-3 for every link of the block (``top`` is updated); None if no path."""
-        h, t = self.heads, self.tails
+    def group(self, tails: Chains, top: TopK) -> PathGroup | None:
+        """Steps 1-3 for every link of the block with ``tails`` (``top`` is updated); None if
+        no path."""
+        h = self.heads
+        # Tails grouped by receiver, contiguous in memory (the search reads them link by link).
+        t = tails.take(np.argsort(tails.end, kind="stable"))
         if len(h) == 0 or len(t) == 0:
             return None
+        t_off = np.searchsorted(t.end, np.arange(len(self.rx) + 1), "left").astype(np.int64)
         link, ch, ct, cv, gain, length, n_int, pts, kinds, codes, dirs, counts = _search(
-            self.t_off,
-            self.t_idx,
+            t_off,
+            np.arange(len(t), dtype=np.int64),
             self.h_off3,
+            self.h_plo3,
+            self.h_phi3,
             top.heap,
             top.size,
             top.best,
@@ -137,6 +156,10 @@ class Joins:
             h.n_diff,
             h.n_walls,
             h.wcos,
+            self.h_clo,
+            self.h_wenv,
+            self.h_smax,
+            self.h_emax,
             t.edge,
             t.end,
             t.nv,

@@ -9,11 +9,15 @@ import numpy as np
 
 from .chains import Chains
 from .geometry import Geometry
+from .paths import REFLECTION
 
 #: Heads of an (edge, walls) group are binned by their incidence angle phi_i over the free angle;
 #: a bin with at least BIN_MIN_HEADS heads is first bounded as a whole (``utd_bound_interval``).
 N_BINS = 16
-BIN_MIN_HEADS = 4
+BIN_MIN_HEADS = 2
+#: Relative margin of the search's pre-skip bounds (``head_wall_bounds``) over the per-variant
+#: bound they dominate, so that rounding can never skip a candidate the variant bound would keep.
+SKIP_MARGIN = 1.0 + 1e-6
 
 
 @nb.njit(cache=True, inline="always")
@@ -133,12 +137,72 @@ def head_bins(heads: Chains, geom: Geometry) -> np.ndarray:
     return np.clip((frac * N_BINS).astype(np.int64), 0, N_BINS - 1)
 
 
+def head_keys(heads: Chains, hbin: np.ndarray, max_walls: int) -> np.ndarray:
+    """(H,) int64 group key (edge, walls, bin) of each head (the sort order of the search)."""
+    return (heads.edge * (max_walls + 1) + np.minimum(heads.n_walls, max_walls)) * N_BINS + hbin
+
+
 def head_offsets(heads: Chains, hbin: np.ndarray, n_edges: int, max_walls: int) -> np.ndarray:
     """(E, max_walls + 1, N_BINS + 1) int64: heads (sorted by edge, walls, bin) of edge e with w
     walls in bin b are rows ``[off[e, w, b], off[e, w, b + 1])``."""
-    key = (heads.edge * (max_walls + 1) + np.minimum(heads.n_walls, max_walls)) * N_BINS + hbin
+    key = head_keys(heads, hbin, max_walls)
     grid = (
         np.arange(n_edges)[:, None, None] * (max_walls + 1)
         + np.arange(max_walls + 1)[None, :, None]
     ) * N_BINS + np.arange(N_BINS + 1)[None, None, :]
     return np.searchsorted(key, grid, "left").astype(np.int64)
+
+
+def head_wall_bounds(
+    heads: Chains,
+    geom: Geometry,
+    key: np.ndarray,
+    max_reflections: int,
+    env_suf: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Bounds of the head walls' reflections over every vertical variant, for the search's
+    pre-skips (heads sorted by their group ``key`` (H,) int64, decreasing bound in a group).
+
+    No variant of a head of 2D length rho with w walls is steeper than c_lo = rho / sqrt(rho^2 +
+    ((max_reflections - w + 1) H)^2) (cosine of the elevation; at most max_reflections - w
+    bounces, |dz| < (bounces + 1) H, and the path is longer than rho), so each wall's envelope
+    at the variant's incidence cosine ``wcos c`` is at most its suffix envelope at ``wcos c_lo``.
+    Returns c_lo (H,), wenv (H,) = the product of those suffix envelopes (<= 1), and smax (H,) =
+    max of ``bound * wenv`` over the head and the heads after it in its group.
+    """
+    rho = heads.length
+    storeys = (max_reflections - heads.n_walls + 1) * geom.height_m
+    c_lo = rho / np.sqrt(rho * rho + storeys * storeys)
+    wall = heads.kind == REFLECTION
+    g = env_suf.shape[1] - 1
+    x = np.where(wall, heads.wcos, 0.0) * c_lo[:, None]
+    idx = (np.clip(x, 0.0, 1.0) * g).astype(np.int64)
+    mat = geom.wall_mat[np.where(wall, heads.ident, 0)]
+    wenv = np.prod(np.where(wall, env_suf[mat, idx], 1.0), axis=1)
+    return c_lo, wenv, _group_suffix_max(heads.bound * wenv, key)
+
+
+@nb.njit(cache=True)
+def _group_suffix_max(val, key):
+    """(N,) running maximum of ``val`` from each entry to the end of its run of equal ``key``."""
+    out = np.empty_like(val)
+    for i in range(len(val) - 1, -1, -1):
+        if i == len(val) - 1 or key[i + 1] != key[i]:
+            out[i] = val[i]
+        else:
+            out[i] = max(val[i], out[i + 1])
+    return out
+
+
+def group_phi_ranges(
+    heads: Chains, key: np.ndarray, n_edges: int, max_walls: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """(E, max_walls + 1, N_BINS) float64 [rad]: the smallest and largest incidence angle phi_i of
+    the heads of each (edge, walls, bin) group (+inf / -inf when empty); the search bounds a
+    group's UTD terms over this range, which lies inside the bin."""
+    n = n_edges * (max_walls + 1) * N_BINS
+    lo, hi = np.full(n, np.inf), np.full(n, -np.inf)
+    np.minimum.at(lo, key, heads.phi)
+    np.maximum.at(hi, key, heads.phi)
+    shape = (n_edges, max_walls + 1, N_BINS)
+    return lo.reshape(shape), hi.reshape(shape)

@@ -131,7 +131,6 @@ class Tracer:
             tx,
             block,
             every,
-            tl,
             m,
             cfg.max_depth,
             cfg.strict,
@@ -139,7 +138,7 @@ class Tracer:
             self.coefficients,
             self.envelope_tm,
         )
-        g = joins.group(top)
+        g = joins.group(tl, top)
         self._add("cpu_edge_discovery", c1 - c0)
         self._add("cpu_tails", c2 - c1)
         self._add("cpu_search", time.process_time() - c2)
