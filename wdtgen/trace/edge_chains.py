@@ -14,7 +14,7 @@ from .geometry import Geometry, WallRays
 from .image2d import images, solve_sources
 from .kernels import utd_bounds
 from .paths import DIFFRACTION
-from .wedges import _from_chains, _in_wedge, _unit, _visible, edge_sector
+from .wedges import _from_chains, _in_wedge, _unit, _visible, alloc_chains, edge_sector, fill_chains
 
 
 class EdgeCache:
@@ -105,7 +105,7 @@ def _chains_from_edges(
             ok = np.zeros_like(ok)
             ok[idx[keep(cand)]] = True
         ok = _visible(rays, chain, ok)
-        parts.append(_from_chains(geom, e_of[ok], d_idx[ok], walls[ok], chain[ok], False, q))
+        parts.append((e_of[ok], d_idx[ok], walls[ok], chain[ok]))
 
     if min_walls == 0:
         e_rep = np.repeat(edges, n_d)
@@ -138,7 +138,13 @@ def _chains_from_edges(
         d0, dist = _unit(chain[:, 1] - chain[:, 0])
         ok = _in_wedge(geom, e_of, d0)[1] & (dist > MIN_EDGE_DISTANCE_M)
         add(e_of, d_idx, seq[s_idx].astype(np.int64), chain, ok)
-    return concat(parts, q)
+    # One allocation for all wall counts (no concatenation copy).
+    out = alloc_chains(sum(len(p[0]) for p in parts), q)
+    row = 0
+    for e_of, d_idx, walls, chain in parts:
+        fill_chains(out, row, geom, e_of, d_idx, walls, chain, False)
+        row += len(e_of)
+    return out
 
 
 def tails(

@@ -100,48 +100,80 @@ def _from_chains(
 ) -> Chains:
     """Chains records of plain (wall-only) 2D chains; ``chain (N, m + 2, 2)`` runs from the TX to
     the edge (``head``) or from the edge to the end point."""
+    out = alloc_chains(len(edge), q)
+    fill_chains(out, 0, geom, edge, end, walls, chain, head)
+    return out
+
+
+def alloc_chains(n: int, q: int) -> Chains:
+    """Uninitialised :class:`Chains` of ``n`` records with ``q`` vertex columns (to be filled
+    by ``fill_chains``)."""
+    return Chains(
+        edge=np.empty(n, np.int64),
+        end=np.empty(n, np.int64),
+        nv=np.empty(n, np.int64),
+        kind=np.empty((n, q), np.int8),
+        ident=np.empty((n, q), np.int64),
+        xy=np.empty((n, q, 2)),
+        cum=np.empty((n, q)),
+        length=np.empty(n),
+        dir=np.empty((n, 2)),
+        phi=np.empty(n),
+        n_walls=np.empty(n, np.int64),
+        n_diff=np.empty(n, np.int64),
+        ls=np.empty(n),
+        bound=np.empty(n),
+        wcos=np.empty((n, q)),
+    )
+
+
+def fill_chains(
+    out: Chains,
+    row0: int,
+    geom: Geometry,
+    edge: np.ndarray,
+    end: np.ndarray,
+    walls: np.ndarray,
+    chain: np.ndarray,
+    head: bool,
+) -> None:
+    """Write the records of the plain 2D chains ``chain (N, m + 2, 2)`` (walls (N, m), as in
+    ``_from_chains``) into rows ``row0 .. row0 + N`` of ``out``, padding included."""
     n, m = walls.shape
+    sl = slice(row0, row0 + n)
     seg = chain[:, 1:] - chain[:, :-1]
     leg = np.hypot(seg[..., 0], seg[..., 1])
     cum_all = np.cumsum(leg, axis=1)
-    kind = np.full((n, q), -1, np.int8)
-    ident = np.full((n, q), -1, np.int64)
-    xy = np.full((n, q, 2), np.nan)
-    cum = np.full((n, q), np.nan)
-    wcos = np.full((n, q), np.nan)
-    kind[:, :m] = REFLECTION
-    ident[:, :m] = walls
-    xy[:, :m] = chain[:, 1 : m + 1]
-    cum[:, :m] = cum_all[:, :m]
+    out.kind[sl, :m] = REFLECTION
+    out.kind[sl, m:] = -1
+    out.ident[sl, :m] = walls
+    out.ident[sl, m:] = -1
+    out.xy[sl, :m] = chain[:, 1 : m + 1]
+    out.xy[sl, m:] = np.nan
+    out.cum[sl, :m] = cum_all[:, :m]
+    out.cum[sl, m:] = np.nan
+    out.wcos[sl, m:] = np.nan
     if m:
         unit_in = seg[:, :m] / leg[:, :m, None]
-        wcos[:, :m] = np.abs((unit_in * geom.n[walls]).sum(axis=2))
+        out.wcos[sl, :m] = np.abs((unit_in * geom.n[walls]).sum(axis=2))
     length = cum_all[:, -1]
     if head:
         d, _ = _unit(chain[:, -1] - chain[:, -2])  # arriving at the edge
         phi, _ = _in_wedge(geom, edge, -d)
-        bound = 1.0 / (2.0 * geom.wavenumber * length)
+        out.bound[sl] = 1.0 / (2.0 * geom.wavenumber * length)
     else:
         d, _ = _unit(chain[:, 1] - chain[:, 0])  # leaving the edge
         phi, _ = _in_wedge(geom, edge, d)
-        bound = np.zeros(n)
-    return Chains(
-        edge=edge.astype(np.int64),
-        end=end.astype(np.int64),
-        nv=np.full(n, m, np.int64),
-        kind=kind,
-        ident=ident,
-        xy=xy,
-        cum=cum,
-        length=length,
-        dir=d,
-        phi=phi,
-        n_walls=np.full(n, m, np.int64),
-        n_diff=np.zeros(n, np.int64),
-        ls=length.copy(),
-        bound=bound,
-        wcos=wcos,
-    )
+        out.bound[sl] = 0.0
+    out.edge[sl] = edge
+    out.end[sl] = end
+    out.nv[sl] = m
+    out.length[sl] = length
+    out.dir[sl] = d
+    out.phi[sl] = phi
+    out.n_walls[sl] = m
+    out.n_diff[sl] = 0
+    out.ls[sl] = length
 
 
 def tx_heads(
