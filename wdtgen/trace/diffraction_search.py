@@ -116,56 +116,138 @@ def _search(
     codes = np.full(depth, -9, np.int64)
     dirs = np.empty((2, 3))
     zt = tx[2]
-    cnt = np.zeros(2, np.int64)
-    hd = (
-        h_off3,
-        h_plo3,
-        h_phi3,
-        h_len,
-        h_ls,
-        h_phi,
-        h_bound,
-        h_ndiff,
-        h_kind,
-        h_ident,
-        h_wcos,
-        h_clo,
-        h_wenv,
-        h_smax,
-        h_emax,
-    )
-    tl = (t_edge, t_nv, t_ident, t_len, t_phi, t_walls, t_wcos)
-    sc = (
-        wedge_n,
-        wedge_w0,
-        wedge_wn,
-        wall_mat,
-        floor_mat,
-        ceil_mat,
-        height,
-        zt,
-        k,
-        max_refl,
-        env,
-        env_suf,
-        env_tm,
-    )
-    n_out = 0
+    qh = h_wcos.shape[1]
+    cnt = 0
+    n_bound = 0
     n_walk = 0
+    n_join = 0
     for r in range(n_links):
         zr = rx[r, 2]
         lim = _limit(heap, size, best, r, range_factor)
         nbuf = 0
         # Step 1: bounds of every candidate of link r.
         for ti in range(t_off[r], t_off[r + 1]):
-            while True:
-                nb1 = _bound_tail(t_idx[ti], lim, zr, nbuf, b_val, b_h, b_t, b_v, cnt, hd, tl, sc)
-                if nb1 >= 0:
-                    break
-                bcap *= 2
-                b_val, b_idx = _grow_f(b_val, bcap), _grow_i(b_idx, bcap)
-                b_h, b_t, b_v = _grow_i(b_h, bcap), _grow_i(b_t, bcap), _grow_i(b_v, bcap)
-            nbuf = nb1
+            t = t_idx[ti]
+            e = t_edge[t]
+            s2 = t_len[t]
+            n = wedge_n[e]
+            m2 = t_walls[t]
+            # Whatever the head: |a| <= 2 bound(head) (the UTD terms sum to at most 2 sqrt(L),
+            # against A <= 1 / sqrt(s)) times the tail walls' envelopes at the steepest variant.
+            c_lo = s2 / np.sqrt(s2 * s2 + ((max_refl - m2 + 1) * height) ** 2)
+            tail_walls = 1.0
+            for a in range(t_nv[t]):
+                tail_walls *= _env_suf(env_suf, wall_mat[t_ident[t, a]], t_wcos[t, a] * c_lo)
+            tail_env = 2.0 * (1.0 + 1e-9) * tail_walls
+            inv_s = 1.0 / np.sqrt(s2)
+            for hw in range(max_refl - m2 + 1):
+                ub = h_emax[e, hw] * tail_env * SKIP_MARGIN
+                if ub * ub < lim:
+                    continue  # no head of (e, hw) is strong enough
+                for hb in range(N_BINS):
+                    g0 = h_off3[e, hw, hb]
+                    g1 = h_off3[e, hw, hb + 1]
+                    if g0 == g1:
+                        continue
+                    gb = h_bound[g0] * tail_env
+                    if gb * gb < lim:
+                        continue
+                    # The same with the head walls' envelopes (``head_wall_bounds``): smax is
+                    # non-increasing along the bin.
+                    ub = h_smax[g0] * tail_env * SKIP_MARGIN
+                    if ub * ub < lim:
+                        continue
+                    # Per unit of head bound, an upper bound of every candidate of the bin:
+                    # 2 (the UTD terms sum to at most 2 sqrt(L), against A <= 1 / sqrt(s)) or,
+                    # for a bin of at least BIN_MIN_HEADS heads, A <= 1 / sqrt(s) times the UTD
+                    # terms over the bin's angles phi_i (``utd_bound_interval``; the range of
+                    # the bin's heads, ``group_phi_ranges``).
+                    per = tail_env
+                    if g1 - g0 >= BIN_MIN_HEADS:
+                        ui = inv_s * 0.5 * tail_env
+                        ui *= utd_bound_interval(
+                            n, k, s2, h_plo3[e, hw, hb], h_phi3[e, hw, hb], t_phi[t]
+                        )
+                        per = min(per, ui)
+                        ub = h_bound[g0] * per
+                        if ub * ub < lim:
+                            continue
+                        ub = h_smax[g0] * per * SKIP_MARGIN
+                        if ub * ub < lim:
+                            continue
+                    for h in range(g0, g1):
+                        gb = h_bound[h] * per
+                        if gb * gb < lim:
+                            break  # heads of a bin come by decreasing bound
+                        ub = h_smax[h] * per * SKIP_MARGIN
+                        if ub * ub < lim:
+                            break
+                        ub = h_bound[h] * h_wenv[h] * per * SKIP_MARGIN
+                        if ub * ub < lim:
+                            continue
+                        walls = hw + m2
+
+                        rho, ls = h_len[h], h_ls[h]
+                        pi_, pd_ = h_phi[h], t_phi[t]
+                        n_join += 1
+                        t12, t3, t4 = utd_term_bounds(n, k, ls * s2 / (ls + s2), pi_, pd_)
+                        amp = h_bound[h] * np.sqrt(rho / (s2 * (rho + s2)))
+                        u1 = amp * (t12 + t3 + t4)
+                        if u1 * u1 < lim:
+                            continue
+                        # Face incidence cosines at horizontal propagation (times c per variant).
+                        x0 = 0.5 * (abs(np.sin(pi_)) + abs(np.sin(pd_)))
+                        xn = 0.5 * (abs(np.sin(n * np.pi - pi_)) + abs(np.sin(n * np.pi - pd_)))
+                        m0, mn = wall_mat[wedge_w0[e]], wall_mat[wedge_wn[e]]
+                        # Every variant at once: the envelopes of the faces and walls at the
+                        # steepest elevation any variant can have (their suffix envelopes).
+                        cj = max(c_lo, h_clo[h])
+                        u2 = amp * (
+                            t12
+                            + _env_suf(env_suf, mn, cj * xn) * t3
+                            + _env_suf(env_suf, m0, cj * x0) * t4
+                        )
+                        u2 *= h_wenv[h] * tail_walls * SKIP_MARGIN
+                        if u2 * u2 < lim:
+                            continue
+                        l2 = rho + s2
+                        for v in range(1 + 2 * (max_refl - walls)):
+                            kb = (v + 1) // 2
+                            up = v > 0 and v % 2 == 0
+                            dz = _rx_image(zr, kb, up, height) - zt
+                            st = np.sqrt(l2 * l2 + dz * dz)
+                            c = l2 / st
+                            b = amp * (
+                                t12 + _env(env, mn, c * xn) * t3 + _env(env, m0, c * x0) * t4
+                            )
+                            if h_ndiff[h] == 0:
+                                b *= np.sqrt(c)
+                            for a in range(qh):
+                                if h_kind[h, a] == 0:
+                                    b *= _env(env, wall_mat[h_ident[h, a]], h_wcos[h, a] * c)
+                            for a in range(t_nv[t]):
+                                b *= _env(env, wall_mat[t_ident[t, a]], t_wcos[t, a] * c)
+                            if kb:
+                                # Without wall reflections the field stays in the vertical plane
+                                # of the ray (vertical TX, soft diffraction): every bounce is TM.
+                                eb = env_tm if walls == 0 else env
+                                cz = abs(dz) / st
+                                n_c = (kb + 1) // 2 if up else kb // 2  # ceiling bounces
+                                b *= _env(eb, floor_mat, cz) ** (kb - n_c)
+                                b *= _env(eb, ceil_mat, cz) ** n_c
+                            n_bound += 1
+                            if b * b < lim:
+                                continue
+                            if nbuf == bcap:
+                                bcap *= 2
+                                b_val, b_idx = _grow_f(b_val, bcap), _grow_i(b_idx, bcap)
+                                b_h, b_t, b_v = (
+                                    _grow_i(b_h, bcap),
+                                    _grow_i(b_t, bcap),
+                                    _grow_i(b_v, bcap),
+                                )
+                            b_val[nbuf], b_h[nbuf], b_t[nbuf], b_v[nbuf] = b, h, t, v
+                            nbuf += 1
         if nbuf == 0:
             continue
         # Steps 2-3, best first: pop the candidates from a max-heap of their bounds (ties: the
@@ -252,7 +334,7 @@ def _search(
             p = g.real * g.real + g.imag * g.imag
             if p < best[r] * range_factor or not _push(heap, size, best, r, p):
                 continue
-            if n_out == cap:
+            if cnt == cap:
                 cap *= 2
                 o_r, o_h, o_t, o_v = (
                     _grow_i(o_r, cap),
@@ -263,187 +345,28 @@ def _search(
                 o_g, o_s, o_n = _grow_c(o_g, cap), _grow_f(o_s, cap), _grow_i(o_n, cap)
                 o_p, o_d = _grow_p(o_p, cap), _grow_p(o_d, cap)
                 o_k, o_c = _grow_k(o_k, cap, -1), _grow_k(o_c, cap, -9)
-            o_r[n_out], o_h[n_out], o_t[n_out], o_v[n_out] = r, h, t, v
-            o_g[n_out], o_s[n_out], o_n[n_out] = g, sl, nq
-            o_p[n_out, :nq] = pts[:nq]
-            o_k[n_out, :nq] = kinds[:nq]
-            o_c[n_out, :nq] = codes[:nq]
-            o_d[n_out] = dirs
-            n_out += 1
-    counts = np.array([cnt[0], cnt[1], n_walk, n_out], np.int64)
+            o_r[cnt], o_h[cnt], o_t[cnt], o_v[cnt] = r, h, t, v
+            o_g[cnt], o_s[cnt], o_n[cnt] = g, sl, nq
+            o_p[cnt, :nq] = pts[:nq]
+            o_k[cnt, :nq] = kinds[:nq]
+            o_c[cnt, :nq] = codes[:nq]
+            o_d[cnt] = dirs
+            cnt += 1
+    counts = np.array([n_join, n_bound, n_walk, cnt], np.int64)
     return (
-        o_r[:n_out],
-        o_h[:n_out],
-        o_t[:n_out],
-        o_v[:n_out],
-        o_g[:n_out],
-        o_s[:n_out],
-        o_n[:n_out],
-        o_p[:n_out],
-        o_k[:n_out],
-        o_c[:n_out],
-        o_d[:n_out],
+        o_r[:cnt],
+        o_h[:cnt],
+        o_t[:cnt],
+        o_v[:cnt],
+        o_g[:cnt],
+        o_s[:cnt],
+        o_n[:cnt],
+        o_p[:cnt],
+        o_k[:cnt],
+        o_c[:cnt],
+        o_d[:cnt],
         counts,
     )
-
-
-@nb.njit(cache=True)
-def _bound_tail(t, lim, zr, nbuf, b_val, b_h, b_t, b_v, cnt, hd, tl, sc):
-    """Step 1 for tail t of a link whose limit is ``lim`` (power) and RX height ``zr`` [m]:
-    every (head at t's edge, t, vertical variant) with at most ``max_refl`` reflections gets an
-    upper bound of its field (per variant: the UTD bound at horizontal incidence times sqrt(c)
-    (single diffraction), the reflection envelopes of its walls at the variant's 3D incidence
-    and of its bounces); whole (edge, walls) pairs, bins of heads and single heads are skipped
-    first by bounds that dominate every variant's. The candidates whose bound reaches the limit
-    are appended to the buffers (bound, head, tail, variant) from ``nbuf`` on, in (walls, bin,
-    head, variant) order. Returns the new ``nbuf``, or -1 if the buffers are full (nothing
-    counted: the caller grows them and calls again). ``cnt`` (2,) int64: joins and variants
-    bounded (added). ``hd``, ``tl``, ``sc``: the head, tail and scene arrays of ``_search``."""
-    (
-        h_off3,
-        h_plo3,
-        h_phi3,
-        h_len,
-        h_ls,
-        h_phi,
-        h_bound,
-        h_ndiff,
-        h_kind,
-        h_ident,
-        h_wcos,
-        h_clo,
-        h_wenv,
-        h_smax,
-        h_emax,
-    ) = hd
-    t_edge, t_nv, t_ident, t_len, t_phi, t_walls, t_wcos = tl
-    (
-        wedge_n,
-        wedge_w0,
-        wedge_wn,
-        wall_mat,
-        floor_mat,
-        ceil_mat,
-        height,
-        zt,
-        k,
-        max_refl,
-        env,
-        env_suf,
-        env_tm,
-    ) = sc
-    qh = h_wcos.shape[1]
-    n0, n1 = cnt[0], cnt[1]
-    e = t_edge[t]
-    s2 = t_len[t]
-    n = wedge_n[e]
-    m2 = t_walls[t]
-    # Whatever the head: |a| <= 2 bound(head) (the UTD terms sum to at most 2 sqrt(L),
-    # against A <= 1 / sqrt(s)) times the tail walls' envelopes at the steepest variant.
-    c_lo = s2 / np.sqrt(s2 * s2 + ((max_refl - m2 + 1) * height) ** 2)
-    tail_walls = 1.0
-    for a in range(t_nv[t]):
-        tail_walls *= _env_suf(env_suf, wall_mat[t_ident[t, a]], t_wcos[t, a] * c_lo)
-    tail_env = 2.0 * (1.0 + 1e-9) * tail_walls
-    inv_s = 1.0 / np.sqrt(s2)
-    for hw in range(max_refl - m2 + 1):
-        ub = h_emax[e, hw] * tail_env * SKIP_MARGIN
-        if ub * ub < lim:
-            continue  # no head of (e, hw) is strong enough
-        for hb in range(N_BINS):
-            g0 = h_off3[e, hw, hb]
-            g1 = h_off3[e, hw, hb + 1]
-            if g0 == g1:
-                continue
-            gb = h_bound[g0] * tail_env
-            if gb * gb < lim:
-                continue
-            # The same with the head walls' envelopes (``head_wall_bounds``): smax is
-            # non-increasing along the bin.
-            ub = h_smax[g0] * tail_env * SKIP_MARGIN
-            if ub * ub < lim:
-                continue
-            # Per unit of head bound, an upper bound of every candidate of the bin:
-            # 2 (the UTD terms sum to at most 2 sqrt(L), against A <= 1 / sqrt(s)) or,
-            # for a bin of at least BIN_MIN_HEADS heads, A <= 1 / sqrt(s) times the UTD
-            # terms over the bin's angles phi_i (``utd_bound_interval``; the range of
-            # the bin's heads, ``group_phi_ranges``).
-            per = tail_env
-            if g1 - g0 >= BIN_MIN_HEADS:
-                ui = inv_s * 0.5 * tail_env
-                ui *= utd_bound_interval(n, k, s2, h_plo3[e, hw, hb], h_phi3[e, hw, hb], t_phi[t])
-                per = min(per, ui)
-                ub = h_bound[g0] * per
-                if ub * ub < lim:
-                    continue
-                ub = h_smax[g0] * per * SKIP_MARGIN
-                if ub * ub < lim:
-                    continue
-            for h in range(g0, g1):
-                gb = h_bound[h] * per
-                if gb * gb < lim:
-                    break  # heads of a bin come by decreasing bound
-                ub = h_smax[h] * per * SKIP_MARGIN
-                if ub * ub < lim:
-                    break
-                ub = h_bound[h] * h_wenv[h] * per * SKIP_MARGIN
-                if ub * ub < lim:
-                    continue
-                walls = hw + m2
-
-                rho, ls = h_len[h], h_ls[h]
-                pi_, pd_ = h_phi[h], t_phi[t]
-                cnt[0] += 1
-                t12, t3, t4 = utd_term_bounds(n, k, ls * s2 / (ls + s2), pi_, pd_)
-                amp = h_bound[h] * np.sqrt(rho / (s2 * (rho + s2)))
-                u1 = amp * (t12 + t3 + t4)
-                if u1 * u1 < lim:
-                    continue
-                # Face incidence cosines at horizontal propagation (times c per variant).
-                x0 = 0.5 * (abs(np.sin(pi_)) + abs(np.sin(pd_)))
-                xn = 0.5 * (abs(np.sin(n * np.pi - pi_)) + abs(np.sin(n * np.pi - pd_)))
-                m0, mn = wall_mat[wedge_w0[e]], wall_mat[wedge_wn[e]]
-                # Every variant at once: the envelopes of the faces and walls at the
-                # steepest elevation any variant can have (their suffix envelopes).
-                cj = max(c_lo, h_clo[h])
-                u2 = amp * (
-                    t12 + _env_suf(env_suf, mn, cj * xn) * t3 + _env_suf(env_suf, m0, cj * x0) * t4
-                )
-                u2 *= h_wenv[h] * tail_walls * SKIP_MARGIN
-                if u2 * u2 < lim:
-                    continue
-                l2 = rho + s2
-                for v in range(1 + 2 * (max_refl - walls)):
-                    kb = (v + 1) // 2
-                    up = v > 0 and v % 2 == 0
-                    dz = _rx_image(zr, kb, up, height) - zt
-                    st = np.sqrt(l2 * l2 + dz * dz)
-                    c = l2 / st
-                    b = amp * (t12 + _env(env, mn, c * xn) * t3 + _env(env, m0, c * x0) * t4)
-                    if h_ndiff[h] == 0:
-                        b *= np.sqrt(c)
-                    for a in range(qh):
-                        if h_kind[h, a] == 0:
-                            b *= _env(env, wall_mat[h_ident[h, a]], h_wcos[h, a] * c)
-                    for a in range(t_nv[t]):
-                        b *= _env(env, wall_mat[t_ident[t, a]], t_wcos[t, a] * c)
-                    if kb:
-                        # Without wall reflections the field stays in the vertical plane
-                        # of the ray (vertical TX, soft diffraction): every bounce is TM.
-                        eb = env_tm if walls == 0 else env
-                        cz = abs(dz) / st
-                        n_c = (kb + 1) // 2 if up else kb // 2  # ceiling bounces
-                        b *= _env(eb, floor_mat, cz) ** (kb - n_c)
-                        b *= _env(eb, ceil_mat, cz) ** n_c
-                    cnt[1] += 1
-                    if b * b < lim:
-                        continue
-                    if nbuf == len(b_val):
-                        cnt[0], cnt[1] = n0, n1
-                        return -1
-                    b_val[nbuf], b_h[nbuf], b_t[nbuf], b_v[nbuf] = b, h, t, v
-                    nbuf += 1
-    return nbuf
 
 
 @nb.njit(cache=True, inline="always")
