@@ -83,7 +83,7 @@ def shoot(
         p_hit = o + np.where(hit, t, 0.0)[:, None] * d
         parts = []
         if refl.any():
-            s2 = seq[refl].copy()
+            s2 = seq[refl]  # (a copy: boolean indexing)
             s2[np.arange(refl.sum()), m[refl]] = wall[refl]
             dd = d[refl] - 2.0 * cos[refl, None] * nrm[refl]
             parts.append(
@@ -119,7 +119,12 @@ def shoot(
         if not parts:
             base = base[:0]
             break
-        o, d, seq, base, m, tr, code, inside = (np.concatenate(x) for x in zip(*parts, strict=True))
+        if len(parts) == 1:  # (no transmission: the reflected rays only, no copy)
+            o, d, seq, base, m, tr, code, inside = parts[0]
+        else:
+            o, d, seq, base, m, tr, code, inside = (
+                np.concatenate(x) for x in zip(*parts, strict=True)
+            )
     if len(base):
         leaves.append((seq, base, code))
     leaf_seq = np.concatenate([x[0] for x in leaves])
@@ -225,17 +230,18 @@ def discover_sectors(
     leaf_seq, leaf_base, sig = shoot(rays, geom, origins[e_of], az, max_order)
     all_seq, all_edge = [leaf_seq], [e_of[leaf_base]]
     for _ in range(refine_levels):
-        order = np.argsort(u, kind="stable")
-        u, sig, e_of = u[order], sig[order], e_of[order]
+        # u is sorted (the base rays are; each level merges its sorted mids in below).
         differ = (sig[:-1] != sig[1:]) & (e_of[:-1] == e_of[1:])
         if not differ.any():
             break
         mid = 0.5 * (u[:-1][differ] + u[1:][differ])
         az_m, e_m = az_of(mid)
         new_seq, new_base, new_sig = shoot(rays, geom, origins[e_m], az_m, max_order)
-        u = np.concatenate([u, mid])
-        sig = np.concatenate([sig, new_sig])
-        e_of = np.concatenate([e_of, e_m])
+        # The stable merge of (u, mid) (= a stable argsort of their concatenation).
+        at = np.searchsorted(u, mid, side="right")
+        u = np.insert(u, at, mid)
+        sig = np.insert(sig, at, new_sig)
+        e_of = np.insert(e_of, at, e_m)
         all_seq.append(new_seq)
         all_edge.append(e_m[new_base])
     seq = np.concatenate(all_seq)
