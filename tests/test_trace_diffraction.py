@@ -355,3 +355,46 @@ def test_edge_discovery_is_tx_independent_and_cached():
             np.testing.assert_array_equal(s0, s1)
     b = Tracer(scene, TraceConfig(max_reflections=2)).trace([4.0, 0.5, 1.5], rx)
     assert a.gain.tobytes() == b.gain.tobytes() and a.points.tobytes() == b.points.tobytes()
+
+
+def test_head_wall_bounds_dominate_every_variant():
+    """The search's pre-skips (``head_wall_bounds``): for every head and every elevation a
+    variant can have (c >= c_lo), the product of its walls' envelopes is at most ``wenv``, and
+    ``smax`` is the running maximum of bound * wenv to the end of each group."""
+    from wdtgen.floorplan import procedural_floorplan, rx_grid
+    from wdtgen.scene.build import build_scene
+    from wdtgen.trace.chains import concat
+    from wdtgen.trace.diffraction_bounds import (
+        _env,
+        head_bins,
+        head_keys,
+        head_wall_bounds,
+        suffix_envelope,
+    )
+
+    fp = procedural_floorplan("synth-A")
+    scene = build_scene(fp)
+    grid = rx_grid(fp).positions
+    m = 3
+    tr = Tracer(scene, TraceConfig(max_reflections=m, max_diffractions=2))
+    _, heads = tr._tx_work(grid[len(grid) // 2])
+    h = concat(heads, m + 1)
+    geom = tr.geometry
+    hbin = head_bins(h, geom)
+    order = np.lexsort((-h.bound, hbin, h.n_walls, h.edge))
+    h, key = h.take(order), head_keys(h.take(order), hbin[order], m)
+    c_lo, wenv, smax = head_wall_bounds(h, geom, key, m, suffix_envelope(tr.envelope))
+    assert len(h) > 100 and (h.n_walls > 0).any() and (h.n_diff > 0).any()
+    assert (wenv <= 1.0).all() and (wenv > 0.0).all()
+    rng = np.random.default_rng(0)
+    for i in range(len(h)):
+        for c in np.r_[c_lo[i], rng.uniform(c_lo[i], 1.0, 8), 1.0]:
+            p = 1.0
+            for a in range(h.q):
+                if h.kind[i, a] == REFLECTION:
+                    p *= _env(tr.envelope, geom.wall_mat[h.ident[i, a]], h.wcos[i, a] * c)
+            assert p <= wenv[i] * (1.0 + 1e-12)
+    val = h.bound * wenv
+    for i in range(len(h)):
+        same = np.flatnonzero(key == key[i])
+        assert smax[i] == val[same[same >= i]].max()

@@ -11,8 +11,11 @@ bounces, walls + k <= ``max_reflections``. Per block of receivers, link by link 
    its floor/ceiling bounces, times sqrt(c) for one diffraction (more inclined variants are never
    stronger; docs/tracer.md). Heads are sorted by (edge, walls, incidence-angle bin, decreasing
    bound), so whole groups are skipped at once: by ``2 bound(head)`` (the diffracted field is at
-   most twice the incident one) and by an interval UTD bound over a bin's angles
-   (``kernels.utd_bound_interval``).
+   most twice the incident one) and by an interval UTD bound over the angles of a bin's heads
+   (``kernels.utd_bound_interval``); with the walls' suffix envelopes at the steepest elevation
+   a variant can have (``diffraction_bounds.head_wall_bounds``), pairs (edge, walls), bins,
+   heads and all variants of a join are skipped before the per-variant bound. Every skip
+   dominates the per-variant bound, so the candidates bounded per variant are those without it.
    Candidates are then walked best first (a max-heap of their bounds) until the bound falls below
    the link's limit (``_limit``): the ``max_paths``-th strongest power found so far (per-link
    min-heaps, specular paths first) or the strongest times ``diffraction_range_db``. A skipped
