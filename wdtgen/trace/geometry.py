@@ -339,7 +339,9 @@ class WallRays:
         v = q - p
         dist = np.hypot(v[:, 0], v[:, 1])
         live = dist > 2.0 * OCCLUSION_EPS_M
-        if not live.any():
+        if live.all():  # (the usual case: no gathers)
+            live = slice(None)
+        elif not live.any():
             return out
         d = v[live] / dist[live, None]
         o, dd = self._rays(p[live] + OCCLUSION_EPS_M * d, d)

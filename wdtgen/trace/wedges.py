@@ -60,7 +60,10 @@ def _visible(rays: WallRays, chain: np.ndarray, alive: np.ndarray) -> np.ndarray
         idx = np.flatnonzero(alive)
         if len(idx) == 0:
             break
-        occ = rays.occluded(chain[idx, leg], chain[idx, leg + 1], canonical=True)
+        if len(idx) == len(alive):  # (all alive: slices, no gathers)
+            occ = rays.occluded(chain[:, leg], chain[:, leg + 1], canonical=True)
+        else:
+            occ = rays.occluded(chain[idx, leg], chain[idx, leg + 1], canonical=True)
         alive[idx[occ]] = False
     return alive
 
