@@ -7,7 +7,15 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .diffraction_bounds import BIN_MIN_HEADS, N_BINS, _env, _env_suf, _limit, _push
+from .diffraction_bounds import (
+    BIN_MIN_HEADS,
+    N_BINS,
+    SKIP_MARGIN,
+    _env,
+    _env_suf,
+    _limit,
+    _push,
+)
 from .diffraction_walk import _rx_image, _setup, _walk
 from .kernels import utd_bound_interval, utd_term_bounds
 
@@ -17,6 +25,8 @@ def _search(
     t_off,
     t_idx,
     h_off3,
+    h_plo3,
+    h_phi3,
     heap,
     size,
     best,
@@ -34,6 +44,10 @@ def _search(
     h_ndiff,
     h_walls,
     h_wcos,
+    h_clo,
+    h_wenv,
+    h_smax,
+    h_emax,
     t_edge,
     t_end,
     t_nv,
@@ -121,12 +135,15 @@ def _search(
             # Whatever the head: |a| <= 2 bound(head) (the UTD terms sum to at most 2 sqrt(L),
             # against A <= 1 / sqrt(s)) times the tail walls' envelopes at the steepest variant.
             c_lo = s2 / np.sqrt(s2 * s2 + ((max_refl - m2 + 1) * height) ** 2)
-            tail_env = 2.0 * (1.0 + 1e-9)
+            tail_walls = 1.0
             for a in range(t_nv[t]):
-                tail_env *= _env_suf(env_suf, wall_mat[t_ident[t, a]], t_wcos[t, a] * c_lo)
+                tail_walls *= _env_suf(env_suf, wall_mat[t_ident[t, a]], t_wcos[t, a] * c_lo)
+            tail_env = 2.0 * (1.0 + 1e-9) * tail_walls
             inv_s = 1.0 / np.sqrt(s2)
-            span = n * np.pi / N_BINS
             for hw in range(max_refl - m2 + 1):
+                ub = h_emax[e, hw] * tail_env * SKIP_MARGIN
+                if ub * ub < lim:
+                    continue  # no head of (e, hw) is strong enough
                 for hb in range(N_BINS):
                     g0 = h_off3[e, hw, hb]
                     g1 = h_off3[e, hw, hb + 1]
@@ -135,17 +152,39 @@ def _search(
                     gb = h_bound[g0] * tail_env
                     if gb * gb < lim:
                         continue
+                    # The same with the head walls' envelopes (``head_wall_bounds``): smax is
+                    # non-increasing along the bin.
+                    ub = h_smax[g0] * tail_env * SKIP_MARGIN
+                    if ub * ub < lim:
+                        continue
+                    # Per unit of head bound, an upper bound of every candidate of the bin:
+                    # 2 (the UTD terms sum to at most 2 sqrt(L), against A <= 1 / sqrt(s)) or,
+                    # for a bin of at least BIN_MIN_HEADS heads, A <= 1 / sqrt(s) times the UTD
+                    # terms over the bin's angles phi_i (``utd_bound_interval``; the range of
+                    # the bin's heads, ``group_phi_ranges``).
+                    per = tail_env
                     if g1 - g0 >= BIN_MIN_HEADS:
-                        # One bound for the whole bin: its strongest head, A <= 1 / sqrt(s), the
-                        # UTD terms over the bin's angles phi_i (``utd_bound_interval``).
-                        ub = h_bound[g0] * inv_s * 0.5 * tail_env
-                        ub *= utd_bound_interval(n, k, s2, hb * span, (hb + 1) * span, t_phi[t])
+                        ui = inv_s * 0.5 * tail_env
+                        ui *= utd_bound_interval(
+                            n, k, s2, h_plo3[e, hw, hb], h_phi3[e, hw, hb], t_phi[t]
+                        )
+                        per = min(per, ui)
+                        ub = h_bound[g0] * per
+                        if ub * ub < lim:
+                            continue
+                        ub = h_smax[g0] * per * SKIP_MARGIN
                         if ub * ub < lim:
                             continue
                     for h in range(g0, g1):
-                        gb = h_bound[h] * tail_env
+                        gb = h_bound[h] * per
                         if gb * gb < lim:
                             break  # heads of a bin come by decreasing bound
+                        ub = h_smax[h] * per * SKIP_MARGIN
+                        if ub * ub < lim:
+                            break
+                        ub = h_bound[h] * h_wenv[h] * per * SKIP_MARGIN
+                        if ub * ub < lim:
+                            continue
                         walls = hw + m2
 
                         rho, ls = h_len[h], h_ls[h]
@@ -160,6 +199,17 @@ def _search(
                         x0 = 0.5 * (abs(np.sin(pi_)) + abs(np.sin(pd_)))
                         xn = 0.5 * (abs(np.sin(n * np.pi - pi_)) + abs(np.sin(n * np.pi - pd_)))
                         m0, mn = wall_mat[wedge_w0[e]], wall_mat[wedge_wn[e]]
+                        # Every variant at once: the envelopes of the faces and walls at the
+                        # steepest elevation any variant can have (their suffix envelopes).
+                        cj = max(c_lo, h_clo[h])
+                        u2 = amp * (
+                            t12
+                            + _env_suf(env_suf, mn, cj * xn) * t3
+                            + _env_suf(env_suf, m0, cj * x0) * t4
+                        )
+                        u2 *= h_wenv[h] * tail_walls * SKIP_MARGIN
+                        if u2 * u2 < lim:
+                            continue
                         l2 = rho + s2
                         for v in range(1 + 2 * (max_refl - walls)):
                             kb = (v + 1) // 2
