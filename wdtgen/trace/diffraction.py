@@ -131,14 +131,16 @@ class Joins:
         """Steps 1-3 for every link of the block with ``tails`` (``top`` is updated); None if
         no path."""
         h = self.heads
-        # Tails grouped by receiver, contiguous in memory (the search reads them link by link).
-        t = tails.take(np.argsort(tails.end, kind="stable"))
+        # Tails grouped by receiver through an index (stable: the order of the search's
+        # candidate buffer, hence its tie-breaks, is that of a sorted copy; no copy made).
+        t = tails
         if len(h) == 0 or len(t) == 0:
             return None
-        t_off = np.searchsorted(t.end, np.arange(len(self.rx) + 1), "left").astype(np.int64)
+        order = np.argsort(t.end, kind="stable").astype(np.int64)
+        t_off = np.searchsorted(t.end[order], np.arange(len(self.rx) + 1), "left").astype(np.int64)
         link, ch, ct, cv, gain, length, n_int, pts, kinds, codes, dirs, counts = _search(
             t_off,
-            np.arange(len(t), dtype=np.int64),
+            order,
             self.h_off3,
             self.h_plo3,
             self.h_phi3,

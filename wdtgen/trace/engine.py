@@ -29,7 +29,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..scene.model import Scene
 from .assemble import Output, PathGroup
-from .chains import concat
+from .chains import ChainsBuffer, concat
 from .config import TraceConfig
 from .diffraction import Joins
 from .diffraction_bounds import TopK, reflection_envelope
@@ -107,9 +107,15 @@ class Tracer:
         return self._tx_cache[key]
 
     def _diffraction_groups(
-        self, tx: np.ndarray, block: np.ndarray, heads: list, groups: list[PathGroup]
+        self,
+        tx: np.ndarray,
+        block: np.ndarray,
+        heads: list,
+        groups: list[PathGroup],
+        buf: ChainsBuffer,
     ) -> list[PathGroup]:
-        """Step 3b: the diffracted path group of one block (``wedges.py``, ``diffraction.py``)."""
+        """Step 3b: the diffracted path group of one block (``wedges.py``, ``diffraction.py``);
+        ``buf``: storage of the tails, reused from block to block."""
         cfg, geom = self.config, self.geometry
         every = concat(heads, cfg.max_reflections + 1)
         if len(every) == 0:
@@ -121,7 +127,16 @@ class Tracer:
         c0 = time.process_time()
         self.edges.prepare(edges)
         c1 = time.process_time()
-        tl = tails(geom, self.rays, self.edges, edges, m - fewest[edges], block[:, :2], max(m, 1))
+        tl = tails(
+            geom,
+            self.rays,
+            self.edges,
+            edges,
+            m - fewest[edges],
+            block[:, :2],
+            max(m, 1),
+            buf=buf,
+        )
         c2 = time.process_time()
         top = TopK(len(block), cfg.max_paths, cfg.diffraction_range_db)
         for g in groups:
@@ -171,6 +186,8 @@ class Tracer:
         out = Output(
             len(rx), cfg.max_paths, depth, cfg.outage_threshold_db, cfg.diffraction_range_db
         )
+        # Tail storage shared by the blocks of this call (first-touch page faults once).
+        buf = ChainsBuffer()
         for start in range(0, max(len(rx), 1), cfg.rx_block_size):
             block = rx[start : start + cfg.rx_block_size]
             c0 = time.process_time()
@@ -188,7 +205,7 @@ class Tracer:
             )
             self._add("cpu_specular", time.process_time() - c0)
             if cfg.diffraction and heads:
-                groups += self._diffraction_groups(tx, block, heads, groups)
+                groups += self._diffraction_groups(tx, block, heads, groups, buf)
             c0 = time.process_time()
             out.fill(groups, start, len(block))
             self._add("cpu_assembly", time.process_time() - c0)

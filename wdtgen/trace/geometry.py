@@ -14,10 +14,12 @@ the floor to the ceiling. Two consequences used throughout the tracer:
 from __future__ import annotations
 
 import atexit
+import math
 import time
 import weakref
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 
 from ..constants import SPEED_OF_LIGHT
@@ -333,23 +335,19 @@ class WallRays:
         out = np.zeros(len(p), dtype=bool)
         if len(p) == 0:
             return out
-        if canonical:
-            swap = (q[:, 0] < p[:, 0]) | ((q[:, 0] == p[:, 0]) & (q[:, 1] < p[:, 1]))
-            p, q = np.where(swap[:, None], q, p), np.where(swap[:, None], p, q)
-        v = q - p
-        dist = np.hypot(v[:, 0], v[:, 1])
-        live = dist > 2.0 * OCCLUSION_EPS_M
-        if live.all():  # (the usual case: no gathers)
-            live = slice(None)
-        elif not live.any():
+        # The float32 rays of the segments longer than 2 eps, in one pass (``_segment_rays``).
+        o, dd, dists, live = _segment_rays(
+            np.ascontiguousarray(p, dtype=np.float64),
+            np.ascontiguousarray(q, dtype=np.float64),
+            canonical,
+            OCCLUSION_EPS_M,
+            float(self._z),
+        )
+        if len(live) == 0:
             return out
-        d = v[live] / dist[live, None]
-        o, dd = self._rays(p[live] + OCCLUSION_EPS_M * d, d)
         self.n_rays += len(o)
         t0 = time.perf_counter()
-        hit = self._scene.run(
-            o, dd, dists=(dist[live] - 2.0 * OCCLUSION_EPS_M).astype(np.float32), query="OCCLUDED"
-        )
+        hit = self._scene.run(o, dd, dists=dists, query="OCCLUDED")
         self.seconds += time.perf_counter() - t0
         out[live] = hit != -1
         return out
@@ -397,3 +395,34 @@ class WallRays:
         exit_at[unclosed] = np.broadcast_to(dist[:, None], exit_at.shape)[unclosed]
         count[act] = max_count + 1  # still crossing walls after the iteration cap
         return walls, dist_at, exit_at, count
+
+
+@nb.njit(cache=True)
+def _segment_rays(p, q, canonical, eps, z):
+    """``WallRays.occluded``'s rays, with the NumPy arithmetic it replaces operation by operation
+    (swap to the smaller end, hypot, unit direction, origin ``p + eps d``, length ``dist - 2 eps``,
+    float32 casts): origins (K, 3), directions (K, 3), lengths (K,) float32 and the segment index
+    (K,) of the segments with ``dist > 2 eps``."""
+    n = p.shape[0]
+    o = np.empty((n, 3), np.float32)
+    dd = np.zeros((n, 3), np.float32)
+    dists = np.empty(n, np.float32)
+    live = np.empty(n, np.int64)
+    k = 0
+    for i in range(n):
+        px, py, qx, qy = p[i, 0], p[i, 1], q[i, 0], q[i, 1]
+        if canonical and ((qx < px) or ((qx == px) and (qy < py))):
+            px, py, qx, qy = qx, qy, px, py
+        vx, vy = qx - px, qy - py
+        dist = math.hypot(vx, vy)
+        if dist > 2.0 * eps:
+            dx, dy = vx / dist, vy / dist
+            o[k, 0] = px + eps * dx
+            o[k, 1] = py + eps * dy
+            o[k, 2] = z
+            dd[k, 0] = dx
+            dd[k, 1] = dy
+            dists[k] = dist - 2.0 * eps
+            live[k] = i
+            k += 1
+    return o[:k], dd[:k], dists[:k], live[:k]

@@ -30,9 +30,12 @@ the same leg gets the same answer in a head, a tail or the reversed path (recipr
 
 from __future__ import annotations
 
+import math
+
+import numba as nb
 import numpy as np
 
-from .chains import Chains, concat, empty
+from .chains import Chains, ChainsBuffer, alloc, concat, empty
 from .config import EDGE_ORIGIN_OFFSET_M, MIN_EDGE_DISTANCE_M, PHI_EPS
 from .geometry import Geometry, WallRays, ccw_angle
 from .image2d import images, solve
@@ -108,26 +111,10 @@ def _from_chains(
     return out
 
 
-def alloc_chains(n: int, q: int) -> Chains:
+def alloc_chains(n: int, q: int, buf: ChainsBuffer | None = None) -> Chains:
     """Uninitialised :class:`Chains` of ``n`` records with ``q`` vertex columns (to be filled
-    by ``fill_chains``)."""
-    return Chains(
-        edge=np.empty(n, np.int64),
-        end=np.empty(n, np.int64),
-        nv=np.empty(n, np.int64),
-        kind=np.empty((n, q), np.int8),
-        ident=np.empty((n, q), np.int64),
-        xy=np.empty((n, q, 2)),
-        cum=np.empty((n, q)),
-        length=np.empty(n),
-        dir=np.empty((n, 2)),
-        phi=np.empty(n),
-        n_walls=np.empty(n, np.int64),
-        n_diff=np.empty(n, np.int64),
-        ls=np.empty(n),
-        bound=np.empty(n),
-        wcos=np.empty((n, q)),
-    )
+    by ``fill_chains``), in the storage of ``buf`` if given."""
+    return alloc(n, q) if buf is None else buf.get(n, q)
 
 
 def fill_chains(
@@ -142,41 +129,93 @@ def fill_chains(
 ) -> None:
     """Write the records of the plain 2D chains ``chain (N, m + 2, 2)`` (walls (N, m), as in
     ``_from_chains``) into rows ``row0 .. row0 + N`` of ``out``, padding included."""
+    n = walls.shape[0]
+    if n == 0:
+        return
+    # One pass per record (``_fill``): the arithmetic of the NumPy expressions it replaces,
+    # operation by operation (2D legs with hypot, running sums, the unit direction at the edge
+    # then phi below), so the records are bitwise the same.
+    _fill(
+        row0,
+        REFLECTION,
+        head,
+        float(geom.wavenumber),
+        np.ascontiguousarray(walls, dtype=np.int64),
+        np.ascontiguousarray(chain, dtype=np.float64),
+        np.ascontiguousarray(edge, dtype=np.int64),
+        np.ascontiguousarray(end, dtype=np.int64),
+        geom.n,
+        out.kind,
+        out.ident,
+        out.xy,
+        out.cum,
+        out.wcos,
+        out.edge,
+        out.end,
+        out.nv,
+        out.length,
+        out.dir,
+        out.n_walls,
+        out.n_diff,
+        out.ls,
+        out.bound,
+    )
+    # phi with NumPy's arctan2 (its SIMD loops may round differently from libm's atan2).
+    d = out.dir[row0 : row0 + n]
+    out.phi[row0 : row0 + n] = _in_wedge(geom, edge, -d if head else d)[0]
+
+
+@nb.njit(cache=True)
+def _fill(
+    row0, refl, head, k, walls, chain, edge, end, wall_n,
+    kind, ident, xy, cum, wcos, o_edge, o_end, o_nv, o_length, o_dir, o_nw, o_nd, o_ls, o_bound,
+):  # fmt: skip
     n, m = walls.shape
-    sl = slice(row0, row0 + n)
-    seg = chain[:, 1:] - chain[:, :-1]
-    leg = np.hypot(seg[..., 0], seg[..., 1])
-    cum_all = np.cumsum(leg, axis=1)
-    out.kind[sl, :m] = REFLECTION
-    out.kind[sl, m:] = -1
-    out.ident[sl, :m] = walls
-    out.ident[sl, m:] = -1
-    out.xy[sl, :m] = chain[:, 1 : m + 1]
-    out.xy[sl, m:] = np.nan
-    out.cum[sl, :m] = cum_all[:, :m]
-    out.cum[sl, m:] = np.nan
-    out.wcos[sl, m:] = np.nan
-    if m:
-        unit_in = seg[:, :m] / leg[:, :m, None]
-        out.wcos[sl, :m] = np.abs((unit_in * geom.n[walls]).sum(axis=2))
-    length = cum_all[:, -1]
-    if head:
-        d, _ = _unit(chain[:, -1] - chain[:, -2])  # arriving at the edge
-        phi, _ = _in_wedge(geom, edge, -d)
-        out.bound[sl] = 1.0 / (2.0 * geom.wavenumber * length)
-    else:
-        d, _ = _unit(chain[:, 1] - chain[:, 0])  # leaving the edge
-        phi, _ = _in_wedge(geom, edge, d)
-        out.bound[sl] = 0.0
-    out.edge[sl] = edge
-    out.end[sl] = end
-    out.nv[sl] = m
-    out.length[sl] = length
-    out.dir[sl] = d
-    out.phi[sl] = phi
-    out.n_walls[sl] = m
-    out.n_diff[sl] = 0
-    out.ls[sl] = length
+    q = kind.shape[1]
+    for i in range(n):
+        r = row0 + i
+        acc = 0.0
+        for j in range(m + 1):
+            sx = chain[i, j + 1, 0] - chain[i, j, 0]
+            sy = chain[i, j + 1, 1] - chain[i, j, 1]
+            lg = math.hypot(sx, sy)
+            acc = lg if j == 0 else acc + lg
+            if j < m:
+                w = walls[i, j]
+                kind[r, j] = refl
+                ident[r, j] = w
+                xy[r, j, 0] = chain[i, j + 1, 0]
+                xy[r, j, 1] = chain[i, j + 1, 1]
+                cum[r, j] = acc
+                wcos[r, j] = abs((sx / lg) * wall_n[w, 0] + (sy / lg) * wall_n[w, 1])
+        for j in range(m, q):
+            kind[r, j] = -1
+            ident[r, j] = -1
+            xy[r, j, 0] = np.nan
+            xy[r, j, 1] = np.nan
+            cum[r, j] = np.nan
+            wcos[r, j] = np.nan
+        length = acc
+        if head:  # arriving at the edge
+            vx = chain[i, m + 1, 0] - chain[i, m, 0]
+            vy = chain[i, m + 1, 1] - chain[i, m, 1]
+        else:  # leaving the edge
+            vx = chain[i, 1, 0] - chain[i, 0, 0]
+            vy = chain[i, 1, 1] - chain[i, 0, 1]
+        nn = math.hypot(vx, vy)
+        if not nn > 0:
+            nn = 1.0
+        dx, dy = vx / nn, vy / nn
+        o_bound[r] = 1.0 / (2.0 * k * length) if head else 0.0
+        o_edge[r] = edge[i]
+        o_end[r] = end[i]
+        o_nv[r] = m
+        o_length[r] = length
+        o_dir[r, 0] = dx
+        o_dir[r, 1] = dy
+        o_nw[r] = m
+        o_nd[r] = 0
+        o_ls[r] = length
 
 
 def tx_heads(
