@@ -75,44 +75,6 @@ class Chains:
         )
 
 
-def alloc(n: int, q: int) -> Chains:
-    """Uninitialised :class:`Chains` of ``n`` records with ``q`` vertex columns."""
-    return Chains(
-        edge=np.empty(n, np.int64),
-        end=np.empty(n, np.int64),
-        nv=np.empty(n, np.int64),
-        kind=np.empty((n, q), np.int8),
-        ident=np.empty((n, q), np.int64),
-        xy=np.empty((n, q, 2)),
-        cum=np.empty((n, q)),
-        length=np.empty(n),
-        dir=np.empty((n, 2)),
-        phi=np.empty(n),
-        n_walls=np.empty(n, np.int64),
-        n_diff=np.empty(n, np.int64),
-        ls=np.empty(n),
-        bound=np.empty(n),
-        wcos=np.empty((n, q)),
-    )
-
-
-class ChainsBuffer:
-    """Storage reused by successive :class:`Chains` (the tails of the receiver blocks of one
-    trace): ``get(n, q)`` returns uninitialised chains that are views of the first ``n`` rows of
-    one allocation, grown when needed, so a block writes into memory an earlier block already
-    touched instead of faulting in fresh pages. The previous chains ``get`` returned must no
-    longer be used."""
-
-    def __init__(self) -> None:
-        self._store: Chains | None = None
-
-    def get(self, n: int, q: int) -> Chains:
-        st = self._store
-        if st is None or st.q != q or len(st) < n:
-            self._store = st = alloc(n if st is None or st.q != q else max(n, len(st)), q)
-        return Chains(*(getattr(st, f.name)[:n] for f in fields(Chains)))
-
-
 def concat(parts: list[Chains], q: int) -> Chains:
     """Chains of ``parts`` (padded to ``q`` vertex columns) one after the other."""
     parts = [p.padded(q) for p in parts if len(p)]

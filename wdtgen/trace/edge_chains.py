@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .chains import Chains, ChainsBuffer, concat
+from .chains import Chains, concat
 from .config import MIN_EDGE_DISTANCE_M
 from .discovery import discover_sectors
 from .geometry import Geometry, WallRays
@@ -89,14 +89,12 @@ def _chains_from_edges(
     q: int,
     min_walls: int = 0,
     keep=None,
-    buf: ChainsBuffer | None = None,
 ) -> Chains:
     """Visible chains from each of ``edges`` through ``min_walls`` .. ``max_walls`` (per edge)
     walls to each of ``dst_xy`` (D, 2), leaving inside the free angle; ordered by (walls, edge,
     sequence, destination cell). All edges at once: one direct-leg pass, one multi-source image
     solve (``image2d.solve_sources``) and one batch of Embree queries per wall count.
-    ``keep(chains) -> (N,) bool`` may discard candidates before their legs are tested; the
-    records go into the storage of ``buf`` if given (``chains.ChainsBuffer``)."""
+    ``keep(chains) -> (N,) bool`` may discard candidates before their legs are tested."""
     n_d = len(dst_xy)
     parts = []
 
@@ -146,7 +144,7 @@ def _chains_from_edges(
         ok = _in_wedge(geom, e_of, d0)[1] & (dist > MIN_EDGE_DISTANCE_M)
         add(e_of, d_idx, (seq.astype(np.int64, copy=False), s_idx), chain, ok)
     # One allocation for all wall counts (no concatenation copy).
-    out = alloc_chains(sum(len(p[0]) for p in parts), q, buf)
+    out = alloc_chains(sum(len(p[0]) for p in parts), q)
     row = 0
     for e_of, d_idx, walls, chain in parts:
         fill_chains(out, row, geom, e_of, d_idx, walls, chain, False)
@@ -164,11 +162,10 @@ def tails(
     q: int,
     min_walls: int = 0,
     keep=None,
-    buf: ChainsBuffer | None = None,
 ) -> Chains:
     """Step 3: tails of the ``edges`` to the receivers ``rx_xy (L, 2)`` with ``min_walls`` ..
-    ``max_walls`` (per edge) walls; ``keep``, ``buf`` as in ``_chains_from_edges``."""
-    return _chains_from_edges(geom, rays, cache, edges, max_walls, rx_xy, q, min_walls, keep, buf)
+    ``max_walls`` (per edge) walls; ``keep`` as in ``_chains_from_edges``."""
+    return _chains_from_edges(geom, rays, cache, edges, max_walls, rx_xy, q, min_walls, keep)
 
 
 def extend_heads(geom: Geometry, heads: Chains, cache: EdgeCache, max_walls: int, q: int) -> Chains:

@@ -29,7 +29,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..scene.model import Scene
 from .assemble import Output, PathGroup
-from .chains import ChainsBuffer, concat
+from .chains import concat
 from .config import TraceConfig
 from .diffraction import Joins
 from .diffraction_bounds import TopK, reflection_envelope
@@ -107,15 +107,9 @@ class Tracer:
         return self._tx_cache[key]
 
     def _diffraction_groups(
-        self,
-        tx: np.ndarray,
-        block: np.ndarray,
-        heads: list,
-        groups: list[PathGroup],
-        buf: ChainsBuffer,
+        self, tx: np.ndarray, block: np.ndarray, heads: list, groups: list[PathGroup]
     ) -> list[PathGroup]:
-        """Step 3b: the diffracted path group of one block (``wedges.py``, ``diffraction.py``);
-        ``buf``: storage of the tails, reused from block to block."""
+        """Step 3b: the diffracted path group of one block (``wedges.py``, ``diffraction.py``)."""
         cfg, geom = self.config, self.geometry
         every = concat(heads, cfg.max_reflections + 1)
         if len(every) == 0:
@@ -127,16 +121,7 @@ class Tracer:
         c0 = time.process_time()
         self.edges.prepare(edges)
         c1 = time.process_time()
-        tl = tails(
-            geom,
-            self.rays,
-            self.edges,
-            edges,
-            m - fewest[edges],
-            block[:, :2],
-            max(m, 1),
-            buf=buf,
-        )
+        tl = tails(geom, self.rays, self.edges, edges, m - fewest[edges], block[:, :2], max(m, 1))
         c2 = time.process_time()
         top = TopK(len(block), cfg.max_paths, cfg.diffraction_range_db)
         for g in groups:
@@ -186,8 +171,6 @@ class Tracer:
         out = Output(
             len(rx), cfg.max_paths, depth, cfg.outage_threshold_db, cfg.diffraction_range_db
         )
-        # Tail storage shared by the blocks of this call (first-touch page faults once).
-        buf = ChainsBuffer()
         for start in range(0, max(len(rx), 1), cfg.rx_block_size):
             block = rx[start : start + cfg.rx_block_size]
             c0 = time.process_time()
@@ -205,7 +188,7 @@ class Tracer:
             )
             self._add("cpu_specular", time.process_time() - c0)
             if cfg.diffraction and heads:
-                groups += self._diffraction_groups(tx, block, heads, groups, buf)
+                groups += self._diffraction_groups(tx, block, heads, groups)
             c0 = time.process_time()
             out.fill(groups, start, len(block))
             self._add("cpu_assembly", time.process_time() - c0)

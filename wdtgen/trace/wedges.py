@@ -35,7 +35,7 @@ import math
 import numba as nb
 import numpy as np
 
-from .chains import Chains, ChainsBuffer, alloc, concat, empty
+from .chains import Chains, concat, empty
 from .config import EDGE_ORIGIN_OFFSET_M, MIN_EDGE_DISTANCE_M, PHI_EPS
 from .geometry import Geometry, WallRays, ccw_angle
 from .image2d import images, solve
@@ -111,10 +111,26 @@ def _from_chains(
     return out
 
 
-def alloc_chains(n: int, q: int, buf: ChainsBuffer | None = None) -> Chains:
+def alloc_chains(n: int, q: int) -> Chains:
     """Uninitialised :class:`Chains` of ``n`` records with ``q`` vertex columns (to be filled
-    by ``fill_chains``), in the storage of ``buf`` if given."""
-    return alloc(n, q) if buf is None else buf.get(n, q)
+    by ``fill_chains``)."""
+    return Chains(
+        edge=np.empty(n, np.int64),
+        end=np.empty(n, np.int64),
+        nv=np.empty(n, np.int64),
+        kind=np.empty((n, q), np.int8),
+        ident=np.empty((n, q), np.int64),
+        xy=np.empty((n, q, 2)),
+        cum=np.empty((n, q)),
+        length=np.empty(n),
+        dir=np.empty((n, 2)),
+        phi=np.empty(n),
+        n_walls=np.empty(n, np.int64),
+        n_diff=np.empty(n, np.int64),
+        ls=np.empty(n),
+        bound=np.empty(n),
+        wcos=np.empty((n, q)),
+    )
 
 
 def fill_chains(
