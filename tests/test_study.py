@@ -127,6 +127,15 @@ def test_evaluate_trains_one_classifier_for_wan_and_wan_aoa(tmp_path):
     r = _cli([*args, "--no-progress", "-o", str(out)])
     assert r.exit_code == 0, r.output
     assert "wan-aoa: link-state classifier hold-out accuracy" in r.output
+    from wdtgen.nav import PlannerConfig
+    from wdtgen.study.policies import policy_spec
+    from wdtgen.testing.navfield import geometric_scene
+
+    calls, trained = [], {}
+    train = lambda: calls.append(1) or [geometric_scene("synth-B", n_tx=2)]  # noqa: E731
+    a = policy_spec("wan", PlannerConfig(), train, trained=trained)
+    b = policy_spec("wan-aoa", PlannerConfig(), train, trained=trained)
+    assert len(calls) == 1 and a.info["model"] is b.info["model"]  # trained once, shared
     import csv
 
     rows = list(csv.DictReader((out / "episodes.csv").open()))
@@ -134,8 +143,6 @@ def test_evaluate_trains_one_classifier_for_wan_and_wan_aoa(tmp_path):
     assert {r["kind"] for r in rows if r["policy"].startswith("wan")} == {"baseline"}
     # wan-aoa without training maps is refused like wan
     from wdtgen.errors import ConfigError
-    from wdtgen.nav import PlannerConfig
-    from wdtgen.study.policies import policy_spec
 
     with pytest.raises(ConfigError, match="training maps"):
         policy_spec("wan-aoa", PlannerConfig())

@@ -155,7 +155,7 @@ def evaluate(
     if needs_train and not cfg.train_maps:
         raise ConfigError("the wan policy needs --train-maps for its link-state classifier")
     train = [load_checked_scene(m, cfg, test_scene) for m in cfg.train_maps] if needs_train else []
-    specs = []
+    specs, trained = [], {}
     for p in cfg.policies:
         specs.append(
             policy_spec(
@@ -166,6 +166,7 @@ def evaluate(
                 out_dir=None,
                 deterministic=cfg.deterministic,
                 nav=cfg.nav,
+                trained=trained,
             )
         )
         if "accuracy" in specs[-1].info:
@@ -218,10 +219,10 @@ def _write_outputs(out, cfg, specs, scenes, results, rows, summary, wall_s) -> N
         tmp.write_text(results_markdown(cfg, specs, summary, wall_s))
     with atomic_path(out / "npl_spl.png") as tmp:
         plot_bars(summary, tmp, title=f"{', '.join(cfg.maps)}: {cfg.seeds} seeds per target")
-    for spec in specs:
-        if "model" in spec.info:
-            with atomic_path(out / "wan_classifier.npz") as tmp:
-                spec.info["model"].save(tmp)
+    spec = next((s for s in specs if "model" in s.info), None)
+    if spec is not None:  # wan and wan-aoa share one classifier
+        with atomic_path(out / "wan_classifier.npz") as tmp:
+            spec.info["model"].save(tmp)
     for scene, (_, traj) in zip(scenes, results, strict=True):
         with atomic_path(out / f"trajectories_{scene.name}.png") as tmp:
             plot_trajectories(scene, traj, 0, tmp)

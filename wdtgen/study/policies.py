@@ -97,9 +97,12 @@ def policy_spec(
     out_dir: Path | None = None,
     deterministic: bool = True,
     nav: NavConfig = DEFAULT_NAV,
+    trained: dict | None = None,
 ) -> PolicySpec:
-    """Resolve a policy name (module docstring). ``wan`` trains its link-state classifier on
-    ``train_scenes()`` (confusion matrix in ``info``); ``deterministic`` applies to PIRL."""
+    """Resolve a policy name (module docstring). ``wan`` / ``wan-aoa`` train their link-state
+    classifier on ``train_scenes()`` (confusion matrix in ``info``); a ``trained`` dict shared
+    by the calls of one evaluation keeps it, so both policies use one classifier trained once;
+    ``deterministic`` applies to PIRL."""
     check_policy_name(name)
     if name == "oracle":
         return PolicySpec("oracle", None, kind="oracle")
@@ -118,16 +121,21 @@ def policy_spec(
     if name in CLASSIFIER_POLICIES:
         if train_scenes is None:
             raise ConfigError("the wan policy needs training maps for its link-state classifier")
-        t0 = time.perf_counter()
-        model, cm, acc = train_classifier(train_scenes(), seed=seed)
-        info = {
-            "confusion_matrix": cm,
-            "accuracy": acc,
-            "train_s": time.perf_counter() - t0,
-            "model": model,
-        }
-        if out_dir is not None:
-            info["classifier_path"] = str(model.save(Path(out_dir) / "wan_classifier.npz"))
+        trained = {} if trained is None else trained
+        if seed not in trained:
+            t0 = time.perf_counter()
+            model, cm, acc = train_classifier(train_scenes(), seed=seed)
+            trained[seed] = {
+                "confusion_matrix": cm,
+                "accuracy": acc,
+                "train_s": time.perf_counter() - t0,
+                "model": model,
+            }
+            if out_dir is not None:
+                path = model.save(Path(out_dir) / "wan_classifier.npz")
+                trained[seed]["classifier_path"] = str(path)
+        info = trained[seed]
+        model = info["model"]
         aoa = name == "wan-aoa"
         return PolicySpec(name, lambda s: WanPolicy(model, s, aoa_in_nlos2=aoa), info=info)
     path = Path(name)
