@@ -15,12 +15,14 @@ from wdtgen.nav import HierarchicalNav, NavConfig, PlannerConfig  # noqa: E402
 from wdtgen.nav.agents import oracle_actions, run_oracle  # noqa: E402
 from wdtgen.nav.classifier import LinkStateMLP, confusion_matrix, encode, train_classifier  # noqa: E402
 from wdtgen.nav.hierarchy import run_policy_episodes  # noqa: E402
-from wdtgen.nav.observation import GlobalPolicy  # noqa: E402
+from wdtgen.nav.observation import GlobalObservation, GlobalPolicy  # noqa: E402
 from wdtgen.nav.policies import (  # noqa: E402
     HeadingOraclePolicy,
     RandomPolicy,
     VslamPolicy,
     WanPolicy,
+    frontier_heading,
+    outage_heading,
 )
 from wdtgen.testing.navfield import geometric_scene, geometry_only_scene  # noqa: E402
 
@@ -201,11 +203,54 @@ def test_wan_explores_in_higher_order_nlos_and_wan_aoa_follows_the_aoa():
     wan = WanPolicy(_Always(2), 0, prefer_weight_m=0.0)
     h0, ls = wan.act(seen)
     assert ls == 2 and not np.isclose(h0, np.radians(-160.0))
-    # without an estimated path both explore the same nearest frontier
+    # without an estimated path both explore the same frontier, the outage rule's
     empty = replace(obs, wireless=np.full((5, 3), np.nan, np.float32))
     a = WanPolicy(_Always(2), 0).act(empty)
     b = WanPolicy(_Always(2), 0, aoa_in_nlos2=True).act(empty)
     assert a == b and a[1] == 2
+    assert np.isclose(a[0], outage_heading(empty, np.random.default_rng(0)))
+
+
+def _corridor_observation() -> GlobalObservation:
+    """A mapped corridor along +x (y in [-5.4, -4.6] m, walls on both sides), the robot at
+    (5, -5) facing +x: a gap in the north wall at x 6.0-6.4 m (a frontier about 1.2 m away) and
+    the open far end at x = 9 m (a frontier 4 m away); everything else unexplored."""
+    res, n = 0.05, 200
+    x = np.arange(n) * res  # column -> x, row -> y = -row res
+    X, Y = np.meshgrid(x, -x)
+    inside = (X >= 4.6) & (X <= 9.0)
+    free = inside & (Y > -5.4) & (Y < -4.6)
+    wall = inside & ((np.abs(Y + 5.45) < 0.05) | (np.abs(Y + 4.55) < 0.05))
+    wall |= (np.abs(X - 4.55) < 0.05) & (Y > -5.5) & (Y < -4.5)
+    gap = (X >= 6.0) & (X <= 6.4) & (np.abs(Y + 4.55) < 0.05)
+    wall &= ~gap
+    free |= gap
+    explored = free | wall
+    logodds = np.where(wall, 4.0, np.where(free, -4.0, 0.0)).astype(np.float32)
+    return GlobalObservation(
+        wireless=np.full((5, 3), np.nan, np.float32),
+        pose=np.array([5.0, -5.0, 0.0]),
+        logodds=logodds,
+        explored=explored,
+        map_resolution_m=res,
+        map_origin_xy_m=(0.0, 0.0),
+        ranges=np.zeros(1),
+        ray_angles=np.zeros(1),
+        detected=False,
+        detection=np.zeros(2),
+        n_actions=0,
+        collided=False,
+    )
+
+
+def test_outage_exploration_skips_the_near_frontiers():
+    obs = _corridor_observation()
+    near = frontier_heading(obs)  # the study's nearest frontier: the gap, up and to the left
+    assert 10.0 < np.degrees(near) < 30.0  # the gap is at atan2(0.45, 1.2) = 21 deg
+    far = outage_heading(obs, np.random.default_rng(0))  # at least 3 m: the corridor's end
+    assert abs(np.degrees(far)) < 5.0
+    # WAN and PIRL without a detected path take that heading, with the far goal
+    assert WanPolicy(_Always(0), 0).act(obs) == (far, 2)
 
 
 def test_vslam_finds_a_target_with_its_detector_only():

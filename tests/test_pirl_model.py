@@ -90,11 +90,11 @@ def test_deployed_policy_has_the_stuck_rule_of_wan():
     assert pol.act(w) == pol.act(w) == (first[0], first[1])
 
 
-def test_deployed_policy_explores_a_frontier_when_no_path_is_detected():
+def test_deployed_policy_explores_as_wan_when_no_path_is_detected():
     import dataclasses
 
     from wdtgen.nav import HierarchicalNav
-    from wdtgen.nav.policies import frontier_heading
+    from wdtgen.nav.policies import outage_heading
     from wdtgen.pirl.policy import PIRLPolicy
     from wdtgen.testing.navfield import room_scene
 
@@ -103,8 +103,8 @@ def test_deployed_policy_explores_a_frontier_when_no_path_is_detected():
     empty = dataclasses.replace(obs, wireless=np.full_like(obs.wireless, np.nan))
     pol = PIRLPolicy(_trained_like(True), seed=1)
     heading, ls = pol.act(empty)
-    expected = frontier_heading(empty)
-    assert expected is not None and ls == 2 and heading == pytest.approx(expected)
+    expected = outage_heading(empty, np.random.default_rng(12345))  # WAN's rule
+    assert ls == 2 and heading == pytest.approx(expected)
     pol.reset()  # with a detected path the network decides
     p, _ = pol.distribution(obs)
     pol.reset()

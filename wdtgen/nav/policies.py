@@ -8,7 +8,9 @@
   (standing still, or back and forth) it is stuck and takes a random heading once. It sees the
   wireless measurement, the map and the pose estimate only. ``wan-aoa``
   (``aoa_in_nlos2=True``) follows the strongest path's AoA in higher-order NLOS too, with the far
-  goal, and explores only when no path is estimated (W(p) empty).
+  goal, and explores only when no path is estimated (W(p) empty). With W(p) empty, WAN (both
+  rules) and PIRL explore by :func:`outage_heading`: the nearest frontier at least
+  ``OUTAGE_FRONTIER_MIN_M`` (3 m) away.
 * :class:`VslamPolicy` (vision only): frontier exploration, no wireless input; it has the
   camera-like target detector (``sensors = ("target_detector",)``) and heads straight for the
   target once the detector sees it.
@@ -111,6 +113,22 @@ def is_stuck(pose: np.ndarray, recent_xy: list[np.ndarray]) -> tuple[bool, list[
     return bool(stuck), (recent_xy + [xy])[-2:]
 
 
+#: With no detected path, frontiers nearer than this [m] are skipped (unless no other is left).
+#: The range sensor sees 4 m over 90 deg, so the frontiers within a few metres are mostly the
+#: sides of its own field of view and the shadows of nearby obstacles; going from one to the next
+#: turns the robot about in place while the signal is still absent. Chosen on the outage starts
+#: of the training maps A..O (docs/navigation.md, "Exploring without a path").
+OUTAGE_FRONTIER_MIN_M = 3.0
+
+
+def outage_heading(obs: GlobalObservation, rng: np.random.Generator) -> float:
+    """Heading [rad] when W(p) is empty (outage, or every path too weak to extract): toward the
+    nearest frontier at least :data:`OUTAGE_FRONTIER_MIN_M` away (a nearer one when no other is
+    left), or a random heading from ``rng`` when the map has no reachable frontier."""
+    heading = frontier_heading(obs, min_dist_m=OUTAGE_FRONTIER_MIN_M)
+    return float(rng.uniform(-np.pi, np.pi)) if heading is None else heading
+
+
 class _Base:
     """Shared seeded randomness and stuck detection."""
 
@@ -172,14 +190,14 @@ class WanPolicy(_Base):
         aoa = np.radians(w[0, 1]) if np.isfinite(w[0, 1]) else None
         if stuck:
             return float(self.rng.uniform(-np.pi, np.pi)), NLOS2
-        if link in (LOS, NLOS1) and aoa is not None:
+        if aoa is None:  # no estimated path: nothing to head for, explore
+            return outage_heading(obs, self.rng), NLOS2
+        if link in (LOS, NLOS1):
             return float(aoa), link
-        if self.aoa_in_nlos2 and aoa is not None:
+        if self.aoa_in_nlos2:
             return float(aoa), NLOS2
         heading = frontier_heading(obs, prefer_rad=aoa, prefer_weight_m=self.prefer_weight_m)
-        if heading is None:
-            heading = float(aoa) if aoa is not None else float(self.rng.uniform(-np.pi, np.pi))
-        return heading, NLOS2
+        return (float(aoa) if heading is None else heading), NLOS2
 
 
 class RandomPolicy(_Base):

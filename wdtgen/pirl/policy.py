@@ -14,7 +14,7 @@ import numpy as np
 import torch
 
 from ..errors import MalformedFileError
-from ..nav.policies import frontier_heading, is_stuck
+from ..nav.policies import is_stuck, outage_heading
 from .features import encode_wireless, wireless_array
 from .model import NetConfig, PolicyNet
 
@@ -62,7 +62,7 @@ class PIRLPolicy:
     the action cap (Dunmor's targets 6 and 9: two walls 2 m apart, a heading into one of them).
     With no detected path at all (W(p) empty: outage, or a path too weak to extract) the network
     has nothing to go by and returns one fixed world bin wherever it is; the policy then explores
-    the nearest frontier with the far goal, as WAN does without an AoA. Observations without a
+    with the far goal as WAN does without an AoA (:func:`wdtgen.nav.policies.outage_heading`). Observations without a
     pose (a bare W(p) array or the Gymnasium dict) skip the stuck rule."""
 
     name = "pirl"
@@ -116,11 +116,8 @@ class PIRLPolicy:
             observation, "logodds"
         ):
             # no path detected: W(p) is empty and the network has nothing to go by (its output
-            # is one fixed world bin); explore the nearest frontier as WAN does
-            heading = frontier_heading(observation)
-            if heading is None:
-                heading = float(self._rng.uniform(-np.pi, np.pi))
-            return float(heading), 2
+            # is one fixed world bin); explore as WAN does
+            return outage_heading(observation, self._rng), 2
         if self.deterministic:
             k = int(np.argmax(p))
         else:
