@@ -136,3 +136,27 @@ def test_prior_logit_starts_the_policy_on_the_strongest_aoa():
 
     with pytest.raises(ConfigError, match="equivariant"):
         NetConfig(prior_logit=4.0, equivariant=False)
+
+
+def test_ls_trunk_keeps_the_link_state_loss_off_the_direction_features():
+    torch.manual_seed(0)
+    net = PolicyNet(NetConfig(ls_trunk=True, prior_logit=4.0))
+    rng = np.random.default_rng(5)
+    w = np.stack([_w(rng, 1 + t % 5) for t in range(6)])[None]  # (1, T=6, 5, 3)
+    x = torch.from_numpy(encode_wireless(w))
+    h0 = net.initial_state(1)
+    assert h0.shape == (1, 1, 3 * net.cfg.hidden) and net.actor_state_size == 2 * net.cfg.hidden
+    logits, ls_logits, value, h = net(x, h0)
+    assert h.shape == h0.shape and logits.shape == (1, 6, net.cfg.n_bins)
+    ce = torch.nn.functional.cross_entropy(ls_logits[0], torch.tensor([0, 1, 2, 2, 1, 0]))
+    ce.backward()
+    assert all(p.grad is None for p in net.actor.parameters())  # the direction's features
+    assert all(p.grad is None for p in net.direction.parameters())
+    assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in net.ls_net.parameters())
+    # deployment runs the actor and the link-state stack, step by step, as the whole sequence
+    a_logits, a_ls, ha = None, None, torch.zeros(1, 1, net.actor_state_size)
+    with torch.no_grad():
+        for t in range(6):
+            a_logits, a_ls, ha = net.actor_step(x[:, t : t + 1], ha)
+    assert torch.allclose(a_logits[0, 0], logits[0, -1], atol=1e-5)
+    assert torch.allclose(a_ls[0, 0], ls_logits[0, -1], atol=1e-5)

@@ -4,6 +4,7 @@
         --flatten + FC--> (B, F) --GRU--> (B, G) --+--> direction logits (B, 36)   (10-deg bins)
                                                   +--> link-state logits (B, 3) (LOS/NLOS1/NLOS2)
     the same stack with its own weights (encoder, FC, GRU) --> value (B,)      (critic)
+    with ``ls_trunk``: a third such stack feeds the link-state logits instead of the actor's
 
 The moving direction is a categorical distribution over ``n_bins`` world-frame bins, bin k
 centred at k * 360 / n_bins degrees; the link-state estimate is a 3-class classifier trained with
@@ -15,7 +16,9 @@ bins (the navigation problem has this symmetry; a world-frame network must learn
 and with about 8 episodes per task it does not: see docs/pirl.md). Actor and critic do not share
 weights: with a shared trunk, the value loss on the summed costs (returns of tens) dominated the
 clipped gradient and collapsed the direction distribution within a few updates (entropy 2.1 ->
-0.06 nats in our runs); the recurrent state ``h`` holds both GRU states, (1, B, 2 G).
+0.06 nats in our runs); the recurrent state ``h`` holds both GRU states, (1, B, 2 G), and
+with ``ls_trunk`` the link-state stack's too: (1, B, 3 G), actor first, then the link-state
+stack, then the critic (``actor_state_size`` = the deployed part).
 """
 
 from __future__ import annotations
@@ -38,6 +41,10 @@ class NetConfig:
     the physics prior "head along the strongest path" with probability
     e^b / (e^b + n_bins - 1) (b = 4: 0.61) instead of a uniform direction; 0 (the default)
     keeps the uniform start. Needs ``equivariant``.
+
+    ``ls_trunk``: the link-state head reads its own encoder / FC / GRU stack (trained by the
+    link-state cross-entropy only) instead of the actor's, so the supervised classification does
+    not move the features the direction head reads (False keeps the shared actor trunk).
     """
 
     encoder: int = 32
@@ -47,6 +54,7 @@ class NetConfig:
     n_link_states: int = 3
     equivariant: bool = True
     prior_logit: float = 0.0
+    ls_trunk: bool = False
 
     def __post_init__(self) -> None:
         if self.prior_logit and not self.equivariant:
@@ -69,6 +77,7 @@ class PolicyNet(nn.Module):
         self.cfg = cfg
         self.actor = _Trunk(cfg)
         self.critic = _Trunk(cfg)
+        self.ls_net = _Trunk(cfg) if cfg.ls_trunk else None
         self.direction = nn.Linear(cfg.hidden + cfg.fc, cfg.n_bins)
         self.link_state = nn.Linear(cfg.hidden + cfg.fc, cfg.n_link_states)
         self.value = nn.Linear(cfg.hidden + cfg.fc, 1)
@@ -81,29 +90,42 @@ class PolicyNet(nn.Module):
         with torch.no_grad():
             self.direction.bias[0] = cfg.prior_logit  # relative bin 0: the strongest AoA
 
+    @property
+    def actor_state_size(self) -> int:
+        """Width of the deployed recurrent state: the actor's GRU (G), and the link-state
+        stack's with ``ls_trunk`` (2 G)."""
+        return self.cfg.hidden * (2 if self.cfg.ls_trunk else 1)
+
     def initial_state(self, batch: int) -> torch.Tensor:
-        """(1, B, 2 G) zero recurrent state (actor and critic GRU states side by side)."""
-        return torch.zeros(1, batch, 2 * self.cfg.hidden)
+        """(1, B, actor_state_size + G) zero recurrent state (actor [and link-state] then critic
+        GRU states side by side)."""
+        return torch.zeros(1, batch, self.actor_state_size + self.cfg.hidden)
 
     def forward(self, x: torch.Tensor, h: torch.Tensor):
-        """x (B, T, 30) features, h (1, B, 2 G) -> (direction logits (B, T, n_bins), link-state
-        logits (B, T, 3), value (B, T), h_T (1, B, 2 G))."""
-        G = self.cfg.hidden
-        logits, ls_logits, ha = self.actor_step(x, h[..., :G].contiguous())
-        zc, hc = self.critic(self.align(x)[0], h[..., G:].contiguous())
+        """x (B, T, 30) features, h (1, B, S) (:meth:`initial_state`) -> (direction logits
+        (B, T, n_bins), link-state logits (B, T, 3), value (B, T), h_T (1, B, S))."""
+        A = self.actor_state_size
+        logits, ls_logits, ha = self.actor_step(x, h[..., :A].contiguous())
+        zc, hc = self.critic(self.align(x)[0], h[..., A:].contiguous())
         return logits, ls_logits, self.value(zc).squeeze(-1), torch.cat([ha, hc], dim=-1)
 
     def actor_step(self, x: torch.Tensor, h_actor: torch.Tensor):
-        """The actor alone (deployment: no critic): x (B, T, 30), h_actor (1, B, G) ->
-        (direction logits, link-state logits, h_actor_T)."""
+        """The actor alone (deployment: no critic): x (B, T, 30), h_actor (1, B,
+        actor_state_size) -> (direction logits, link-state logits, h_actor_T)."""
+        G = self.cfg.hidden
         xr, shift = self.align(x)
-        za, ha = self.actor(xr, h_actor)
+        za, ha = self.actor(xr, h_actor[..., :G].contiguous())
+        if self.ls_net is not None:
+            zl, hl = self.ls_net(xr, h_actor[..., G:].contiguous())
+            ls_logits, ha = self.link_state(zl), torch.cat([ha, hl], dim=-1)
+        else:
+            ls_logits = self.link_state(za)
         logits = self.direction(za)
         if shift is not None:  # relative bin j -> world bin (j + shift) mod n
             n = self.cfg.n_bins
             idx = (torch.arange(n, device=x.device) - shift[..., None]) % n
             logits = torch.gather(logits, -1, idx)
-        return logits, self.link_state(za), ha
+        return logits, ls_logits, ha
 
     def align(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
         """(features in the frame of the strongest valid path, its AoA in bins (B, T) int64),

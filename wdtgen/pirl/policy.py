@@ -84,7 +84,7 @@ class PIRLPolicy:
 
     def reset(self) -> None:
         """Start of an episode: clear the GRU state (and restart the sampling stream)."""
-        self._h = torch.zeros(1, 1, self.net.cfg.hidden)  # the actor's GRU state only
+        self._h = torch.zeros(1, 1, self.net.actor_state_size)  # no critic state
         self._gen = torch.Generator().manual_seed(self._seed)
         self._rng = np.random.default_rng(np.random.SeedSequence([self._seed, 0x901]))
         self._recent_xy: list[np.ndarray] = []
