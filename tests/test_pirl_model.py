@@ -107,8 +107,9 @@ def test_deployed_policy_explores_as_wan_when_no_path_is_detected():
     assert ls == 2 and heading == pytest.approx(expected)
     pol.reset()  # with a detected path the network decides
     p, _ = pol.distribution(obs)
+    want = pol._headings[int(np.argmax(p))]  # the arg max bin, measured from the exact AoA
     pol.reset()
-    assert pol.act(obs)[0] == pytest.approx(pol._bins[int(np.argmax(p))])
+    assert pol.act(obs)[0] == pytest.approx(want)
 
 
 def test_no_valid_path_keeps_the_world_frame():
@@ -160,3 +161,21 @@ def test_ls_trunk_keeps_the_link_state_loss_off_the_direction_features():
             a_logits, a_ls, ha = net.actor_step(x[:, t : t + 1], ha)
     assert torch.allclose(a_logits[0, 0], logits[0, -1], atol=1e-5)
     assert torch.allclose(a_ls[0, 0], ls_logits[0, -1], atol=1e-5)
+
+
+@pytest.mark.parametrize("exact", [True, False])
+def test_the_prior_bin_heads_along_the_exact_strongest_aoa(exact):
+    from wdtgen.pirl.policy import PIRLPolicy
+
+    torch.manual_seed(0)
+    net = PolicyNet(NetConfig(prior_logit=8.0, exact_heading=exact)).eval()
+    pol = PIRLPolicy(net)
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        w = _w(rng, 3)
+        pol.reset()
+        heading, _ = pol.act({"wireless": w})
+        aoa = np.radians(w[0, 1])
+        step = 2 * np.pi / net.cfg.n_bins
+        want = aoa if exact else np.round(aoa / step) * step  # the AoA, or its bin's centre
+        assert np.isclose(np.angle(np.exp(1j * (heading - want))), 0.0, atol=1e-6)

@@ -7,7 +7,8 @@
     with ``ls_trunk``: a third such stack feeds the link-state logits instead of the actor's
 
 The moving direction is a categorical distribution over ``n_bins`` world-frame bins, bin k
-centred at k * 360 / n_bins degrees; the link-state estimate is a 3-class classifier trained with
+centred at k * 360 / n_bins degrees (with ``exact_heading``, the default, the bins are measured
+from the strongest path's exact AoA instead: :meth:`PolicyNet.headings`); the link-state estimate is a 3-class classifier trained with
 the true link state (supervised, see :mod:`wdtgen.pirl.ppo`). With ``equivariant`` (the
 default) the network works in the frame of the strongest estimated path: every path's AoA and AoD
 are rotated by that path's AoA rounded to a bin, and the direction logits are rolled back by the
@@ -42,6 +43,12 @@ class NetConfig:
     e^b / (e^b + n_bins - 1) (b = 4: 0.61) instead of a uniform direction; 0 (the default)
     keeps the uniform start. Needs ``equivariant``.
 
+    ``exact_heading``: the heading of a direction bin is measured from the strongest path's
+    exact AoA (bin k of an equivariant network lies (k - shift) bins from that AoA, shift its
+    rounded bin) rather than at the bin's world centre k * 360 / n_bins, so that relative bin 0
+    is the AoA itself, not the AoA rounded to 10 deg (up to 5 deg, 0.65 m off at the far goal's
+    7.5 m). Without a valid path, or without ``equivariant``, the centres are used.
+
     ``ls_trunk``: the link-state head reads its own encoder / FC / GRU stack (trained by the
     link-state cross-entropy only) instead of the actor's, so the supervised classification does
     not move the features the direction head reads (False keeps the shared actor trunk).
@@ -55,6 +62,7 @@ class NetConfig:
     equivariant: bool = True
     prior_logit: float = 0.0
     ls_trunk: bool = False
+    exact_heading: bool = True
 
     def __post_init__(self) -> None:
         if self.prior_logit and not self.equivariant:
@@ -133,16 +141,9 @@ class PolicyNet(nn.Module):
         scaled SNR (first on ties); with no valid path the shift is 0 (world frame)."""
         if not self.cfg.equivariant:
             return x, None
-        n = self.cfg.n_bins
         paths = x.reshape(*x.shape[:-1], N_PATHS, PATH_FEATURES)
-        valid = paths[..., 5] > 0.5
-        score = torch.where(valid, paths[..., 0], torch.full_like(paths[..., 0], -1e9))
-        k = score.argmax(-1, keepdim=True)  # (B, T, 1)
-        ref = torch.gather(paths[..., 1:3], -2, k[..., None].expand(*k.shape, 2))[..., 0, :]
-        ang = torch.atan2(ref[..., 0], ref[..., 1])  # strongest AoA [rad]
-        shift = torch.round(ang * (n / (2 * torch.pi))).to(torch.int64) % n
-        shift = torch.where(valid.any(-1), shift, torch.zeros_like(shift))
-        rot = shift.to(x.dtype) * (2 * torch.pi / n)
+        shift, _ = self._reference(x)
+        rot = shift.to(x.dtype) * (2 * torch.pi / self.cfg.n_bins)
         c, s = torch.cos(rot)[..., None], torch.sin(rot)[..., None]  # (B, T, 1)
 
         def turn(sin_a, cos_a):  # angle - rot
@@ -153,6 +154,32 @@ class PolicyNet(nn.Module):
         v = paths[..., 5]
         out = torch.stack([paths[..., 0], s1 * v, c1 * v, s2 * v, c2 * v, v], dim=-1)
         return out.reshape(x.shape), shift
+
+    def _reference(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """(rounded bin (B, T) int64, exact AoA - that bin's centre [rad] (B, T)) of the
+        strongest valid path (highest scaled SNR, first on ties); (0, 0) without a valid path."""
+        n = self.cfg.n_bins
+        paths = x.reshape(*x.shape[:-1], N_PATHS, PATH_FEATURES)
+        valid = paths[..., 5] > 0.5
+        score = torch.where(valid, paths[..., 0], torch.full_like(paths[..., 0], -1e9))
+        k = score.argmax(-1, keepdim=True)  # (B, T, 1)
+        ref = torch.gather(paths[..., 1:3], -2, k[..., None].expand(*k.shape, 2))[..., 0, :]
+        ang = torch.atan2(ref[..., 0], ref[..., 1])  # strongest AoA [rad]
+        r = torch.round(ang * (n / (2 * torch.pi)))
+        resid = ang - r * (2 * torch.pi / n)
+        any_valid = valid.any(-1)
+        shift = torch.where(any_valid, r.to(torch.int64) % n, torch.zeros_like(r, dtype=torch.int64))
+        return shift, torch.where(any_valid, resid, torch.zeros_like(resid))
+
+    def headings(self, x: torch.Tensor) -> torch.Tensor:
+        """(B, T, n_bins) float64 world-frame heading [rad] of each direction bin for features
+        ``x (B, T, 30)``: the bin centres, moved with ``exact_heading`` (equivariant) by the
+        strongest path's exact AoA minus its rounded bin (see :class:`NetConfig`)."""
+        centres = self.bin_centres_rad().expand(*x.shape[:-1], self.cfg.n_bins)
+        if not (self.cfg.equivariant and self.cfg.exact_heading):
+            return centres
+        _, resid = self._reference(x)
+        return centres + resid.to(torch.float64)[..., None]
 
     def bin_centres_rad(self) -> torch.Tensor:
         """(n_bins,) world-frame direction [rad] of each bin."""

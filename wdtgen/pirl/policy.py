@@ -44,7 +44,8 @@ def load_network(path: str | Path) -> tuple[PolicyNet, dict]:
 
 def _net_config(d: dict) -> NetConfig:
     """NetConfig of a saved network; files written before ``equivariant`` existed are
-    world-frame networks."""
+    world-frame networks. Files written before ``exact_heading`` existed deploy with it (the
+    default): it changes only which heading a chosen bin stands for, by less than half a bin."""
     return NetConfig(**{"equivariant": False, **d})
 
 
@@ -102,6 +103,7 @@ class PIRLPolicy:
         x = torch.from_numpy(encode_wireless(wireless_array(observation)))[None, None]
         with torch.inference_mode():
             logits, ls_logits, self._h = self.net.actor_step(x, self._h)
+        self._headings = self.net.headings(x)[0, 0].numpy()
         return (
             torch.softmax(logits[0, 0], -1).numpy().astype(np.float64),
             torch.softmax(ls_logits[0, 0], -1).numpy().astype(np.float64),
@@ -122,4 +124,4 @@ class PIRLPolicy:
             k = int(np.argmax(p))
         else:
             k = int(torch.multinomial(torch.from_numpy(p), 1, generator=self._gen)[0])
-        return float(self._bins[k]), int(np.argmax(q))
+        return float(self._headings[k]), int(np.argmax(q))

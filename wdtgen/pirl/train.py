@@ -227,7 +227,6 @@ class Trainer:
             for _ in range(n)
         ]
         h = self.net.initial_state(n)
-        bins = self.net.bin_centres_rad().numpy()
         made: dict[int, tuple] = {}
         while not nav.done.all():
             live = sorted(pending)
@@ -240,11 +239,12 @@ class Trainer:
                     dist = torch.distributions.Categorical(logits=logits[:, 0])
                     a = torch.multinomial(dist.probs, 1, generator=self.gen)[:, 0]
                     logp = dist.log_prob(a)
+                    headings = self.net.headings(torch.from_numpy(x)[:, None])[:, 0].numpy()
                 h[:, live] = h_new
                 ls_est = ls_logits[:, 0].argmax(-1).numpy()
                 decisions = {}
                 for j, i in enumerate(live):
-                    heading = float(bins[int(a[j])])
+                    heading = float(headings[j, int(a[j])])
                     decisions[i] = (heading, int(ls_est[j]))
                     made[i] = (
                         x[j],
