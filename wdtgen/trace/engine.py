@@ -23,6 +23,7 @@ facet sequences (walls, floor, ceiling) with brute-force occlusion, for small sc
 from __future__ import annotations
 
 import time
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -57,6 +58,36 @@ def _check_points(scene: Scene, tx_position, rx_positions) -> tuple[np.ndarray, 
                 f"({h} m); got z in [{z.min():g}, {z.max():g}] m"
             )
     return tx, rx
+
+
+try:  # NumPy's switch for madvise(MADV_HUGEPAGE) on its large allocations (private API)
+    from numpy._core.multiarray import _get_madvise_hugepage, _set_madvise_hugepage
+except ImportError:  # pragma: no cover (NumPy < 2)
+    try:
+        from numpy.core.multiarray import _get_madvise_hugepage, _set_madvise_hugepage
+    except ImportError:
+        _get_madvise_hugepage = _set_madvise_hugepage = None
+
+#: Let NumPy ask for transparent huge pages on the tracer's large arrays. Off: the tracer
+#: allocates and frees hundreds of MB of short-lived arrays per TX (tails, occlusion rays,
+#: discovery bounces); a huge-page fault zeroes a whole fresh 2 MB page, which on the
+#: benchmark VM cost 1.1-2.1 s of system time per Bowlus trace (about 5 ms per huge page)
+#: against 0.2-0.3 s with ordinary pages (docs/tracer.md). No effect on any result.
+NUMPY_HUGEPAGES = False
+
+
+@contextmanager
+def _numpy_hugepages(enabled: bool):
+    """NumPy's huge-page madvise set to ``enabled`` inside the block (restored after)."""
+    if _set_madvise_hugepage is None:
+        yield
+        return
+    before = bool(_get_madvise_hugepage())
+    _set_madvise_hugepage(enabled)
+    try:
+        yield
+    finally:
+        _set_madvise_hugepage(before)
 
 
 #: TXs whose discovery a :class:`Tracer` remembers.
@@ -153,6 +184,10 @@ class Tracer:
 
     def trace(self, tx_position, rx_positions) -> Paths:
         """Paths from ``tx_position (3,)`` to ``rx_positions (L, 3)`` [m]."""
+        with _numpy_hugepages(NUMPY_HUGEPAGES):
+            return self._trace(tx_position, rx_positions)
+
+    def _trace(self, tx_position, rx_positions) -> Paths:
         cfg = self.config
         tx, rx = _check_points(self.scene, tx_position, rx_positions)
         if cfg.engine == "reference":
