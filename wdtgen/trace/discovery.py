@@ -23,6 +23,7 @@ exactly; discovery only decides which sequences are tried.
 
 from __future__ import annotations
 
+import numba as nb
 import numpy as np
 
 from .geometry import Geometry, WallRays
@@ -59,6 +60,8 @@ def shoot(
     n = len(azimuth)
     o = np.broadcast_to(np.asarray(tx_xy, dtype=np.float64), (n, 2)).copy()
     d = np.stack([np.cos(azimuth), np.sin(azimuth)], axis=1)
+    if max_transmissions == 0:
+        return _shoot_reflect(rays, geom, o, d, max_order)
     seq = np.full((n, max_order), -1, dtype=np.int32)
     base = np.arange(n, dtype=np.int64)
     m = np.zeros(n, dtype=np.int64)
@@ -130,6 +133,11 @@ def shoot(
     leaf_seq = np.concatenate([x[0] for x in leaves])
     leaf_base = np.concatenate([x[1] for x in leaves])
     leaf_code = np.concatenate([x[2] for x in leaves])
+    return leaf_seq, leaf_base, _signatures(leaf_seq, leaf_base, leaf_code, n, max_order)
+
+
+def _signatures(leaf_seq, leaf_base, leaf_code, n, max_order) -> np.ndarray:
+    """(n,) uint64 order-independent signature of each ray's leaves (sequences and codes)."""
     key = np.zeros(len(leaf_seq), dtype=np.uint64)
     with np.errstate(over="ignore"):
         for j in range(max_order):
@@ -137,7 +145,91 @@ def shoot(
         key = _mix(key ^ _mix(leaf_code + np.uint64(0x9E3779B97F4A7C15)))
     sig = np.zeros(n, dtype=np.uint64)
     np.add.at(sig, leaf_base, key)
-    return leaf_seq, leaf_base, sig
+    return sig
+
+
+def _shoot_reflect(
+    rays: WallRays, geom: Geometry, o: np.ndarray, d: np.ndarray, max_order: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``shoot`` without transmissions: one Embree query per bounce, the bookkeeping of each
+    bounce in one numba pass (``_bounce``) with the arithmetic of the NumPy expressions of
+    ``shoot`` operation by operation, so the rays (and the sequences) are bitwise the same."""
+    n = len(o)
+    seq = np.full((n, max_order), -1, dtype=np.int32)
+    base = np.arange(n, dtype=np.int64)
+    o32, d32 = rays._rays(o, d)
+    leaves = []
+    prim_wall = np.ascontiguousarray(rays._prim_wall, dtype=np.int32)
+    for m in range(max_order + 1):
+        if len(base) == 0:
+            break
+        prim, tfar = rays.first_hit_raw(o32, d32)
+        o, d, o32, d32, nseq, nbase, lseq, lbase = _bounce(
+            o, d, prim, tfar, prim_wall, geom.n, seq, base, m, max_order, _BOUNCE_OFFSET_M,
+            rays._z,
+        )  # fmt: skip
+        leaves.append((lseq, lbase))
+        seq, base = nseq, nbase
+    leaf_seq = np.concatenate([x[0] for x in leaves])
+    leaf_base = np.concatenate([x[1] for x in leaves])
+    leaf_code = np.zeros(len(leaf_seq), dtype=np.uint64)
+    return leaf_seq, leaf_base, _signatures(leaf_seq, leaf_base, leaf_code, n, max_order)
+
+
+@nb.njit(cache=True)
+def _bounce(o, d, prim, tfar, prim_wall, wall_n, seq, base, m, max_order, offset, z):
+    """One bounce of ``_shoot_reflect`` for the rays (o, d) (N, 2) after m reflections with
+    Embree's hits (prim, tfar): the reflected rays (origins, directions, float32 rays at height
+    z, sequences, base rays) and the rays that end here (their sequences and base rays)."""
+    n = len(base)
+    refl = np.zeros(n, np.bool_)
+    k = 0
+    for i in range(n):
+        p = prim[i]
+        if p >= 0 and m < max_order:
+            w = prim_wall[p]
+            if w >= 0 and d[i, 0] * wall_n[w, 0] + d[i, 1] * wall_n[w, 1] < 0.0:
+                refl[i] = True
+                k += 1
+    n_o = np.empty((k, 2))
+    n_d = np.empty((k, 2))
+    o32 = np.empty((k, 3), np.float32)
+    d32 = np.zeros((k, 3), np.float32)
+    n_seq = np.empty((k, seq.shape[1]), np.int32)
+    n_base = np.empty(k, np.int64)
+    l_seq = np.empty((n - k, seq.shape[1]), np.int32)
+    l_base = np.empty(n - k, np.int64)
+    j = 0
+    lj = 0
+    for i in range(n):
+        if refl[i]:
+            w = prim_wall[prim[i]]
+            nx, ny = wall_n[w, 0], wall_n[w, 1]
+            dx, dy = d[i, 0], d[i, 1]
+            cos = dx * nx + dy * ny
+            t = np.float64(tfar[i])
+            px = o[i, 0] + t * dx
+            py = o[i, 1] + t * dy
+            ox = px + offset * nx
+            oy = py + offset * ny
+            c2 = 2.0 * cos
+            ex = dx - c2 * nx
+            ey = dy - c2 * ny
+            n_o[j, 0], n_o[j, 1] = ox, oy
+            n_d[j, 0], n_d[j, 1] = ex, ey
+            o32[j, 0], o32[j, 1], o32[j, 2] = np.float32(ox), np.float32(oy), z
+            d32[j, 0], d32[j, 1] = np.float32(ex), np.float32(ey)
+            for c in range(seq.shape[1]):
+                n_seq[j, c] = seq[i, c]
+            n_seq[j, m] = w
+            n_base[j] = base[i]
+            j += 1
+        else:
+            for c in range(seq.shape[1]):
+                l_seq[lj, c] = seq[i, c]
+            l_base[lj] = base[i]
+            lj += 1
+    return n_o, n_d, o32, d32, n_seq, n_base, l_seq, l_base
 
 
 def discover_sequences(

@@ -325,6 +325,15 @@ class WallRays:
         t = np.where(hit, res["tfar"].astype(np.float64), np.inf)
         return wall, t
 
+    def first_hit_raw(self, o: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``first_hit`` of prepared float32 rays ``o``, ``d`` (N, 3) (origins at mid height):
+        Embree's primID (N,) int32 (-1 on a miss) and tfar (N,) float32, unconverted."""
+        self.n_rays += len(o)
+        t0 = time.perf_counter()
+        res = self._scene.run(o, d, output=1)
+        self.seconds += time.perf_counter() - t0
+        return res["primID"], res["tfar"]
+
     def occluded(self, p: np.ndarray, q: np.ndarray, canonical: bool = False) -> np.ndarray:
         """(N,) bool: the segment ``p -> q`` (N, 2) crosses a wall (ends trimmed by the epsilon).
 
