@@ -195,53 +195,61 @@ def _cell_hit(s, seq, img, a, u, n, length, x0, y0, x1, y1):
 
 
 @nb.njit(cache=True)
-def _multi(
-    seq,
-    img,
-    a,
-    u,
-    n,
-    length,
-    rx,
-    cell_start,
-    cell_rx,
-    gx0,
-    gy0,
-    nx,
-    ny,
-    cell,
-    offsets,
-    out_seq,
-    out_rx,
-    out_pts,
-    fill,
-):
+def _multi_one(
+    s, seq, img, a, u, n, length, rx, cell_start, cell_rx, gx0, gy0, nx, ny, cell,
+    out_seq, out_rx, out_pts, k, scratch,
+):  # fmt: skip
+    """The valid receivers of sequence s (grid-cell order) written from row k; returns the next
+    free row (the buffers have room for every receiver)."""
+    for cy in range(ny):
+        y0 = gy0 + cy * cell
+        for cx in range(nx):
+            x0 = gx0 + cx * cell
+            ci = cy * nx + cx
+            if cell_start[ci] == cell_start[ci + 1]:
+                continue
+            if not _cell_hit(s, seq, img, a, u, n, length, x0, y0, x0 + cell, y0 + cell):
+                continue
+            for j in range(cell_start[ci], cell_start[ci + 1]):
+                r = cell_rx[j]
+                if _backtrack(rx[r, 0], rx[r, 1], s, seq, img, a, u, n, length, scratch, True):
+                    out_pts[k] = scratch
+                    out_seq[k] = s
+                    out_rx[k] = r
+                    k += 1
+    return k
+
+
+@nb.njit(cache=True)
+def _multi(seq, img, a, u, n, length, rx, cell_start, cell_rx, gx0, gy0, nx, ny, cell, cap):
+    """Every valid (sequence, receiver) pair in one pass (sequence-major, receivers in grid-cell
+    order): (seq index, rx index, points), in buffers of ``cap`` rows grown by doubling
+    whenever fewer rows than receivers are left before a sequence."""
     s_count, m = seq.shape
-    counts = np.zeros(s_count, dtype=np.int64)
+    n_rx = rx.shape[0]
+    cap = max(cap, n_rx)
+    out_seq = np.empty(cap, np.int64)
+    out_rx = np.empty(cap, np.int64)
+    out_pts = np.empty((cap, m, 2))
     scratch = np.empty((m, 2))
+    k = 0
     for s in range(s_count):
-        k = offsets[s] if fill else 0
-        c = 0
-        for cy in range(ny):
-            y0 = gy0 + cy * cell
-            for cx in range(nx):
-                x0 = gx0 + cx * cell
-                ci = cy * nx + cx
-                if cell_start[ci] == cell_start[ci + 1]:
-                    continue
-                if not _cell_hit(s, seq, img, a, u, n, length, x0, y0, x0 + cell, y0 + cell):
-                    continue
-                for j in range(cell_start[ci], cell_start[ci + 1]):
-                    r = cell_rx[j]
-                    if _backtrack(rx[r, 0], rx[r, 1], s, seq, img, a, u, n, length, scratch, fill):
-                        if fill:
-                            out_pts[k] = scratch
-                            out_seq[k] = s
-                            out_rx[k] = r
-                            k += 1
-                        c += 1
-        counts[s] = c
-    return counts
+        if cap - k < n_rx:
+            cap = max(2 * cap, k + n_rx)
+            grown_s = np.empty(cap, np.int64)
+            grown_s[:k] = out_seq[:k]
+            out_seq = grown_s
+            grown_r = np.empty(cap, np.int64)
+            grown_r[:k] = out_rx[:k]
+            out_rx = grown_r
+            grown_p = np.empty((cap, m, 2))
+            grown_p[:k] = out_pts[:k]
+            out_pts = grown_p
+        k = _multi_one(
+            s, seq, img, a, u, n, length, rx, cell_start, cell_rx, gx0, gy0, nx, ny, cell,
+            out_seq, out_rx, out_pts, k, scratch,
+        )  # fmt: skip
+    return out_seq[:k], out_rx[:k], out_pts[:k]
 
 
 def solve_sources(
@@ -284,10 +292,5 @@ def solve_sources(
         ny,
         CELL_M,
     )
-    dummy_i = np.zeros(0, np.int64)
-    counts = _multi(*args, dummy_i, dummy_i, dummy_i, np.zeros((0, m, 2)), False)
-    offsets, out_seq, out_rx, out_pts = _outputs(counts, m)
-    total = len(out_seq)
-    if total:
-        _multi(*args, offsets, out_seq, out_rx, out_pts, True)
+    out_seq, out_rx, out_pts = _multi(*args, 4 * len(rx) + len(seq))
     return out_seq, out_rx, out_pts
