@@ -295,12 +295,9 @@ def _search(
                 uy,
                 wc,
             )
-            kb = (v + 1) // 2
-            up = v > 0 and v % 2 == 0
             n_walk += 1
             g, sl, nq = _walk(
-                kb,
-                up,
+                v,
                 True,
                 nv,
                 n_walls,

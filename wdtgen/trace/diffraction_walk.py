@@ -12,6 +12,10 @@ from .coefficients import _E_MJ_PI4
 from .field import jones_reflect
 from .kernels import table_reflection, wedge_term
 
+# ``_setup`` and ``_walk`` allocate nothing and are compiled without numba's reference counting
+# (``_nrt=False``): called once per walked candidate with ~20 arrays each, the atomic
+# increments and decrements of their references took ~15 % of a Bowlus trace.
+
 #: Facet code of a diffraction vertex in per-interaction code arrays (walls >= 0, -1 floor,
 #: -2 ceiling); the walk writes it.
 EDGE_CODE = -9
@@ -23,7 +27,7 @@ def _ccw(ux, uy, dx, dy):
     return a + 2.0 * np.pi if a < 0.0 else a
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _setup(
     h,
     t,
@@ -99,10 +103,9 @@ def _rx_image(zr, kb, up, height):
     return -kb * height + zr if kb % 2 == 0 else -(kb - 1) * height - zr
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _walk(
-    kb,
-    up,
+    v,
     write,
     nv,
     n_walls,
@@ -133,10 +136,12 @@ def _walk(
     codes,
     dirs,
 ):
-    """Steps 2-4 for one vertical variant (kb bounces, ceiling first if ``up``) of a join set
-    up by ``_setup``. Returns (gain complex128, unfolded length [m], interactions). With
-    ``write`` it fills pts (q, 3), kinds (q,), codes (q,) in path order and dirs (2, 3) =
-    departure, arrival-from."""
+    """Steps 2-4 for vertical variant v (kb = (v + 1) // 2 bounces, ceiling first if v is even
+    and > 0) of a join set up by ``_setup``. Returns (gain complex128, unfolded length [m],
+    interactions). With ``write`` it fills pts (q, 3), kinds (q,), codes (q,) in path order
+    and dirs (2, 3) = departure, arrival-from."""
+    kb = (v + 1) // 2
+    up = v > 0 and v % 2 == 0
     dz = _rx_image(zr, kb, up, height) - zt
     s_tot = np.sqrt(l2 * l2 + dz * dz)
     c = l2 / s_tot

@@ -163,7 +163,7 @@ def _outside(px, py, ox, oy, dx, dy, sgn):
     return sgn * (dx * (py - oy) - dy * (px - ox)) < -1e-9
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _cell_hit(s, seq, img, a, u, n, length, x0, y0, x1, y1):
     """False if the rectangle [x0, x1] x [y0, y1] lies outside sequence s's last beam."""
     m = seq.shape[1]
@@ -194,13 +194,14 @@ def _cell_hit(s, seq, img, a, u, n, length, x0, y0, x1, y1):
     return True
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _multi_one(
     s, seq, img, a, u, n, length, rx, cell_start, cell_rx, gx0, gy0, nx, ny, cell,
     out_seq, out_rx, out_pts, k, scratch,
 ):  # fmt: skip
     """The valid receivers of sequence s (grid-cell order) written from row k; returns the next
-    free row (the buffers have room for every receiver)."""
+    free row (the buffers have room for every receiver). Allocates nothing: compiled without
+    reference counting (``_nrt=False``), which would cost ~40 atomic operations per call."""
     for cy in range(ny):
         y0 = gy0 + cy * cell
         for cx in range(nx):
@@ -213,7 +214,9 @@ def _multi_one(
             for j in range(cell_start[ci], cell_start[ci + 1]):
                 r = cell_rx[j]
                 if _backtrack(rx[r, 0], rx[r, 1], s, seq, img, a, u, n, length, scratch, True):
-                    out_pts[k] = scratch
+                    for jj in range(scratch.shape[0]):
+                        out_pts[k, jj, 0] = scratch[jj, 0]
+                        out_pts[k, jj, 1] = scratch[jj, 1]
                     out_seq[k] = s
                     out_rx[k] = r
                     k += 1
