@@ -115,240 +115,44 @@ def _search(
     kinds = np.full(depth, -1, np.int8)
     codes = np.full(depth, -9, np.int64)
     dirs = np.empty((2, 3))
-    zt = tx[2]
-    qh = h_wcos.shape[1]
     cnt = 0
-    n_bound = 0
-    n_walk = 0
-    n_join = 0
+    nc = np.zeros(3, np.int64)  # joins, candidates bounded, walked
     for r in range(n_links):
-        zr = rx[r, 2]
+        # Step 1 (``_bound_link``), the candidate buffers grown until they hold all of link r's.
         lim = _limit(heap, size, best, r, range_factor)
-        nbuf = 0
-        # Step 1: bounds of every candidate of link r.
-        for ti in range(t_off[r], t_off[r + 1]):
-            t = t_idx[ti]
-            e = t_edge[t]
-            s2 = t_len[t]
-            n = wedge_n[e]
-            m2 = t_walls[t]
-            # Whatever the head: |a| <= 2 bound(head) (the UTD terms sum to at most 2 sqrt(L),
-            # against A <= 1 / sqrt(s)) times the tail walls' envelopes at the steepest variant.
-            c_lo = s2 / np.sqrt(s2 * s2 + ((max_refl - m2 + 1) * height) ** 2)
-            tail_walls = 1.0
-            for a in range(t_nv[t]):
-                tail_walls *= _env_suf(env_suf, wall_mat[t_ident[t, a]], t_wcos[t, a] * c_lo)
-            tail_env = 2.0 * (1.0 + 1e-9) * tail_walls
-            inv_s = 1.0 / np.sqrt(s2)
-            for hw in range(max_refl - m2 + 1):
-                ub = h_emax[e, hw] * tail_env * SKIP_MARGIN
-                if ub * ub < lim:
-                    continue  # no head of (e, hw) is strong enough
-                for hb in range(N_BINS):
-                    g0 = h_off3[e, hw, hb]
-                    g1 = h_off3[e, hw, hb + 1]
-                    if g0 == g1:
-                        continue
-                    gb = h_bound[g0] * tail_env
-                    if gb * gb < lim:
-                        continue
-                    # The same with the head walls' envelopes (``head_wall_bounds``): smax is
-                    # non-increasing along the bin.
-                    ub = h_smax[g0] * tail_env * SKIP_MARGIN
-                    if ub * ub < lim:
-                        continue
-                    # Per unit of head bound, an upper bound of every candidate of the bin:
-                    # 2 (the UTD terms sum to at most 2 sqrt(L), against A <= 1 / sqrt(s)) or,
-                    # for a bin of at least BIN_MIN_HEADS heads, A <= 1 / sqrt(s) times the UTD
-                    # terms over the bin's angles phi_i (``utd_bound_interval``; the range of
-                    # the bin's heads, ``group_phi_ranges``).
-                    per = tail_env
-                    if g1 - g0 >= BIN_MIN_HEADS:
-                        ui = inv_s * 0.5 * tail_env
-                        ui *= utd_bound_interval(
-                            n, k, s2, h_plo3[e, hw, hb], h_phi3[e, hw, hb], t_phi[t]
-                        )
-                        per = min(per, ui)
-                        ub = h_bound[g0] * per
-                        if ub * ub < lim:
-                            continue
-                        ub = h_smax[g0] * per * SKIP_MARGIN
-                        if ub * ub < lim:
-                            continue
-                    for h in range(g0, g1):
-                        gb = h_bound[h] * per
-                        if gb * gb < lim:
-                            break  # heads of a bin come by decreasing bound
-                        ub = h_smax[h] * per * SKIP_MARGIN
-                        if ub * ub < lim:
-                            break
-                        ub = h_bound[h] * h_wenv[h] * per * SKIP_MARGIN
-                        if ub * ub < lim:
-                            continue
-                        walls = hw + m2
-
-                        rho, ls = h_len[h], h_ls[h]
-                        pi_, pd_ = h_phi[h], t_phi[t]
-                        n_join += 1
-                        t12, t3, t4 = utd_term_bounds(n, k, ls * s2 / (ls + s2), pi_, pd_)
-                        amp = h_bound[h] * np.sqrt(rho / (s2 * (rho + s2)))
-                        u1 = amp * (t12 + t3 + t4)
-                        if u1 * u1 < lim:
-                            continue
-                        # Face incidence cosines at horizontal propagation (times c per variant).
-                        x0 = 0.5 * (abs(np.sin(pi_)) + abs(np.sin(pd_)))
-                        xn = 0.5 * (abs(np.sin(n * np.pi - pi_)) + abs(np.sin(n * np.pi - pd_)))
-                        m0, mn = wall_mat[wedge_w0[e]], wall_mat[wedge_wn[e]]
-                        # Every variant at once: the envelopes of the faces and walls at the
-                        # steepest elevation any variant can have (their suffix envelopes).
-                        cj = max(c_lo, h_clo[h])
-                        u2 = amp * (
-                            t12
-                            + _env_suf(env_suf, mn, cj * xn) * t3
-                            + _env_suf(env_suf, m0, cj * x0) * t4
-                        )
-                        u2 *= h_wenv[h] * tail_walls * SKIP_MARGIN
-                        if u2 * u2 < lim:
-                            continue
-                        l2 = rho + s2
-                        for v in range(1 + 2 * (max_refl - walls)):
-                            kb = (v + 1) // 2
-                            up = v > 0 and v % 2 == 0
-                            dz = _rx_image(zr, kb, up, height) - zt
-                            st = np.sqrt(l2 * l2 + dz * dz)
-                            c = l2 / st
-                            b = amp * (
-                                t12 + _env(env, mn, c * xn) * t3 + _env(env, m0, c * x0) * t4
-                            )
-                            if h_ndiff[h] == 0:
-                                b *= np.sqrt(c)
-                            for a in range(qh):
-                                if h_kind[h, a] == 0:
-                                    b *= _env(env, wall_mat[h_ident[h, a]], h_wcos[h, a] * c)
-                            for a in range(t_nv[t]):
-                                b *= _env(env, wall_mat[t_ident[t, a]], t_wcos[t, a] * c)
-                            if kb:
-                                # Without wall reflections the field stays in the vertical plane
-                                # of the ray (vertical TX, soft diffraction): every bounce is TM.
-                                eb = env_tm if walls == 0 else env
-                                cz = abs(dz) / st
-                                n_c = (kb + 1) // 2 if up else kb // 2  # ceiling bounces
-                                b *= _env(eb, floor_mat, cz) ** (kb - n_c)
-                                b *= _env(eb, ceil_mat, cz) ** n_c
-                            n_bound += 1
-                            if b * b < lim:
-                                continue
-                            if nbuf == bcap:
-                                bcap *= 2
-                                b_val, b_idx = _grow_f(b_val, bcap), _grow_i(b_idx, bcap)
-                                b_h, b_t, b_v = (
-                                    _grow_i(b_h, bcap),
-                                    _grow_i(b_t, bcap),
-                                    _grow_i(b_v, bcap),
-                                )
-                            b_val[nbuf], b_h[nbuf], b_t[nbuf], b_v[nbuf] = b, h, t, v
-                            nbuf += 1
+        while True:
+            nbuf = _bound_link(
+                r, lim, t_off, t_idx, h_off3, h_plo3, h_phi3, h_kind, h_ident, h_len, h_ls, h_phi,
+                h_bound, h_ndiff, h_wcos, h_clo, h_wenv, h_smax, h_emax, t_edge, t_nv, t_ident,
+                t_len, t_phi, t_walls, t_wcos, tx, rx, wedge_n, wedge_w0, wedge_wn, wall_mat,
+                floor_mat, ceil_mat, height, k, max_refl, env, env_suf, env_tm,
+                b_val, b_h, b_t, b_v, nc,
+            )  # fmt: skip
+            if nbuf >= 0:
+                break
+            bcap *= 2
+            b_val, b_idx = _grow_f(b_val, bcap), _grow_i(b_idx, bcap)
+            b_h, b_t, b_v = _grow_i(b_h, bcap), _grow_i(b_t, bcap), _grow_i(b_v, bcap)
         if nbuf == 0:
             continue
-        # Steps 2-3, best first: pop the candidates from a max-heap of their bounds (ties: the
-        # lower buffer index first), until the bound falls below the limit.
-        for a in range(nbuf):
-            b_idx[a] = a
-        for a in range(nbuf // 2 - 1, -1, -1):
-            _sift(b_val, b_idx, a, nbuf)
-        left = nbuf
-        while left > 0:
-            i = b_idx[0]
-            b = b_val[i]
-            left -= 1
-            b_idx[0] = b_idx[left]
-            _sift(b_val, b_idx, 0, left)
-            if b * b < _limit(heap, size, best, r, range_factor):
-                break
-            h, t, v = b_h[i], b_t[i], b_v[i]
-            nv, n_walls, l2 = _setup(
-                h,
-                t,
-                h_nv,
-                h_kind,
-                h_ident,
-                h_xy,
-                h_cum,
-                h_len,
-                h_edge,
-                t_end,
-                t_nv,
-                t_ident,
-                t_xy,
-                t_cum,
-                t_len,
-                tx,
-                rx,
-                wedge_pos,
-                wall_n,
-                vx,
-                vy,
-                vc,
-                vk,
-                vi,
-                ux,
-                uy,
-                wc,
-            )
-            n_walk += 1
-            g, sl, nq = _walk(
-                v,
-                True,
-                nv,
-                n_walls,
-                l2,
-                vx,
-                vy,
-                vc,
-                vk,
-                vi,
-                ux,
-                uy,
-                zt,
-                zr,
-                wedge_u0,
-                wedge_n,
-                wedge_w0,
-                wedge_wn,
-                wall_n,
-                wall_mat,
-                coef,
-                floor_mat,
-                ceil_mat,
-                height,
-                k,
-                max_refl,
-                pts,
-                kinds,
-                codes,
-                dirs,
-            )
-            p = g.real * g.real + g.imag * g.imag
-            if p < best[r] * range_factor or not _push(heap, size, best, r, p):
-                continue
-            if cnt == cap:
+        # Steps 2-3 (``_walk_link``): a buffered candidate is kept at most once, so room for
+        # cnt + nbuf kept paths.
+        if cnt + nbuf > cap:
+            while cnt + nbuf > cap:
                 cap *= 2
-                o_r, o_h, o_t, o_v = (
-                    _grow_i(o_r, cap),
-                    _grow_i(o_h, cap),
-                    _grow_i(o_t, cap),
-                    _grow_i(o_v, cap),
-                )
-                o_g, o_s, o_n = _grow_c(o_g, cap), _grow_f(o_s, cap), _grow_i(o_n, cap)
-                o_p, o_d = _grow_p(o_p, cap), _grow_p(o_d, cap)
-                o_k, o_c = _grow_k(o_k, cap, -1), _grow_k(o_c, cap, -9)
-            o_r[cnt], o_h[cnt], o_t[cnt], o_v[cnt] = r, h, t, v
-            o_g[cnt], o_s[cnt], o_n[cnt] = g, sl, nq
-            o_p[cnt, :nq] = pts[:nq]
-            o_k[cnt, :nq] = kinds[:nq]
-            o_c[cnt, :nq] = codes[:nq]
-            o_d[cnt] = dirs
-            cnt += 1
+            o_r, o_h = _grow_i(o_r, cap), _grow_i(o_h, cap)
+            o_t, o_v = _grow_i(o_t, cap), _grow_i(o_v, cap)
+            o_g, o_s, o_n = _grow_c(o_g, cap), _grow_f(o_s, cap), _grow_i(o_n, cap)
+            o_p, o_d = _grow_p(o_p, cap), _grow_p(o_d, cap)
+            o_k, o_c = _grow_k(o_k, cap, -1), _grow_k(o_c, cap, -9)
+        cnt = _walk_link(
+            r, nbuf, b_val, b_h, b_t, b_v, b_idx, heap, size, best, range_factor, h_nv, h_kind,
+            h_ident, h_xy, h_cum, h_len, h_edge, t_end, t_nv, t_ident, t_xy, t_cum, t_len, tx,
+            rx, wedge_pos, wedge_u0, wedge_n, wedge_w0, wedge_wn, wall_n, wall_mat, coef,
+            floor_mat, ceil_mat, height, k, max_refl, vx, vy, vc, vk, vi, ux, uy, wc, pts, kinds,
+            codes, dirs, o_r, o_h, o_t, o_v, o_g, o_s, o_n, o_p, o_k, o_c, o_d, cnt, nc,
+        )  # fmt: skip
+    n_join, n_bound, n_walk = nc[0], nc[1], nc[2]
     counts = np.array([n_join, n_bound, n_walk, cnt], np.int64)
     return (
         o_r[:cnt],
@@ -364,6 +168,254 @@ def _search(
         o_d[:cnt],
         counts,
     )
+
+
+@nb.njit(cache=True, _nrt=False)
+def _bound_link(
+    r, lim, t_off, t_idx, h_off3, h_plo3, h_phi3, h_kind, h_ident, h_len, h_ls, h_phi, h_bound,
+    h_ndiff, h_wcos, h_clo, h_wenv, h_smax, h_emax, t_edge, t_nv, t_ident, t_len, t_phi, t_walls,
+    t_wcos, tx, rx, wedge_n, wedge_w0, wedge_wn, wall_mat, floor_mat, ceil_mat, height, k,
+    max_refl, env, env_suf, env_tm, b_val, b_h, b_t, b_v, nc,
+):  # fmt: skip
+    """Step 1 of link r at its limit ``lim``: its candidates above the limit into the buffers
+    b_* in the search's order. Returns their number, or -1 if the buffers are too small
+    (nothing counted then); adds the joins and the candidates bounded to nc[0], nc[1].
+    Allocates nothing, so it is compiled without numba's reference counting (``_nrt=False``:
+    the inlined helpers take arrays, whose atomic increments cost ~10 % of a trace)."""
+    zt = tx[2]
+    zr = rx[r, 2]
+    qh = h_wcos.shape[1]
+    n_join = 0
+    n_bound = 0
+    nbuf = 0
+    # Step 1: bounds of every candidate of link r.
+    for ti in range(t_off[r], t_off[r + 1]):
+        t = t_idx[ti]
+        e = t_edge[t]
+        s2 = t_len[t]
+        n = wedge_n[e]
+        m2 = t_walls[t]
+        # Whatever the head: |a| <= 2 bound(head) (the UTD terms sum to at most 2 sqrt(L),
+        # against A <= 1 / sqrt(s)) times the tail walls' envelopes at the steepest variant.
+        c_lo = s2 / np.sqrt(s2 * s2 + ((max_refl - m2 + 1) * height) ** 2)
+        tail_walls = 1.0
+        for a in range(t_nv[t]):
+            tail_walls *= _env_suf(env_suf, wall_mat[t_ident[t, a]], t_wcos[t, a] * c_lo)
+        tail_env = 2.0 * (1.0 + 1e-9) * tail_walls
+        inv_s = 1.0 / np.sqrt(s2)
+        for hw in range(max_refl - m2 + 1):
+            ub = h_emax[e, hw] * tail_env * SKIP_MARGIN
+            if ub * ub < lim:
+                continue  # no head of (e, hw) is strong enough
+            for hb in range(N_BINS):
+                g0 = h_off3[e, hw, hb]
+                g1 = h_off3[e, hw, hb + 1]
+                if g0 == g1:
+                    continue
+                gb = h_bound[g0] * tail_env
+                if gb * gb < lim:
+                    continue
+                # The same with the head walls' envelopes (``head_wall_bounds``): smax is
+                # non-increasing along the bin.
+                ub = h_smax[g0] * tail_env * SKIP_MARGIN
+                if ub * ub < lim:
+                    continue
+                # Per unit of head bound, an upper bound of every candidate of the bin:
+                # 2 (the UTD terms sum to at most 2 sqrt(L), against A <= 1 / sqrt(s)) or,
+                # for a bin of at least BIN_MIN_HEADS heads, A <= 1 / sqrt(s) times the UTD
+                # terms over the bin's angles phi_i (``utd_bound_interval``; the range of
+                # the bin's heads, ``group_phi_ranges``).
+                per = tail_env
+                if g1 - g0 >= BIN_MIN_HEADS:
+                    ui = inv_s * 0.5 * tail_env
+                    ui *= utd_bound_interval(
+                        n, k, s2, h_plo3[e, hw, hb], h_phi3[e, hw, hb], t_phi[t]
+                    )
+                    per = min(per, ui)
+                    ub = h_bound[g0] * per
+                    if ub * ub < lim:
+                        continue
+                    ub = h_smax[g0] * per * SKIP_MARGIN
+                    if ub * ub < lim:
+                        continue
+                for h in range(g0, g1):
+                    gb = h_bound[h] * per
+                    if gb * gb < lim:
+                        break  # heads of a bin come by decreasing bound
+                    ub = h_smax[h] * per * SKIP_MARGIN
+                    if ub * ub < lim:
+                        break
+                    ub = h_bound[h] * h_wenv[h] * per * SKIP_MARGIN
+                    if ub * ub < lim:
+                        continue
+                    walls = hw + m2
+
+                    rho, ls = h_len[h], h_ls[h]
+                    pi_, pd_ = h_phi[h], t_phi[t]
+                    n_join += 1
+                    t12, t3, t4 = utd_term_bounds(n, k, ls * s2 / (ls + s2), pi_, pd_)
+                    amp = h_bound[h] * np.sqrt(rho / (s2 * (rho + s2)))
+                    u1 = amp * (t12 + t3 + t4)
+                    if u1 * u1 < lim:
+                        continue
+                    # Face incidence cosines at horizontal propagation (times c per variant).
+                    x0 = 0.5 * (abs(np.sin(pi_)) + abs(np.sin(pd_)))
+                    xn = 0.5 * (abs(np.sin(n * np.pi - pi_)) + abs(np.sin(n * np.pi - pd_)))
+                    m0, mn = wall_mat[wedge_w0[e]], wall_mat[wedge_wn[e]]
+                    # Every variant at once: the envelopes of the faces and walls at the
+                    # steepest elevation any variant can have (their suffix envelopes).
+                    cj = max(c_lo, h_clo[h])
+                    u2 = amp * (
+                        t12
+                        + _env_suf(env_suf, mn, cj * xn) * t3
+                        + _env_suf(env_suf, m0, cj * x0) * t4
+                    )
+                    u2 *= h_wenv[h] * tail_walls * SKIP_MARGIN
+                    if u2 * u2 < lim:
+                        continue
+                    l2 = rho + s2
+                    for v in range(1 + 2 * (max_refl - walls)):
+                        kb = (v + 1) // 2
+                        up = v > 0 and v % 2 == 0
+                        dz = _rx_image(zr, kb, up, height) - zt
+                        st = np.sqrt(l2 * l2 + dz * dz)
+                        c = l2 / st
+                        b = amp * (
+                            t12 + _env(env, mn, c * xn) * t3 + _env(env, m0, c * x0) * t4
+                        )
+                        if h_ndiff[h] == 0:
+                            b *= np.sqrt(c)
+                        for a in range(qh):
+                            if h_kind[h, a] == 0:
+                                b *= _env(env, wall_mat[h_ident[h, a]], h_wcos[h, a] * c)
+                        for a in range(t_nv[t]):
+                            b *= _env(env, wall_mat[t_ident[t, a]], t_wcos[t, a] * c)
+                        if kb:
+                            # Without wall reflections the field stays in the vertical plane
+                            # of the ray (vertical TX, soft diffraction): every bounce is TM.
+                            eb = env_tm if walls == 0 else env
+                            cz = abs(dz) / st
+                            n_c = (kb + 1) // 2 if up else kb // 2  # ceiling bounces
+                            b *= _env(eb, floor_mat, cz) ** (kb - n_c)
+                            b *= _env(eb, ceil_mat, cz) ** n_c
+                        n_bound += 1
+                        if b * b < lim:
+                            continue
+                        if nbuf == len(b_val):
+                            return -1  # the caller grows the buffers and bounds r again
+                        b_val[nbuf], b_h[nbuf], b_t[nbuf], b_v[nbuf] = b, h, t, v
+                        nbuf += 1
+    nc[0] += n_join
+    nc[1] += n_bound
+    return nbuf
+
+
+@nb.njit(cache=True, _nrt=False)
+def _walk_link(
+    r, nbuf, b_val, b_h, b_t, b_v, b_idx, heap, size, best, range_factor, h_nv, h_kind, h_ident,
+    h_xy, h_cum, h_len, h_edge, t_end, t_nv, t_ident, t_xy, t_cum, t_len, tx, rx, wedge_pos,
+    wedge_u0, wedge_n, wedge_w0, wedge_wn, wall_n, wall_mat, coef, floor_mat, ceil_mat, height,
+    k, max_refl, vx, vy, vc, vk, vi, ux, uy, wc, pts, kinds, codes, dirs, o_r, o_h, o_t, o_v,
+    o_g, o_s, o_n, o_p, o_k, o_c, o_d, cnt, nc,
+):  # fmt: skip
+    """Steps 2-3 of link r over its ``nbuf`` buffered candidates: the kept paths written from
+    row ``cnt`` of the o_* buffers (which have room for all of them); returns the next free
+    row and adds the walks to nc[2]. Allocates nothing (``_nrt=False``, as ``_bound_link``)."""
+    zt = tx[2]
+    zr = rx[r, 2]
+    n_walk = 0
+    # Steps 2-3, best first: pop the candidates from a max-heap of their bounds (ties: the
+    # lower buffer index first), until the bound falls below the limit.
+    for a in range(nbuf):
+        b_idx[a] = a
+    for a in range(nbuf // 2 - 1, -1, -1):
+        _sift(b_val, b_idx, a, nbuf)
+    left = nbuf
+    while left > 0:
+        i = b_idx[0]
+        b = b_val[i]
+        left -= 1
+        b_idx[0] = b_idx[left]
+        _sift(b_val, b_idx, 0, left)
+        if b * b < _limit(heap, size, best, r, range_factor):
+            break
+        h, t, v = b_h[i], b_t[i], b_v[i]
+        nv, n_walls, l2 = _setup(
+            h,
+            t,
+            h_nv,
+            h_kind,
+            h_ident,
+            h_xy,
+            h_cum,
+            h_len,
+            h_edge,
+            t_end,
+            t_nv,
+            t_ident,
+            t_xy,
+            t_cum,
+            t_len,
+            tx,
+            rx,
+            wedge_pos,
+            wall_n,
+            vx,
+            vy,
+            vc,
+            vk,
+            vi,
+            ux,
+            uy,
+            wc,
+        )
+        n_walk += 1
+        g, sl, nq = _walk(
+            v,
+            True,
+            nv,
+            n_walls,
+            l2,
+            vx,
+            vy,
+            vc,
+            vk,
+            vi,
+            ux,
+            uy,
+            zt,
+            zr,
+            wedge_u0,
+            wedge_n,
+            wedge_w0,
+            wedge_wn,
+            wall_n,
+            wall_mat,
+            coef,
+            floor_mat,
+            ceil_mat,
+            height,
+            k,
+            max_refl,
+            pts,
+            kinds,
+            codes,
+            dirs,
+        )
+        p = g.real * g.real + g.imag * g.imag
+        if p < best[r] * range_factor or not _push(heap, size, best, r, p):
+            continue
+        o_r[cnt], o_h[cnt], o_t[cnt], o_v[cnt] = r, h, t, v
+        o_g[cnt], o_s[cnt], o_n[cnt] = g, sl, nq
+        for a in range(nq):
+            o_p[cnt, a, 0], o_p[cnt, a, 1], o_p[cnt, a, 2] = pts[a, 0], pts[a, 1], pts[a, 2]
+            o_k[cnt, a] = kinds[a]
+            o_c[cnt, a] = codes[a]
+        for a in range(2):
+            o_d[cnt, a, 0], o_d[cnt, a, 1], o_d[cnt, a, 2] = dirs[a, 0], dirs[a, 1], dirs[a, 2]
+        cnt += 1
+    nc[2] += n_walk
+    return cnt
 
 
 @nb.njit(cache=True, inline="always")
