@@ -135,23 +135,25 @@ def _search(
             b_h, b_t, b_v = _grow_i(b_h, bcap), _grow_i(b_t, bcap), _grow_i(b_v, bcap)
         if nbuf == 0:
             continue
-        # Steps 2-3 (``_walk_link``): a buffered candidate is kept at most once, so room for
-        # cnt + nbuf kept paths.
-        if cnt + nbuf > cap:
-            while cnt + nbuf > cap:
-                cap *= 2
+        # Steps 2-3 (``_walk_link``), resumed after growing the o_* buffers when they are full.
+        left = -1
+        while True:
+            cnt, left = _walk_link(
+                r, nbuf, left, b_val, b_h, b_t, b_v, b_idx, heap, size, best, range_factor,
+                h_nv, h_kind, h_ident, h_xy, h_cum, h_len, h_edge, t_end, t_nv, t_ident, t_xy,
+                t_cum, t_len, tx, rx, wedge_pos, wedge_u0, wedge_n, wedge_w0, wedge_wn, wall_n,
+                wall_mat, coef, floor_mat, ceil_mat, height, k, max_refl, vx, vy, vc, vk, vi, ux,
+                uy, wc, pts, kinds, codes, dirs, o_r, o_h, o_t, o_v, o_g, o_s, o_n, o_p, o_k,
+                o_c, o_d, cnt, nc,
+            )  # fmt: skip
+            if left == 0:
+                break
+            cap *= 2
             o_r, o_h = _grow_i(o_r, cap), _grow_i(o_h, cap)
             o_t, o_v = _grow_i(o_t, cap), _grow_i(o_v, cap)
             o_g, o_s, o_n = _grow_c(o_g, cap), _grow_f(o_s, cap), _grow_i(o_n, cap)
             o_p, o_d = _grow_p(o_p, cap), _grow_p(o_d, cap)
             o_k, o_c = _grow_k(o_k, cap, -1), _grow_k(o_c, cap, -9)
-        cnt = _walk_link(
-            r, nbuf, b_val, b_h, b_t, b_v, b_idx, heap, size, best, range_factor, h_nv, h_kind,
-            h_ident, h_xy, h_cum, h_len, h_edge, t_end, t_nv, t_ident, t_xy, t_cum, t_len, tx,
-            rx, wedge_pos, wedge_u0, wedge_n, wedge_w0, wedge_wn, wall_n, wall_mat, coef,
-            floor_mat, ceil_mat, height, k, max_refl, vx, vy, vc, vk, vi, ux, uy, wc, pts, kinds,
-            codes, dirs, o_r, o_h, o_t, o_v, o_g, o_s, o_n, o_p, o_k, o_c, o_d, cnt, nc,
-        )  # fmt: skip
     n_join, n_bound, n_walk = nc[0], nc[1], nc[2]
     counts = np.array([n_join, n_bound, n_walk, cnt], np.int64)
     return (
@@ -312,26 +314,32 @@ def _bound_link(
 
 @nb.njit(cache=True, _nrt=False)
 def _walk_link(
-    r, nbuf, b_val, b_h, b_t, b_v, b_idx, heap, size, best, range_factor, h_nv, h_kind, h_ident,
+    r, nbuf, left, b_val, b_h, b_t, b_v, b_idx, heap, size, best, range_factor, h_nv, h_kind, h_ident,
     h_xy, h_cum, h_len, h_edge, t_end, t_nv, t_ident, t_xy, t_cum, t_len, tx, rx, wedge_pos,
     wedge_u0, wedge_n, wedge_w0, wedge_wn, wall_n, wall_mat, coef, floor_mat, ceil_mat, height,
     k, max_refl, vx, vy, vc, vk, vi, ux, uy, wc, pts, kinds, codes, dirs, o_r, o_h, o_t, o_v,
     o_g, o_s, o_n, o_p, o_k, o_c, o_d, cnt, nc,
 ):  # fmt: skip
-    """Steps 2-3 of link r over its ``nbuf`` buffered candidates: the kept paths written from
-    row ``cnt`` of the o_* buffers (which have room for all of them); returns the next free
-    row and adds the walks to nc[2]. Allocates nothing (``_nrt=False``, as ``_bound_link``)."""
+    """Steps 2-3 of link r over its ``nbuf`` buffered candidates (``left`` < 0: start; else
+    resume with the ``left`` candidates still in the heap ``b_idx``): the kept paths written
+    from row ``cnt`` of the o_* buffers. Returns (next free row, 0) when the link is done, or
+    (row, candidates left) when the buffers are full; adds the walks to nc[2]. Allocates
+    nothing (``_nrt=False``, as ``_bound_link``)."""
     zt = tx[2]
     zr = rx[r, 2]
     n_walk = 0
     # Steps 2-3, best first: pop the candidates from a max-heap of their bounds (ties: the
     # lower buffer index first), until the bound falls below the limit.
-    for a in range(nbuf):
-        b_idx[a] = a
-    for a in range(nbuf // 2 - 1, -1, -1):
-        _sift(b_val, b_idx, a, nbuf)
-    left = nbuf
+    if left < 0:  # a fresh link: heapify its buffer
+        for a in range(nbuf):
+            b_idx[a] = a
+        for a in range(nbuf // 2 - 1, -1, -1):
+            _sift(b_val, b_idx, a, nbuf)
+        left = nbuf
     while left > 0:
+        if cnt == len(o_r):
+            nc[2] += n_walk
+            return cnt, left  # no room: the caller grows the o_* buffers and resumes
         i = b_idx[0]
         b = b_val[i]
         left -= 1
@@ -415,7 +423,7 @@ def _walk_link(
             o_d[cnt, a, 0], o_d[cnt, a, 1], o_d[cnt, a, 2] = dirs[a, 0], dirs[a, 1], dirs[a, 2]
         cnt += 1
     nc[2] += n_walk
-    return cnt
+    return cnt, 0
 
 
 @nb.njit(cache=True, inline="always")
