@@ -62,6 +62,20 @@ def shoot(
     d = np.stack([np.cos(azimuth), np.sin(azimuth)], axis=1)
     if max_transmissions == 0:
         return _shoot_reflect(rays, geom, o, d, max_order)
+    return _shoot_numpy(rays, geom, o, d, max_order, max_transmissions)
+
+
+def _shoot_numpy(
+    rays: WallRays,
+    geom: Geometry,
+    o: np.ndarray,
+    d: np.ndarray,
+    max_order: int,
+    max_transmissions: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``shoot`` from origins ``o`` (N, 2) along ``d`` (N, 2), any transmission budget, in
+    NumPy (without transmissions ``_shoot_reflect`` does the same faster, bitwise)."""
+    n = len(o)
     seq = np.full((n, max_order), -1, dtype=np.int32)
     base = np.arange(n, dtype=np.int64)
     m = np.zeros(n, dtype=np.int64)
