@@ -37,9 +37,7 @@ def test_solve_sources_finds_what_solve_finds_per_sequence(tracer):
     rx = rx_grid(procedural_floorplan("synth-A")).positions[::3, :2]
     e = int(np.argmax(geom.wedge_n))
     origin, sector = edge_sector(geom, e)
-    seqs = discovery.discover_sequences(
-        tracer.rays, geom, origin, 2, 512, sector=sector
-    )
+    seqs = discovery.discover_sequences(tracer.rays, geom, origin, 2, 512, sector=sector)
     for seq in seqs:
         src = np.broadcast_to(origin, (len(seq), 2))
         img, ok = images(src, seq, geom.a, geom.n)

@@ -1,6 +1,8 @@
 """The field walk of one diffracted path (numba; steps 2-4 of ``diffraction.py``): vertical
 variant set-up, reflections in the ``field.jones_gain`` basis, the UTD dyadic at each edge, the
 interaction points, kinds and facet codes in path order.
+Steps 2-3 of one link over its buffered candidates, best first (``_walk_link``, called by
+the search kernel ``diffraction_search._search``).
 """
 
 from __future__ import annotations
@@ -9,6 +11,7 @@ import numba as nb
 import numpy as np
 
 from .coefficients import _E_MJ_PI4
+from .diffraction_bounds import _limit, _push
 from .field import jones_reflect
 from .kernels import table_reflection, wedge_term
 
@@ -255,3 +258,137 @@ def _walk(
         dirs[1, 0], dirs[1, 1], dirs[1, 2] = -dx, -dy, -dd
     gain = amp * np.exp(-1j * k * s_tot) * proj
     return gain, s_tot, q
+
+
+@nb.njit(cache=True, _nrt=False)
+def _walk_link(
+    r, nbuf, left, b_val, b_h, b_t, b_v, b_idx, heap, size, best, range_factor, h_nv, h_kind,
+    h_ident, h_xy, h_cum, h_len, h_edge, t_end, t_nv, t_ident, t_xy, t_cum, t_len, tx, rx,
+    wedge_pos, wedge_u0, wedge_n, wedge_w0, wedge_wn, wall_n, wall_mat, coef, floor_mat, ceil_mat,
+    height, k, max_refl, vx, vy, vc, vk, vi, ux, uy, wc, pts, kinds, codes, dirs, o_r, o_h, o_t,
+    o_v, o_g, o_s, o_n, o_p, o_k, o_c, o_d, cnt, nc,
+):  # fmt: skip
+    """Steps 2-3 of link r over its ``nbuf`` buffered candidates (``left`` < 0: start; else
+    resume with the ``left`` candidates still in the heap ``b_idx``): the kept paths written
+    from row ``cnt`` of the o_* buffers. Returns (next free row, 0) when the link is done, or
+    (row, candidates left) when the buffers are full; adds the walks to nc[2]. Allocates
+    nothing (``_nrt=False``, as ``_bound_link``)."""
+    zt = tx[2]
+    zr = rx[r, 2]
+    n_walk = 0
+    # Steps 2-3, best first: pop the candidates from a max-heap of their bounds (ties: the
+    # lower buffer index first), until the bound falls below the limit.
+    if left < 0:  # a fresh link: heapify its buffer
+        for a in range(nbuf):
+            b_idx[a] = a
+        for a in range(nbuf // 2 - 1, -1, -1):
+            _sift(b_val, b_idx, a, nbuf)
+        left = nbuf
+    while left > 0:
+        if cnt == len(o_r):
+            nc[2] += n_walk
+            return cnt, left  # no room: the caller grows the o_* buffers and resumes
+        i = b_idx[0]
+        b = b_val[i]
+        left -= 1
+        b_idx[0] = b_idx[left]
+        _sift(b_val, b_idx, 0, left)
+        if b * b < _limit(heap, size, best, r, range_factor):
+            break
+        h, t, v = b_h[i], b_t[i], b_v[i]
+        nv, n_walls, l2 = _setup(
+            h,
+            t,
+            h_nv,
+            h_kind,
+            h_ident,
+            h_xy,
+            h_cum,
+            h_len,
+            h_edge,
+            t_end,
+            t_nv,
+            t_ident,
+            t_xy,
+            t_cum,
+            t_len,
+            tx,
+            rx,
+            wedge_pos,
+            wall_n,
+            vx,
+            vy,
+            vc,
+            vk,
+            vi,
+            ux,
+            uy,
+            wc,
+        )
+        n_walk += 1
+        g, sl, nq = _walk(
+            v,
+            True,
+            nv,
+            n_walls,
+            l2,
+            vx,
+            vy,
+            vc,
+            vk,
+            vi,
+            ux,
+            uy,
+            zt,
+            zr,
+            wedge_u0,
+            wedge_n,
+            wedge_w0,
+            wedge_wn,
+            wall_n,
+            wall_mat,
+            coef,
+            floor_mat,
+            ceil_mat,
+            height,
+            k,
+            max_refl,
+            pts,
+            kinds,
+            codes,
+            dirs,
+        )
+        p = g.real * g.real + g.imag * g.imag
+        if p < best[r] * range_factor or not _push(heap, size, best, r, p):
+            continue
+        o_r[cnt], o_h[cnt], o_t[cnt], o_v[cnt] = r, h, t, v
+        o_g[cnt], o_s[cnt], o_n[cnt] = g, sl, nq
+        for a in range(nq):
+            o_p[cnt, a, 0], o_p[cnt, a, 1], o_p[cnt, a, 2] = pts[a, 0], pts[a, 1], pts[a, 2]
+            o_k[cnt, a] = kinds[a]
+            o_c[cnt, a] = codes[a]
+        for a in range(2):
+            o_d[cnt, a, 0], o_d[cnt, a, 1], o_d[cnt, a, 2] = dirs[a, 0], dirs[a, 1], dirs[a, 2]
+        cnt += 1
+    nc[2] += n_walk
+    return cnt, 0
+
+
+@nb.njit(cache=True, inline="always")
+def _sift(val, idx, i, n):
+    """Sift entry i of the max-heap ``idx[:n]`` (keys val[idx], ties: smaller idx first) down."""
+    while True:
+        a = 2 * i + 1
+        if a >= n:
+            return
+        b = a + 1
+        m = a
+        if b < n and (
+            val[idx[b]] > val[idx[a]] or (val[idx[b]] == val[idx[a]] and idx[b] < idx[a])
+        ):
+            m = b
+        x, y = idx[i], idx[m]
+        if val[x] > val[y] or (val[x] == val[y] and x < y):
+            return
+        idx[i], idx[m] = y, x
+        i = m
