@@ -114,6 +114,14 @@ def _search(
     kinds = np.full(depth, -1, np.int8)
     codes = np.full(depth, -9, np.int64)
     dirs = np.empty((2, 3))
+    # |sin| of each head's incidence angle from both faces (the face cosines of step 1 at
+    # horizontal propagation), once per head instead of once per join; same expressions.
+    h_s0 = np.empty(len(h_phi))
+    h_sn = np.empty(len(h_phi))
+    for h in range(len(h_phi)):
+        pi_ = h_phi[h]
+        h_s0[h] = abs(np.sin(pi_))
+        h_sn[h] = abs(np.sin(wedge_n[h_edge[h]] * np.pi - pi_))
     cnt = 0
     nc = np.zeros(3, np.int64)  # joins, candidates bounded, walked
     for r in range(n_links):
@@ -122,8 +130,8 @@ def _search(
         while True:
             nbuf = _bound_link(
                 r, lim, t_off, t_idx, h_off3, h_plo3, h_phi3, h_kind, h_ident, h_len, h_ls, h_phi,
-                h_bound, h_ndiff, h_wcos, h_clo, h_wenv, h_smax, h_emax, t_edge, t_nv, t_ident,
-                t_len, t_phi, t_walls, t_wcos, tx, rx, wedge_n, wedge_w0, wedge_wn, wall_mat,
+                h_s0, h_sn, h_bound, h_ndiff, h_wcos, h_clo, h_wenv, h_smax, h_emax, t_edge, t_nv,
+                t_ident, t_len, t_phi, t_walls, t_wcos, tx, rx, wedge_n, wedge_w0, wedge_wn, wall_mat,
                 floor_mat, ceil_mat, height, k, max_refl, env, env_suf, env_tm,
                 b_val, b_h, b_t, b_v, nc,
             )  # fmt: skip
@@ -173,8 +181,8 @@ def _search(
 
 @nb.njit(cache=True, _nrt=False)
 def _bound_link(
-    r, lim, t_off, t_idx, h_off3, h_plo3, h_phi3, h_kind, h_ident, h_len, h_ls, h_phi, h_bound,
-    h_ndiff, h_wcos, h_clo, h_wenv, h_smax, h_emax, t_edge, t_nv, t_ident, t_len, t_phi, t_walls,
+    r, lim, t_off, t_idx, h_off3, h_plo3, h_phi3, h_kind, h_ident, h_len, h_ls, h_phi, h_s0,
+    h_sn, h_bound, h_ndiff, h_wcos, h_clo, h_wenv, h_smax, h_emax, t_edge, t_nv, t_ident, t_len, t_phi, t_walls,
     t_wcos, tx, rx, wedge_n, wedge_w0, wedge_wn, wall_mat, floor_mat, ceil_mat, height, k,
     max_refl, env, env_suf, env_tm, b_val, b_h, b_t, b_v, nc,
 ):  # fmt: skip
@@ -204,6 +212,9 @@ def _bound_link(
             tail_walls *= _env_suf(env_suf, wall_mat[t_ident[t, a]], t_wcos[t, a] * c_lo)
         tail_env = 2.0 * (1.0 + 1e-9) * tail_walls
         inv_s = 1.0 / np.sqrt(s2)
+        pd_ = t_phi[t]
+        t_s0 = abs(np.sin(pd_))
+        t_sn = abs(np.sin(n * np.pi - pd_))
         for hw in range(max_refl - m2 + 1):
             ub = h_emax[e, hw] * tail_env * SKIP_MARGIN
             if ub * ub < lim:
@@ -252,7 +263,7 @@ def _bound_link(
                     walls = hw + m2
 
                     rho, ls = h_len[h], h_ls[h]
-                    pi_, pd_ = h_phi[h], t_phi[t]
+                    pi_ = h_phi[h]
                     n_join += 1
                     t12, t3, t4 = utd_term_bounds(n, k, ls * s2 / (ls + s2), pi_, pd_)
                     amp = h_bound[h] * np.sqrt(rho / (s2 * (rho + s2)))
@@ -260,8 +271,8 @@ def _bound_link(
                     if u1 * u1 < lim:
                         continue
                     # Face incidence cosines at horizontal propagation (times c per variant).
-                    x0 = 0.5 * (abs(np.sin(pi_)) + abs(np.sin(pd_)))
-                    xn = 0.5 * (abs(np.sin(n * np.pi - pi_)) + abs(np.sin(n * np.pi - pd_)))
+                    x0 = 0.5 * (h_s0[h] + t_s0)
+                    xn = 0.5 * (h_sn[h] + t_sn)
                     m0, mn = wall_mat[wedge_w0[e]], wall_mat[wedge_wn[e]]
                     # Every variant at once: the envelopes of the faces and walls at the
                     # steepest elevation any variant can have (their suffix envelopes).
