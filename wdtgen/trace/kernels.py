@@ -44,6 +44,8 @@ _SQRT_PI = np.sqrt(np.pi)
 #: sup_x |F(x)| of the UTD transition function (|F| rises monotonically to 1,
 #: |F|^2 ~ 1 - 5 / (4 x^2)); ``term_bound`` uses it (checked on a dense grid by the tests).
 F_ABS_MAX = 1.0
+#: A little below 2 / pi (``term_bound``'s lower bound of sin).
+_TWO_OVER_PI_LO = 0.6366
 
 
 @nb.njit(cache=True, inline="always")
@@ -121,11 +123,20 @@ def term_bound(beta: float, sign: int, n: float, two_kl: float) -> float:
     x = eps / (2.0 * n)
     c = abs(np.cos(x))
     s = abs(np.sin(x))
+    root = np.sqrt(two_kl)
+    if s > 0.0:
+        # The far bound wins without sin(|eps| / 2) when it is below a lower bound of the near
+        # one: sin y >= (2 / pi) min(y, pi - y) on [0, pi] (Jordan), with a margin of 1e-6 far
+        # above the rounding of either; the value returned is then the same ``far``.
+        m = min(0.5 * abs_eps, np.pi - 0.5 * abs_eps)
+        far = F_ABS_MAX * c / s
+        if far < _SQRT_PI * c * (_TWO_OVER_PI_LO * m) / s * root * (1.0 - 1e-6):
+            return far
     if abs_eps < 1e-12:
         ratio = n
     else:
         ratio = np.sin(0.5 * abs_eps) / s
-    near = _SQRT_PI * c * ratio * np.sqrt(two_kl)
+    near = _SQRT_PI * c * ratio * root
     if s > 0.0:
         far = F_ABS_MAX * c / s
         if far < near:
