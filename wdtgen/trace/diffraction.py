@@ -63,7 +63,7 @@ from .diffraction_bounds import (
     head_wall_bounds,
     suffix_envelope,
 )
-from .diffraction_search import _search
+from .diffraction_search import _search, by_end
 from .geometry import Geometry
 
 
@@ -131,13 +131,12 @@ class Joins:
         """Steps 1-3 for every link of the block with ``tails`` (``top`` is updated); None if
         no path."""
         h = self.heads
-        # Tails grouped by receiver through an index (stable: the order of the search's
-        # candidate buffer, hence its tie-breaks, is that of a sorted copy; no copy made).
+        # Tails grouped by receiver through an index (a stable counting sort: the order of the
+        # search's candidate buffer, hence its tie-breaks, is that of a sorted copy; no copy).
         t = tails
         if len(h) == 0 or len(t) == 0:
             return None
-        order = np.argsort(t.end, kind="stable").astype(np.int64)
-        t_off = np.searchsorted(t.end[order], np.arange(len(self.rx) + 1), "left").astype(np.int64)
+        order, t_off = by_end(t.end, len(self.rx))
         link, ch, ct, cv, gain, length, n_int, pts, kinds, codes, dirs, counts = _search(
             t_off,
             order,

@@ -321,6 +321,25 @@ def _bound_link(
 
 
 @nb.njit(cache=True)
+def by_end(end, n_links):
+    """(order, offsets): the stable counting sort of the tails by receiver ``end`` (N,) in
+    [0, n_links), the permutation ``np.argsort(end, kind="stable")`` and the start of each
+    receiver's run (n_links + 1,), in two passes."""
+    off = np.zeros(n_links + 1, np.int64)
+    for i in range(len(end)):
+        off[end[i] + 1] += 1
+    for r in range(n_links):
+        off[r + 1] += off[r]
+    pos = off[:-1].copy()
+    order = np.empty(len(end), np.int64)
+    for i in range(len(end)):
+        r = end[i]
+        order[pos[r]] = i
+        pos[r] += 1
+    return order, off
+
+
+@nb.njit(cache=True)
 def _grow_i(a, n):
     out = np.empty(n, np.int64)
     out[: len(a)] = a
