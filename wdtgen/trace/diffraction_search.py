@@ -106,6 +106,9 @@ def _search(
     b_t = np.empty(bcap, np.int64)
     b_v = np.empty(bcap, np.int64)
     b_idx = np.empty(bcap, np.int64)
+    b_j = np.empty(bcap, np.int64)  # join slot of each candidate (the walk's ``jc`` rows)
+    j_ok = np.zeros(bcap, np.bool_)
+    jc = np.empty((bcap, 2, 18))
     q = h_kind.shape[1] + 1 + t_ident.shape[1] + 2
     vx, vy, vc = np.empty(q), np.empty(q), np.empty(q)
     vk, vi = np.empty(q, np.int64), np.empty(q, np.int64)
@@ -131,27 +134,28 @@ def _search(
             nbuf = _bound_link(
                 r, lim, t_off, t_idx, h_off3, h_plo3, h_phi3, h_kind, h_ident, h_len, h_ls, h_phi,
                 h_s0, h_sn, h_bound, h_ndiff, h_wcos, h_clo, h_wenv, h_smax, h_emax, t_edge, t_nv,
-                t_ident, t_len, t_phi, t_walls, t_wcos, tx, rx, wedge_n, wedge_w0, wedge_wn, wall_mat,
-                floor_mat, ceil_mat, height, k, max_refl, env, env_suf, env_tm,
-                b_val, b_h, b_t, b_v, nc,
+                t_ident, t_len, t_phi, t_walls, t_wcos, tx, rx, wedge_n, wedge_w0, wedge_wn,
+                wall_mat, floor_mat, ceil_mat, height, k, max_refl, env, env_suf, env_tm, b_val,
+                b_h, b_t, b_v, b_j, nc,
             )  # fmt: skip
             if nbuf >= 0:
                 break
             bcap *= 2
             b_val, b_idx = _grow_f(b_val, bcap), _grow_i(b_idx, bcap)
             b_h, b_t, b_v = _grow_i(b_h, bcap), _grow_i(b_t, bcap), _grow_i(b_v, bcap)
+            b_j, j_ok, jc = _grow_i(b_j, bcap), np.zeros(bcap, np.bool_), np.empty((bcap, 2, 18))
         if nbuf == 0:
             continue
         # Steps 2-3 (``_walk_link``), resumed after growing the o_* buffers when they are full.
         left = -1
         while True:
             cnt, left = _walk_link(
-                r, nbuf, left, b_val, b_h, b_t, b_v, b_idx, heap, size, best, range_factor,
-                h_nv, h_kind, h_ident, h_xy, h_cum, h_len, h_edge, t_end, t_nv, t_ident, t_xy,
-                t_cum, t_len, tx, rx, wedge_pos, wedge_u0, wedge_n, wedge_w0, wedge_wn, wall_n,
-                wall_mat, coef, floor_mat, ceil_mat, height, k, max_refl, vx, vy, vc, vk, vi, ux,
-                uy, wc, pts, kinds, codes, dirs, o_r, o_h, o_t, o_v, o_g, o_s, o_n, o_p, o_k,
-                o_c, o_d, cnt, nc,
+                r, nbuf, left, b_val, b_h, b_t, b_v, b_j, b_idx, j_ok, jc, heap, size, best,
+                range_factor, h_nv, h_kind, h_ident, h_xy, h_cum, h_len, h_edge, t_end, t_nv,
+                t_ident, t_xy, t_cum, t_len, tx, rx, wedge_pos, wedge_u0, wedge_n, wedge_w0,
+                wedge_wn, wall_n, wall_mat, coef, floor_mat, ceil_mat, height, k, max_refl, vx, vy,
+                vc, vk, vi, ux, uy, wc, pts, kinds, codes, dirs, o_r, o_h, o_t, o_v, o_g, o_s, o_n,
+                o_p, o_k, o_c, o_d, cnt, nc,
             )  # fmt: skip
             if left == 0:
                 break
@@ -181,14 +185,16 @@ def _search(
 
 @nb.njit(cache=True, _nrt=False)
 def _bound_link(
-    r, lim, t_off, t_idx, h_off3, h_plo3, h_phi3, h_kind, h_ident, h_len, h_ls, h_phi, h_s0,
-    h_sn, h_bound, h_ndiff, h_wcos, h_clo, h_wenv, h_smax, h_emax, t_edge, t_nv, t_ident, t_len, t_phi, t_walls,
-    t_wcos, tx, rx, wedge_n, wedge_w0, wedge_wn, wall_mat, floor_mat, ceil_mat, height, k,
-    max_refl, env, env_suf, env_tm, b_val, b_h, b_t, b_v, nc,
+    r, lim, t_off, t_idx, h_off3, h_plo3, h_phi3, h_kind, h_ident, h_len, h_ls, h_phi, h_s0, h_sn,
+    h_bound, h_ndiff, h_wcos, h_clo, h_wenv, h_smax, h_emax, t_edge, t_nv, t_ident, t_len, t_phi,
+    t_walls, t_wcos, tx, rx, wedge_n, wedge_w0, wedge_wn, wall_mat, floor_mat, ceil_mat, height, k,
+    max_refl, env, env_suf, env_tm, b_val, b_h, b_t, b_v, b_j, nc,
 ):  # fmt: skip
     """Step 1 of link r at its limit ``lim``: its candidates above the limit into the buffers
-    b_* in the search's order. Returns their number, or -1 if the buffers are too small
-    (nothing counted then); adds the joins and the candidates bounded to nc[0], nc[1].
+    b_* in the search's order (b_j: the candidate's join slot, shared by the variants of one
+    join, so the walk computes a join's trigonometry once). Returns their number, or -1 if the
+    buffers are too small (nothing counted then); adds the joins and the candidates bounded to
+    nc[0], nc[1].
     Allocates nothing, so it is compiled without numba's reference counting (``_nrt=False``:
     the inlined helpers take arrays, whose atomic increments cost ~10 % of a trace)."""
     zt = tx[2]
@@ -197,6 +203,7 @@ def _bound_link(
     n_join = 0
     n_bound = 0
     nbuf = 0
+    nj = 0  # joins with a buffered candidate (their slots in b_j)
     # Step 1: bounds of every candidate of link r.
     for ti in range(t_off[r], t_off[r + 1]):
         t = t_idx[ti]
@@ -286,6 +293,7 @@ def _bound_link(
                     if u2 * u2 < lim:
                         continue
                     l2 = rho + s2
+                    slot = -1
                     for v in range(1 + 2 * (max_refl - walls)):
                         kb = (v + 1) // 2
                         up = v > 0 and v % 2 == 0
@@ -313,7 +321,11 @@ def _bound_link(
                             continue
                         if nbuf == len(b_val):
                             return -1  # the caller grows the buffers and bounds r again
+                        if slot < 0:
+                            slot = nj
+                            nj += 1
                         b_val[nbuf], b_h[nbuf], b_t[nbuf], b_v[nbuf] = b, h, t, v
+                        b_j[nbuf] = slot
                         nbuf += 1
     nc[0] += n_join
     nc[1] += n_bound

@@ -13,7 +13,7 @@ import numpy as np
 from .coefficients import _E_MJ_PI4
 from .diffraction_bounds import _limit, _push
 from .field import jones_reflect
-from .kernels import table_reflection, wedge_term
+from .kernels import table_reflection, wedge_term_from, wedge_trig
 
 # ``_setup`` and ``_walk`` allocate nothing and are compiled without numba's reference counting
 # (``_nrt=False``): called once per walked candidate with ~20 arrays each, the atomic
@@ -138,11 +138,16 @@ def _walk(
     kinds,
     codes,
     dirs,
+    jc,
+    j,
+    cached,
 ):
     """Steps 2-4 for vertical variant v (kb = (v + 1) // 2 bounces, ceiling first if v is even
     and > 0) of a join set up by ``_setup``. Returns (gain complex128, unfolded length [m],
     interactions). With ``write`` it fills pts (q, 3), kinds (q,), codes (q,) in path order
-    and dirs (2, 3) = departure, arrival-from."""
+    and dirs (2, 3) = departure, arrival-from. ``jc[j]`` (D, 18): per edge of the join (the
+    first D), its variant-independent trigonometry (``wedge_trig`` of the four terms, the sums of
+    |sin| of the face angles), read if ``cached``, else computed and written."""
     kb = (v + 1) // 2
     up = v > 0 and v % 2 == 0
     dz = _rx_image(zr, kb, up, height) - zt
@@ -163,6 +168,7 @@ def _walk(
     iv = 1  # next vertex
     ib = 0  # next bounce
     q = 0
+    de = 0  # next edge
     while iv <= nv or ib < kb:
         s_b = np.inf
         if ib < kb:
@@ -184,8 +190,32 @@ def _walk(
             else:
                 ed = vi[iv]
                 n = wedge_n[ed]
-                phi_i = _ccw(wedge_u0[ed, 0], wedge_u0[ed, 1], -ux[seg - 1], -uy[seg - 1])
-                phi_d = _ccw(wedge_u0[ed, 0], wedge_u0[ed, 1], ux[seg], uy[seg])
+                if not (cached and de < jc.shape[1]):
+                    # The angles and their trigonometry depend on the 2D chain only.
+                    phi_i = _ccw(wedge_u0[ed, 0], wedge_u0[ed, 1], -ux[seg - 1], -uy[seg - 1])
+                    phi_d = _ccw(wedge_u0[ed, 0], wedge_u0[ed, 1], ux[seg], uy[seg])
+                    bm, bp = phi_d - phi_i, phi_d + phi_i
+                    a0, a1, a2, a3 = wedge_trig(bm, 1, n)
+                    b0, b1, b2, b3 = wedge_trig(bm, -1, n)
+                    c0, c1, c2, c3 = wedge_trig(bp, 1, n)
+                    f0, f1, f2, f3 = wedge_trig(bp, -1, n)
+                    s0 = abs(np.sin(phi_i)) + abs(np.sin(phi_d))
+                    sn_ = abs(np.sin(n * np.pi - phi_i)) + abs(np.sin(n * np.pi - phi_d))
+                    if de < jc.shape[1]:
+                        w = jc[j, de]
+                        w[0], w[1], w[2], w[3] = a0, a1, a2, a3
+                        w[4], w[5], w[6], w[7] = b0, b1, b2, b3
+                        w[8], w[9], w[10], w[11] = c0, c1, c2, c3
+                        w[12], w[13], w[14], w[15] = f0, f1, f2, f3
+                        w[16], w[17] = s0, sn_
+                else:
+                    w = jc[j, de]
+                    a0, a1, a2, a3 = w[0], w[1], w[2], w[3]
+                    b0, b1, b2, b3 = w[4], w[5], w[6], w[7]
+                    c0, c1, c2, c3 = w[8], w[9], w[10], w[11]
+                    f0, f1, f2, f3 = w[12], w[13], w[14], w[15]
+                    s0, sn_ = w[16], w[17]
+                de += 1
                 nxt = l2
                 for b in range(iv + 1, nv + 1):
                     if vk[b] == 1:
@@ -199,14 +229,13 @@ def _walk(
                     first = False
                 amp = amp * np.sqrt(big_s / (sn * (big_s + sn)))
                 two_kl = 2.0 * k * ls * sn * c * c / (ls + sn)
-                bm, bp = phi_d - phi_i, phi_d + phi_i
-                d1 = wedge_term(bm, 1, n, two_kl, False)
-                d2 = wedge_term(bm, -1, n, two_kl, False)
-                d3 = wedge_term(bp, 1, n, two_kl, shadow)
-                d4 = wedge_term(bp, -1, n, two_kl, shadow)
+                d1 = wedge_term_from(a0, a1, a2, a3, two_kl, False)
+                d2 = wedge_term_from(b0, b1, b2, b3, two_kl, False)
+                d3 = wedge_term_from(c0, c1, c2, c3, two_kl, shadow)
+                d4 = wedge_term_from(f0, f1, f2, f3, two_kl, shadow)
                 pref = -_E_MJ_PI4 / (2.0 * n * np.sqrt(2.0 * np.pi * k) * c)
-                cos0 = c * 0.5 * (abs(np.sin(phi_i)) + abs(np.sin(phi_d)))
-                cosn = c * 0.5 * (abs(np.sin(n * np.pi - phi_i)) + abs(np.sin(n * np.pi - phi_d)))
+                cos0 = c * 0.5 * s0
+                cosn = c * 0.5 * sn_
                 r0_te, r0_tm = table_reflection(coef, wall_mat[wedge_w0[ed]], cos0)
                 rn_te, rn_tm = table_reflection(coef, wall_mat[wedge_wn[ed]], cosn)
                 d_s = pref * (d1 + d2 + rn_te * d3 + r0_te * d4)
@@ -262,14 +291,15 @@ def _walk(
 
 @nb.njit(cache=True, _nrt=False)
 def _walk_link(
-    r, nbuf, left, b_val, b_h, b_t, b_v, b_idx, heap, size, best, range_factor, h_nv, h_kind,
-    h_ident, h_xy, h_cum, h_len, h_edge, t_end, t_nv, t_ident, t_xy, t_cum, t_len, tx, rx,
+    r, nbuf, left, b_val, b_h, b_t, b_v, b_j, b_idx, j_ok, jc, heap, size, best, range_factor, h_nv,
+    h_kind, h_ident, h_xy, h_cum, h_len, h_edge, t_end, t_nv, t_ident, t_xy, t_cum, t_len, tx, rx,
     wedge_pos, wedge_u0, wedge_n, wedge_w0, wedge_wn, wall_n, wall_mat, coef, floor_mat, ceil_mat,
     height, k, max_refl, vx, vy, vc, vk, vi, ux, uy, wc, pts, kinds, codes, dirs, o_r, o_h, o_t,
     o_v, o_g, o_s, o_n, o_p, o_k, o_c, o_d, cnt, nc,
 ):  # fmt: skip
     """Steps 2-3 of link r over its ``nbuf`` buffered candidates (``left`` < 0: start; else
-    resume with the ``left`` candidates still in the heap ``b_idx``): the kept paths written
+    resume with the ``left`` candidates still in the heap ``b_idx``; b_j: each candidate's join
+    slot, j_ok: whether the join's ``jc`` row is filled): the kept paths written
     from row ``cnt`` of the o_* buffers. Returns (next free row, 0) when the link is done, or
     (row, candidates left) when the buffers are full; adds the walks to nc[2]. Allocates
     nothing (``_nrt=False``, as ``_bound_link``)."""
@@ -281,6 +311,7 @@ def _walk_link(
     if left < 0:  # a fresh link: heapify its buffer
         for a in range(nbuf):
             b_idx[a] = a
+            j_ok[a] = False
         for a in range(nbuf // 2 - 1, -1, -1):
             _sift(b_val, b_idx, a, nbuf)
         left = nbuf
@@ -295,7 +326,7 @@ def _walk_link(
         _sift(b_val, b_idx, 0, left)
         if b * b < _limit(heap, size, best, r, range_factor):
             break
-        h, t, v = b_h[i], b_t[i], b_v[i]
+        h, t, v, j = b_h[i], b_t[i], b_v[i], b_j[i]
         nv, n_walls, l2 = _setup(
             h,
             t,
@@ -357,7 +388,11 @@ def _walk_link(
             kinds,
             codes,
             dirs,
+            jc,
+            j,
+            j_ok[j],
         )
+        j_ok[j] = True
         p = g.real * g.real + g.imag * g.imag
         if p < best[r] * range_factor or not _push(heap, size, best, r, p):
             continue

@@ -114,6 +114,32 @@ def wedge_term(beta: float, sign: int, n: float, two_kl: float, shadow: bool) ->
 
 
 @nb.njit(cache=True, inline="always")
+def wedge_trig(beta: float, sign: int, n: float):
+    """The parts of ``wedge_term`` that do not depend on L or the shadow branch, as it computes
+    them: (1.0 if eps >= 0 else 0.0, cos(eps / 2n), ratio, sin(|eps| / 2))."""
+    eps = _eps(beta, sign, n)
+    abs_eps = abs(eps)
+    half = 0.5 * abs_eps
+    x = eps / (2.0 * n)
+    s_half = np.sin(half)
+    if abs_eps < 1e-12:
+        ratio = n
+    else:
+        ratio = s_half / abs(np.sin(x))
+    return 1.0 if eps >= 0.0 else 0.0, np.cos(x), ratio, s_half
+
+
+@nb.njit(cache=True, inline="always")
+def wedge_term_from(
+    nonneg: float, cos_x: float, ratio: float, s_half: float, two_kl: float, shadow: bool
+) -> complex:
+    """``wedge_term`` from its ``wedge_trig`` parts (the same operations, bitwise the same)."""
+    sgn = 1.0 if nonneg > 0.0 and not shadow else -1.0
+    root = np.sqrt(two_kl)
+    return sgn * cos_x * ratio * root * fresnel_tail_g(root * s_half)
+
+
+@nb.njit(cache=True, inline="always")
 def term_bound(beta: float, sign: int, n: float, two_kl: float) -> float:
     """Upper bound of |wedge_term(beta, sign, n, two_kl, .)| without Fresnel integrals:
     ``min(sqrt(pi) |cos(eps/2n)| ratio sqrt(2kL), F_ABS_MAX |cot(eps/2n)|)`` (|G| <= sqrt(pi),
