@@ -361,6 +361,29 @@ class WallRays:
         out[live] = hit != -1
         return out
 
+    def occluded_legs(self, chain: np.ndarray, leg: int, idx: np.ndarray) -> np.ndarray:
+        """``occluded(chain[idx, leg], chain[idx, leg + 1], canonical=True)`` of the rows
+        ``idx`` of the polylines ``chain (N, m + 2, 2)``, without gathering their ends (the same
+        rays, ``_leg_rays``)."""
+        out = np.zeros(len(idx), dtype=bool)
+        if len(idx) == 0:
+            return out
+        o, dd, dists, live = _leg_rays(
+            np.ascontiguousarray(chain, dtype=np.float64),
+            int(leg),
+            np.ascontiguousarray(idx, dtype=np.int64),
+            OCCLUSION_EPS_M,
+            float(self._z),
+        )
+        if len(live) == 0:
+            return out
+        self.n_rays += len(o)
+        t0 = time.perf_counter()
+        hit = self._scene.run(o, dd, dists=dists, query="OCCLUDED")
+        self.seconds += time.perf_counter() - t0
+        out[live] = hit != -1
+        return out
+
     def crossings(self, p: np.ndarray, q: np.ndarray, max_count: int) -> tuple[np.ndarray, ...]:
         """Walls whose free face the segments ``p -> q`` (N, 2) cross, in order along the leg.
 
@@ -421,6 +444,37 @@ def _segment_rays(p, q, canonical, eps, z):
     for i in range(n):
         px, py, qx, qy = p[i, 0], p[i, 1], q[i, 0], q[i, 1]
         if canonical and ((qx < px) or ((qx == px) and (qy < py))):
+            px, py, qx, qy = qx, qy, px, py
+        vx, vy = qx - px, qy - py
+        dist = math.hypot(vx, vy)
+        if dist > 2.0 * eps:
+            dx, dy = vx / dist, vy / dist
+            o[k, 0] = px + eps * dx
+            o[k, 1] = py + eps * dy
+            o[k, 2] = z
+            dd[k, 0] = dx
+            dd[k, 1] = dy
+            dists[k] = dist - 2.0 * eps
+            live[k] = i
+            k += 1
+    return o[:k], dd[:k], dists[:k], live[:k]
+
+
+@nb.njit(cache=True)
+def _leg_rays(chain, leg, idx, eps, z):
+    """``_segment_rays(chain[idx, leg], chain[idx, leg + 1], True, eps, z)`` read in place (the
+    same operations)."""
+    n = idx.shape[0]
+    o = np.empty((n, 3), np.float32)
+    dd = np.zeros((n, 3), np.float32)
+    dists = np.empty(n, np.float32)
+    live = np.empty(n, np.int64)
+    k = 0
+    for i in range(n):
+        r = idx[i]
+        px, py = chain[r, leg, 0], chain[r, leg, 1]
+        qx, qy = chain[r, leg + 1, 0], chain[r, leg + 1, 1]
+        if (qx < px) or ((qx == px) and (qy < py)):
             px, py, qx, qy = qx, qy, px, py
         vx, vy = qx - px, qy - py
         dist = math.hypot(vx, vy)

@@ -98,7 +98,7 @@ def paths_2d(
     if t_max == 0:
         for leg in [m, *range(m)]:
             idx = np.flatnonzero(alive)
-            occ = rays.occluded(chain[idx, leg], chain[idx, leg + 1], canonical=True)
+            occ = rays.occluded_legs(chain, leg, idx)  # (read in place, no gathers)
             alive[idx[occ]] = False
     else:
         tr_count = np.zeros(n, dtype=np.int64)

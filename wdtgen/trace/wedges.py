@@ -63,10 +63,7 @@ def _visible(rays: WallRays, chain: np.ndarray, alive: np.ndarray) -> np.ndarray
         idx = np.flatnonzero(alive)
         if len(idx) == 0:
             break
-        if len(idx) == len(alive):  # (all alive: slices, no gathers)
-            occ = rays.occluded(chain[:, leg], chain[:, leg + 1], canonical=True)
-        else:
-            occ = rays.occluded(chain[idx, leg], chain[idx, leg + 1], canonical=True)
+        occ = rays.occluded_legs(chain, leg, idx)  # (the legs read in place, no gathers)
         alive[idx[occ]] = False
     return alive
 
