@@ -106,6 +106,9 @@ def _search(
     b_t = np.empty(bcap, np.int64)
     b_v = np.empty(bcap, np.int64)
     b_idx = np.empty(bcap, np.int64)
+    b_j = np.empty(bcap, np.int64)  # join slot of each candidate (the walk's ``jc`` rows)
+    j_ok = np.zeros(bcap, np.bool_)
+    jc = np.empty((bcap, 2, 18))
     q = h_kind.shape[1] + 1 + t_ident.shape[1] + 2
     vx, vy, vc = np.empty(q), np.empty(q), np.empty(q)
     vk, vi = np.empty(q, np.int64), np.empty(q, np.int64)
@@ -114,6 +117,14 @@ def _search(
     kinds = np.full(depth, -1, np.int8)
     codes = np.full(depth, -9, np.int64)
     dirs = np.empty((2, 3))
+    # |sin| of each head's incidence angle from both faces (the face cosines of step 1 at
+    # horizontal propagation), once per head instead of once per join; same expressions.
+    h_s0 = np.empty(len(h_phi))
+    h_sn = np.empty(len(h_phi))
+    for h in range(len(h_phi)):
+        pi_ = h_phi[h]
+        h_s0[h] = abs(np.sin(pi_))
+        h_sn[h] = abs(np.sin(wedge_n[h_edge[h]] * np.pi - pi_))
     cnt = 0
     nc = np.zeros(3, np.int64)  # joins, candidates bounded, walked
     for r in range(n_links):
@@ -122,28 +133,29 @@ def _search(
         while True:
             nbuf = _bound_link(
                 r, lim, t_off, t_idx, h_off3, h_plo3, h_phi3, h_kind, h_ident, h_len, h_ls, h_phi,
-                h_bound, h_ndiff, h_wcos, h_clo, h_wenv, h_smax, h_emax, t_edge, t_nv, t_ident,
-                t_len, t_phi, t_walls, t_wcos, tx, rx, wedge_n, wedge_w0, wedge_wn, wall_mat,
-                floor_mat, ceil_mat, height, k, max_refl, env, env_suf, env_tm,
-                b_val, b_h, b_t, b_v, nc,
+                h_s0, h_sn, h_bound, h_ndiff, h_wcos, h_clo, h_wenv, h_smax, h_emax, t_edge, t_nv,
+                t_ident, t_len, t_phi, t_walls, t_wcos, tx, rx, wedge_n, wedge_w0, wedge_wn,
+                wall_mat, floor_mat, ceil_mat, height, k, max_refl, env, env_suf, env_tm, b_val,
+                b_h, b_t, b_v, b_j, nc,
             )  # fmt: skip
             if nbuf >= 0:
                 break
             bcap *= 2
             b_val, b_idx = _grow_f(b_val, bcap), _grow_i(b_idx, bcap)
             b_h, b_t, b_v = _grow_i(b_h, bcap), _grow_i(b_t, bcap), _grow_i(b_v, bcap)
+            b_j, j_ok, jc = _grow_i(b_j, bcap), np.zeros(bcap, np.bool_), np.empty((bcap, 2, 18))
         if nbuf == 0:
             continue
         # Steps 2-3 (``_walk_link``), resumed after growing the o_* buffers when they are full.
         left = -1
         while True:
             cnt, left = _walk_link(
-                r, nbuf, left, b_val, b_h, b_t, b_v, b_idx, heap, size, best, range_factor,
-                h_nv, h_kind, h_ident, h_xy, h_cum, h_len, h_edge, t_end, t_nv, t_ident, t_xy,
-                t_cum, t_len, tx, rx, wedge_pos, wedge_u0, wedge_n, wedge_w0, wedge_wn, wall_n,
-                wall_mat, coef, floor_mat, ceil_mat, height, k, max_refl, vx, vy, vc, vk, vi, ux,
-                uy, wc, pts, kinds, codes, dirs, o_r, o_h, o_t, o_v, o_g, o_s, o_n, o_p, o_k,
-                o_c, o_d, cnt, nc,
+                r, nbuf, left, b_val, b_h, b_t, b_v, b_j, b_idx, j_ok, jc, heap, size, best,
+                range_factor, h_nv, h_kind, h_ident, h_xy, h_cum, h_len, h_edge, t_end, t_nv,
+                t_ident, t_xy, t_cum, t_len, tx, rx, wedge_pos, wedge_u0, wedge_n, wedge_w0,
+                wedge_wn, wall_n, wall_mat, coef, floor_mat, ceil_mat, height, k, max_refl, vx, vy,
+                vc, vk, vi, ux, uy, wc, pts, kinds, codes, dirs, o_r, o_h, o_t, o_v, o_g, o_s, o_n,
+                o_p, o_k, o_c, o_d, cnt, nc,
             )  # fmt: skip
             if left == 0:
                 break
@@ -173,14 +185,16 @@ def _search(
 
 @nb.njit(cache=True, _nrt=False)
 def _bound_link(
-    r, lim, t_off, t_idx, h_off3, h_plo3, h_phi3, h_kind, h_ident, h_len, h_ls, h_phi, h_bound,
-    h_ndiff, h_wcos, h_clo, h_wenv, h_smax, h_emax, t_edge, t_nv, t_ident, t_len, t_phi, t_walls,
-    t_wcos, tx, rx, wedge_n, wedge_w0, wedge_wn, wall_mat, floor_mat, ceil_mat, height, k,
-    max_refl, env, env_suf, env_tm, b_val, b_h, b_t, b_v, nc,
+    r, lim, t_off, t_idx, h_off3, h_plo3, h_phi3, h_kind, h_ident, h_len, h_ls, h_phi, h_s0, h_sn,
+    h_bound, h_ndiff, h_wcos, h_clo, h_wenv, h_smax, h_emax, t_edge, t_nv, t_ident, t_len, t_phi,
+    t_walls, t_wcos, tx, rx, wedge_n, wedge_w0, wedge_wn, wall_mat, floor_mat, ceil_mat, height, k,
+    max_refl, env, env_suf, env_tm, b_val, b_h, b_t, b_v, b_j, nc,
 ):  # fmt: skip
     """Step 1 of link r at its limit ``lim``: its candidates above the limit into the buffers
-    b_* in the search's order. Returns their number, or -1 if the buffers are too small
-    (nothing counted then); adds the joins and the candidates bounded to nc[0], nc[1].
+    b_* in the search's order (b_j: the candidate's join slot, shared by the variants of one
+    join, so the walk computes a join's trigonometry once). Returns their number, or -1 if the
+    buffers are too small (nothing counted then); adds the joins and the candidates bounded to
+    nc[0], nc[1].
     Allocates nothing, so it is compiled without numba's reference counting (``_nrt=False``:
     the inlined helpers take arrays, whose atomic increments cost ~10 % of a trace)."""
     zt = tx[2]
@@ -189,6 +203,7 @@ def _bound_link(
     n_join = 0
     n_bound = 0
     nbuf = 0
+    nj = 0  # joins with a buffered candidate (their slots in b_j)
     # Step 1: bounds of every candidate of link r.
     for ti in range(t_off[r], t_off[r + 1]):
         t = t_idx[ti]
@@ -204,6 +219,9 @@ def _bound_link(
             tail_walls *= _env_suf(env_suf, wall_mat[t_ident[t, a]], t_wcos[t, a] * c_lo)
         tail_env = 2.0 * (1.0 + 1e-9) * tail_walls
         inv_s = 1.0 / np.sqrt(s2)
+        pd_ = t_phi[t]
+        t_s0 = abs(np.sin(pd_))
+        t_sn = abs(np.sin(n * np.pi - pd_))
         for hw in range(max_refl - m2 + 1):
             ub = h_emax[e, hw] * tail_env * SKIP_MARGIN
             if ub * ub < lim:
@@ -252,7 +270,7 @@ def _bound_link(
                     walls = hw + m2
 
                     rho, ls = h_len[h], h_ls[h]
-                    pi_, pd_ = h_phi[h], t_phi[t]
+                    pi_ = h_phi[h]
                     n_join += 1
                     t12, t3, t4 = utd_term_bounds(n, k, ls * s2 / (ls + s2), pi_, pd_)
                     amp = h_bound[h] * np.sqrt(rho / (s2 * (rho + s2)))
@@ -260,8 +278,8 @@ def _bound_link(
                     if u1 * u1 < lim:
                         continue
                     # Face incidence cosines at horizontal propagation (times c per variant).
-                    x0 = 0.5 * (abs(np.sin(pi_)) + abs(np.sin(pd_)))
-                    xn = 0.5 * (abs(np.sin(n * np.pi - pi_)) + abs(np.sin(n * np.pi - pd_)))
+                    x0 = 0.5 * (h_s0[h] + t_s0)
+                    xn = 0.5 * (h_sn[h] + t_sn)
                     m0, mn = wall_mat[wedge_w0[e]], wall_mat[wedge_wn[e]]
                     # Every variant at once: the envelopes of the faces and walls at the
                     # steepest elevation any variant can have (their suffix envelopes).
@@ -275,6 +293,7 @@ def _bound_link(
                     if u2 * u2 < lim:
                         continue
                     l2 = rho + s2
+                    slot = -1
                     for v in range(1 + 2 * (max_refl - walls)):
                         kb = (v + 1) // 2
                         up = v > 0 and v % 2 == 0
@@ -302,11 +321,34 @@ def _bound_link(
                             continue
                         if nbuf == len(b_val):
                             return -1  # the caller grows the buffers and bounds r again
+                        if slot < 0:
+                            slot = nj
+                            nj += 1
                         b_val[nbuf], b_h[nbuf], b_t[nbuf], b_v[nbuf] = b, h, t, v
+                        b_j[nbuf] = slot
                         nbuf += 1
     nc[0] += n_join
     nc[1] += n_bound
     return nbuf
+
+
+@nb.njit(cache=True)
+def by_end(end, n_links):
+    """(order, offsets): the stable counting sort of the tails by receiver ``end`` (N,) in
+    [0, n_links), the permutation ``np.argsort(end, kind="stable")`` and the start of each
+    receiver's run (n_links + 1,), in two passes."""
+    off = np.zeros(n_links + 1, np.int64)
+    for i in range(len(end)):
+        off[end[i] + 1] += 1
+    for r in range(n_links):
+        off[r + 1] += off[r]
+    pos = off[:-1].copy()
+    order = np.empty(len(end), np.int64)
+    for i in range(len(end)):
+        r = end[i]
+        order[pos[r]] = i
+        pos[r] += 1
+    return order, off
 
 
 @nb.njit(cache=True)

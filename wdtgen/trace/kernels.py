@@ -44,6 +44,8 @@ _SQRT_PI = np.sqrt(np.pi)
 #: sup_x |F(x)| of the UTD transition function (|F| rises monotonically to 1,
 #: |F|^2 ~ 1 - 5 / (4 x^2)); ``term_bound`` uses it (checked on a dense grid by the tests).
 F_ABS_MAX = 1.0
+#: A little below 2 / pi (``term_bound``'s lower bound of sin).
+_TWO_OVER_PI_LO = 0.6366
 
 
 @nb.njit(cache=True, inline="always")
@@ -112,6 +114,32 @@ def wedge_term(beta: float, sign: int, n: float, two_kl: float, shadow: bool) ->
 
 
 @nb.njit(cache=True, inline="always")
+def wedge_trig(beta: float, sign: int, n: float):
+    """The parts of ``wedge_term`` that do not depend on L or the shadow branch, as it computes
+    them: (1.0 if eps >= 0 else 0.0, cos(eps / 2n), ratio, sin(|eps| / 2))."""
+    eps = _eps(beta, sign, n)
+    abs_eps = abs(eps)
+    half = 0.5 * abs_eps
+    x = eps / (2.0 * n)
+    s_half = np.sin(half)
+    if abs_eps < 1e-12:
+        ratio = n
+    else:
+        ratio = s_half / abs(np.sin(x))
+    return 1.0 if eps >= 0.0 else 0.0, np.cos(x), ratio, s_half
+
+
+@nb.njit(cache=True, inline="always")
+def wedge_term_from(
+    nonneg: float, cos_x: float, ratio: float, s_half: float, two_kl: float, shadow: bool
+) -> complex:
+    """``wedge_term`` from its ``wedge_trig`` parts (the same operations, bitwise the same)."""
+    sgn = 1.0 if nonneg > 0.0 and not shadow else -1.0
+    root = np.sqrt(two_kl)
+    return sgn * cos_x * ratio * root * fresnel_tail_g(root * s_half)
+
+
+@nb.njit(cache=True, inline="always")
 def term_bound(beta: float, sign: int, n: float, two_kl: float) -> float:
     """Upper bound of |wedge_term(beta, sign, n, two_kl, .)| without Fresnel integrals:
     ``min(sqrt(pi) |cos(eps/2n)| ratio sqrt(2kL), F_ABS_MAX |cot(eps/2n)|)`` (|G| <= sqrt(pi),
@@ -121,11 +149,20 @@ def term_bound(beta: float, sign: int, n: float, two_kl: float) -> float:
     x = eps / (2.0 * n)
     c = abs(np.cos(x))
     s = abs(np.sin(x))
+    root = np.sqrt(two_kl)
+    if s > 0.0:
+        # The far bound wins without sin(|eps| / 2) when it is below a lower bound of the near
+        # one: sin y >= (2 / pi) min(y, pi - y) on [0, pi] (Jordan), with a margin of 1e-6 far
+        # above the rounding of either; the value returned is then the same ``far``.
+        m = min(0.5 * abs_eps, np.pi - 0.5 * abs_eps)
+        far = F_ABS_MAX * c / s
+        if far < _SQRT_PI * c * (_TWO_OVER_PI_LO * m) / s * root * (1.0 - 1e-6):
+            return far
     if abs_eps < 1e-12:
         ratio = n
     else:
         ratio = np.sin(0.5 * abs_eps) / s
-    near = _SQRT_PI * c * ratio * np.sqrt(two_kl)
+    near = _SQRT_PI * c * ratio * root
     if s > 0.0:
         far = F_ABS_MAX * c / s
         if far < near:
