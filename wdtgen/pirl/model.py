@@ -7,11 +7,11 @@
     with ``ls_trunk``: a third such stack feeds the link-state logits instead of the actor's
 
 The moving direction is a categorical distribution over ``n_bins`` world-frame bins, bin k
-centred at k * 360 / n_bins degrees (with ``exact_heading``, the default, the bins are measured
-from the strongest path's exact AoA instead: :meth:`PolicyNet.headings`); the link-state estimate is a 3-class classifier trained with
-the true link state (supervised, see :mod:`wdtgen.pirl.ppo`). With ``equivariant`` (the
-default) the network works in the frame of the strongest estimated path: every path's AoA and AoD
-are rotated by that path's AoA rounded to a bin, and the direction logits are rolled back by the
+centred at k * 360 / n_bins degrees (with ``exact_heading``, the default, the bins are
+measured from the strongest path's exact AoA instead: :meth:`PolicyNet.headings`); the
+link-state estimate is a 3-class classifier trained with the true link state (supervised, see
+:mod:`wdtgen.pirl.ppo`). With ``equivariant`` (the default) the network works in the frame of
+the strongest estimated path: every path's AoA and AoD are rotated by that path's AoA rounded to a bin, and the direction logits are rolled back by the
 same number of bins, so rotating W(p) by k bins rotates the direction distribution by exactly k
 bins (the navigation problem has this symmetry; a world-frame network must learn it from data,
 and with about 8 episodes per task it does not: see docs/pirl.md). Actor and critic do not share
@@ -168,7 +168,9 @@ class PolicyNet(nn.Module):
         r = torch.round(ang * (n / (2 * torch.pi)))
         resid = ang - r * (2 * torch.pi / n)
         any_valid = valid.any(-1)
-        shift = torch.where(any_valid, r.to(torch.int64) % n, torch.zeros_like(r, dtype=torch.int64))
+        shift = torch.where(
+            any_valid, r.to(torch.int64) % n, torch.zeros_like(r, dtype=torch.int64)
+        )
         return shift, torch.where(any_valid, resid, torch.zeros_like(resid))
 
     def headings(self, x: torch.Tensor) -> torch.Tensor:

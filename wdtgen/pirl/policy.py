@@ -63,8 +63,8 @@ class PIRLPolicy:
     the action cap (Dunmor's targets 6 and 9: two walls 2 m apart, a heading into one of them).
     With no detected path at all (W(p) empty: outage, or a path too weak to extract) the network
     has nothing to go by and returns one fixed world bin wherever it is; the policy then explores
-    with the far goal as WAN does without an AoA (:func:`wdtgen.nav.policies.outage_heading`). Observations without a
-    pose (a bare W(p) array or the Gymnasium dict) skip the stuck rule."""
+    with the far goal as WAN does without an AoA (:func:`wdtgen.nav.policies.outage_heading`).
+    Observations without a pose (a bare W(p) array or the Gymnasium dict) skip the stuck rule."""
 
     name = "pirl"
     sensors: tuple[str, ...] = ()
