@@ -6,20 +6,20 @@
     the same stack with its own weights (encoder, FC, GRU) --> value (B,)      (critic)
     with ``ls_trunk``: a third such stack feeds the link-state logits instead of the actor's
 
-The moving direction is a categorical distribution over ``n_bins`` world-frame bins, bin k
-centred at k * 360 / n_bins degrees (with ``exact_heading``, the default, the bins are
-measured from the strongest path's exact AoA instead: :meth:`PolicyNet.headings`); the
-link-state estimate is a 3-class classifier trained with the true link state (supervised, see
-:mod:`wdtgen.pirl.ppo`). With ``equivariant`` (the default) the network works in the frame of
-the strongest estimated path: every path's AoA and AoD are rotated by that path's AoA rounded to a bin, and the direction logits are rolled back by the
-same number of bins, so rotating W(p) by k bins rotates the direction distribution by exactly k
-bins (the navigation problem has this symmetry; a world-frame network must learn it from data,
-and with about 8 episodes per task it does not: see docs/pirl.md). Actor and critic do not share
-weights: with a shared trunk, the value loss on the summed costs (returns of tens) dominated the
-clipped gradient and collapsed the direction distribution within a few updates (entropy 2.1 ->
-0.06 nats in our runs); the recurrent state ``h`` holds both GRU states, (1, B, 2 G), and
-with ``ls_trunk`` the link-state stack's too: (1, B, 3 G), actor first, then the link-state
-stack, then the critic (``actor_state_size`` = the deployed part).
+The moving direction is a categorical distribution over ``n_bins`` world-frame bins, bin k centred
+at k * 360 / n_bins degrees (with ``exact_heading``, the default, the bins are measured from the
+strongest path's exact AoA instead: :meth:`PolicyNet.headings`); the link-state estimate is a
+3-class classifier trained with the true link state (supervised, see :mod:`wdtgen.pirl.ppo`). With
+``equivariant`` (the default) the network works in the frame of the strongest estimated path:
+every path's AoA and AoD are rotated by that path's AoA rounded to a bin, and the direction logits
+are rolled back by the same number of bins, so rotating W(p) by k bins rotates the direction
+distribution by exactly k bins (the navigation problem has this symmetry; a world-frame network
+must learn it from data, and with about 8 episodes per task it does not: see docs/pirl.md). Actor
+and critic do not share weights: with a shared trunk, the value loss on the summed costs (returns
+of tens) dominated the clipped gradient and collapsed the direction distribution within a few
+updates (entropy 2.1 -> 0.06 nats in our runs); the recurrent state ``h`` holds both GRU states,
+(1, B, 2 G), and with ``ls_trunk`` the link-state stack's too: (1, B, 3 G), actor first, then the
+link-state stack, then the critic (``actor_state_size`` = the deployed part).
 """
 
 from __future__ import annotations
