@@ -14,17 +14,16 @@ the floor to the ceiling. Two consequences used throughout the tracer:
 from __future__ import annotations
 
 import atexit
-import math
 import time
 import weakref
 from dataclasses import dataclass
 
-import numba as nb
 import numpy as np
 
 from ..constants import SPEED_OF_LIGHT
 from ..scene.model import WALL, Scene
 from .config import MIN_WEDGE_TURN_RAD, OCCLUSION_EPS_M, RASTER_WEDGE_TOLERANCE_M
+from .ray_kernels import _leg_rays, _segment_rays
 
 
 @dataclass(frozen=True, eq=False)
@@ -427,65 +426,3 @@ class WallRays:
         exit_at[unclosed] = np.broadcast_to(dist[:, None], exit_at.shape)[unclosed]
         count[act] = max_count + 1  # still crossing walls after the iteration cap
         return walls, dist_at, exit_at, count
-
-
-@nb.njit(cache=True)
-def _segment_rays(p, q, canonical, eps, z):
-    """``WallRays.occluded``'s rays, with the NumPy arithmetic it replaces operation by operation
-    (swap to the smaller end, hypot, unit direction, origin ``p + eps d``, length ``dist - 2 eps``,
-    float32 casts): origins (K, 3), directions (K, 3), lengths (K,) float32 and the segment index
-    (K,) of the segments with ``dist > 2 eps``."""
-    n = p.shape[0]
-    o = np.empty((n, 3), np.float32)
-    dd = np.zeros((n, 3), np.float32)
-    dists = np.empty(n, np.float32)
-    live = np.empty(n, np.int64)
-    k = 0
-    for i in range(n):
-        px, py, qx, qy = p[i, 0], p[i, 1], q[i, 0], q[i, 1]
-        if canonical and ((qx < px) or ((qx == px) and (qy < py))):
-            px, py, qx, qy = qx, qy, px, py
-        vx, vy = qx - px, qy - py
-        dist = math.hypot(vx, vy)
-        if dist > 2.0 * eps:
-            dx, dy = vx / dist, vy / dist
-            o[k, 0] = px + eps * dx
-            o[k, 1] = py + eps * dy
-            o[k, 2] = z
-            dd[k, 0] = dx
-            dd[k, 1] = dy
-            dists[k] = dist - 2.0 * eps
-            live[k] = i
-            k += 1
-    return o[:k], dd[:k], dists[:k], live[:k]
-
-
-@nb.njit(cache=True)
-def _leg_rays(chain, leg, idx, eps, z):
-    """``_segment_rays(chain[idx, leg], chain[idx, leg + 1], True, eps, z)`` read in place (the
-    same operations)."""
-    n = idx.shape[0]
-    o = np.empty((n, 3), np.float32)
-    dd = np.zeros((n, 3), np.float32)
-    dists = np.empty(n, np.float32)
-    live = np.empty(n, np.int64)
-    k = 0
-    for i in range(n):
-        r = idx[i]
-        px, py = chain[r, leg, 0], chain[r, leg, 1]
-        qx, qy = chain[r, leg + 1, 0], chain[r, leg + 1, 1]
-        if (qx < px) or ((qx == px) and (qy < py)):
-            px, py, qx, qy = qx, qy, px, py
-        vx, vy = qx - px, qy - py
-        dist = math.hypot(vx, vy)
-        if dist > 2.0 * eps:
-            dx, dy = vx / dist, vy / dist
-            o[k, 0] = px + eps * dx
-            o[k, 1] = py + eps * dy
-            o[k, 2] = z
-            dd[k, 0] = dx
-            dd[k, 1] = dy
-            dists[k] = dist - 2.0 * eps
-            live[k] = i
-            k += 1
-    return o[:k], dd[:k], dists[:k], live[:k]

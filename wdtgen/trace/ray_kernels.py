@@ -1,0 +1,72 @@
+"""Numba builders of the horizontal Embree occlusion rays of
+:class:`wdtgen.trace.geometry.WallRays` (the NumPy arithmetic they replace, operation by
+operation, so the rays are bit for bit the same)."""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+
+@nb.njit(cache=True)
+def _segment_rays(p, q, canonical, eps, z):
+    """``WallRays.occluded``'s rays, with the NumPy arithmetic it replaces operation by operation
+    (swap to the smaller end, hypot, unit direction, origin ``p + eps d``, length ``dist - 2 eps``,
+    float32 casts): origins (K, 3), directions (K, 3), lengths (K,) float32 and the segment index
+    (K,) of the segments with ``dist > 2 eps``."""
+    n = p.shape[0]
+    o = np.empty((n, 3), np.float32)
+    dd = np.zeros((n, 3), np.float32)
+    dists = np.empty(n, np.float32)
+    live = np.empty(n, np.int64)
+    k = 0
+    for i in range(n):
+        px, py, qx, qy = p[i, 0], p[i, 1], q[i, 0], q[i, 1]
+        if canonical and ((qx < px) or ((qx == px) and (qy < py))):
+            px, py, qx, qy = qx, qy, px, py
+        vx, vy = qx - px, qy - py
+        dist = math.hypot(vx, vy)
+        if dist > 2.0 * eps:
+            dx, dy = vx / dist, vy / dist
+            o[k, 0] = px + eps * dx
+            o[k, 1] = py + eps * dy
+            o[k, 2] = z
+            dd[k, 0] = dx
+            dd[k, 1] = dy
+            dists[k] = dist - 2.0 * eps
+            live[k] = i
+            k += 1
+    return o[:k], dd[:k], dists[:k], live[:k]
+
+
+@nb.njit(cache=True)
+def _leg_rays(chain, leg, idx, eps, z):
+    """``_segment_rays(chain[idx, leg], chain[idx, leg + 1], True, eps, z)`` read in place (the
+    same operations)."""
+    n = idx.shape[0]
+    o = np.empty((n, 3), np.float32)
+    dd = np.zeros((n, 3), np.float32)
+    dists = np.empty(n, np.float32)
+    live = np.empty(n, np.int64)
+    k = 0
+    for i in range(n):
+        r = idx[i]
+        px, py = chain[r, leg, 0], chain[r, leg, 1]
+        qx, qy = chain[r, leg + 1, 0], chain[r, leg + 1, 1]
+        if (qx < px) or ((qx == px) and (qy < py)):
+            px, py, qx, qy = qx, qy, px, py
+        vx, vy = qx - px, qy - py
+        dist = math.hypot(vx, vy)
+        if dist > 2.0 * eps:
+            dx, dy = vx / dist, vy / dist
+            o[k, 0] = px + eps * dx
+            o[k, 1] = py + eps * dy
+            o[k, 2] = z
+            dd[k, 0] = dx
+            dd[k, 1] = dy
+            dists[k] = dist - 2.0 * eps
+            live[k] = i
+            k += 1
+    return o[:k], dd[:k], dists[:k], live[:k]
