@@ -351,14 +351,7 @@ class WallRays:
             OCCLUSION_EPS_M,
             float(self._z),
         )
-        if len(live) == 0:
-            return out
-        self.n_rays += len(o)
-        t0 = time.perf_counter()
-        hit = self._scene.run(o, dd, dists=dists, query="OCCLUDED")
-        self.seconds += time.perf_counter() - t0
-        out[live] = hit != -1
-        return out
+        return self._occluded_rays(out, o, dd, dists, live)
 
     def occluded_legs(self, chain: np.ndarray, leg: int, idx: np.ndarray) -> np.ndarray:
         """``occluded(chain[idx, leg], chain[idx, leg + 1], canonical=True)`` of the rows
@@ -374,6 +367,11 @@ class WallRays:
             OCCLUSION_EPS_M,
             float(self._z),
         )
+        return self._occluded_rays(out, o, dd, dists, live)
+
+    def _occluded_rays(self, out, o, dd, dists, live) -> np.ndarray:
+        """``out`` with ``out[live]`` set where the float32 rays ``o``, ``dd``, ``dists`` hit a
+        wall (one Embree occlusion query, counted in ``n_rays`` / ``seconds``)."""
         if len(live) == 0:
             return out
         self.n_rays += len(o)

@@ -10,12 +10,33 @@ import numba as nb
 import numpy as np
 
 
+@nb.njit(cache=True, inline="always")
+def _put_ray(o, dd, dists, live, k, i, px, py, qx, qy, canonical, eps, z):
+    """Write the ray of segment ``i`` (``p -> q``) into row ``k`` when ``dist > 2 eps``; returns
+    the next free row. The NumPy arithmetic it replaces, operation by operation (swap to the
+    smaller end, hypot, unit direction, origin ``p + eps d``, length ``dist - 2 eps``)."""
+    if canonical and ((qx < px) or ((qx == px) and (qy < py))):
+        px, py, qx, qy = qx, qy, px, py
+    vx, vy = qx - px, qy - py
+    dist = math.hypot(vx, vy)
+    if dist > 2.0 * eps:
+        dx, dy = vx / dist, vy / dist
+        o[k, 0] = px + eps * dx
+        o[k, 1] = py + eps * dy
+        o[k, 2] = z
+        dd[k, 0] = dx
+        dd[k, 1] = dy
+        dists[k] = dist - 2.0 * eps
+        live[k] = i
+        k += 1
+    return k
+
+
 @nb.njit(cache=True)
 def _segment_rays(p, q, canonical, eps, z):
-    """``WallRays.occluded``'s rays, with the NumPy arithmetic it replaces operation by operation
-    (swap to the smaller end, hypot, unit direction, origin ``p + eps d``, length ``dist - 2 eps``,
-    float32 casts): origins (K, 3), directions (K, 3), lengths (K,) float32 and the segment index
-    (K,) of the segments with ``dist > 2 eps``."""
+    """``WallRays.occluded``'s rays (``_put_ray`` per segment, float32 outputs): origins (K, 3),
+    directions (K, 3), lengths (K,) float32 and the segment index (K,) of the segments with
+    ``dist > 2 eps``."""
     n = p.shape[0]
     o = np.empty((n, 3), np.float32)
     dd = np.zeros((n, 3), np.float32)
@@ -23,21 +44,9 @@ def _segment_rays(p, q, canonical, eps, z):
     live = np.empty(n, np.int64)
     k = 0
     for i in range(n):
-        px, py, qx, qy = p[i, 0], p[i, 1], q[i, 0], q[i, 1]
-        if canonical and ((qx < px) or ((qx == px) and (qy < py))):
-            px, py, qx, qy = qx, qy, px, py
-        vx, vy = qx - px, qy - py
-        dist = math.hypot(vx, vy)
-        if dist > 2.0 * eps:
-            dx, dy = vx / dist, vy / dist
-            o[k, 0] = px + eps * dx
-            o[k, 1] = py + eps * dy
-            o[k, 2] = z
-            dd[k, 0] = dx
-            dd[k, 1] = dy
-            dists[k] = dist - 2.0 * eps
-            live[k] = i
-            k += 1
+        k = _put_ray(
+            o, dd, dists, live, k, i, p[i, 0], p[i, 1], q[i, 0], q[i, 1], canonical, eps, z
+        )
     return o[:k], dd[:k], dists[:k], live[:k]
 
 
@@ -55,18 +64,5 @@ def _leg_rays(chain, leg, idx, eps, z):
         r = idx[i]
         px, py = chain[r, leg, 0], chain[r, leg, 1]
         qx, qy = chain[r, leg + 1, 0], chain[r, leg + 1, 1]
-        if (qx < px) or ((qx == px) and (qy < py)):
-            px, py, qx, qy = qx, qy, px, py
-        vx, vy = qx - px, qy - py
-        dist = math.hypot(vx, vy)
-        if dist > 2.0 * eps:
-            dx, dy = vx / dist, vy / dist
-            o[k, 0] = px + eps * dx
-            o[k, 1] = py + eps * dy
-            o[k, 2] = z
-            dd[k, 0] = dx
-            dd[k, 1] = dy
-            dists[k] = dist - 2.0 * eps
-            live[k] = i
-            k += 1
+        k = _put_ray(o, dd, dists, live, k, i, px, py, qx, qy, True, eps, z)
     return o[:k], dd[:k], dists[:k], live[:k]
