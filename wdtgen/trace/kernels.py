@@ -98,19 +98,10 @@ def _eps(beta: float, sign: int, n: float) -> float:
 @nb.njit(cache=True, inline="always")
 def wedge_term(beta: float, sign: int, n: float, two_kl: float, shadow: bool) -> complex:
     """cot((pi + sign beta) / 2n) F(kL a^sign(beta)), as ``coefficients._wedge_term``;
-    ``shadow``: the shadow-side branch on both sides of the boundary (module docstring)."""
-    eps = _eps(beta, sign, n)
-    abs_eps = abs(eps)
-    sgn = 1.0 if eps >= 0.0 and not shadow else -1.0
-    half = 0.5 * abs_eps
-    x = eps / (2.0 * n)
-    s_half = np.sin(half)
-    if abs_eps < 1e-12:
-        ratio = n
-    else:
-        ratio = s_half / abs(np.sin(x))
-    root = np.sqrt(two_kl)
-    return sgn * np.cos(x) * ratio * root * fresnel_tail_g(root * s_half)
+    ``shadow``: the shadow-side branch on both sides of the boundary (module docstring). The
+    walk uses its two halves, ``wedge_trig`` and ``wedge_term_from``, directly."""
+    nonneg, cos_x, ratio, s_half = wedge_trig(beta, sign, n)
+    return wedge_term_from(nonneg, cos_x, ratio, s_half, two_kl, shadow)
 
 
 @nb.njit(cache=True, inline="always")
