@@ -258,3 +258,30 @@ def test_vslam_finds_a_target_with_its_detector_only():
     cfg = NavConfig(target_detector=True)
     recs = run_policy_episodes(scene, [VslamPolicy(0)], [1], [0], cfg)
     assert recs[0].success
+
+
+def test_a_step_decided_without_signal_ends_where_a_path_is_first_estimated():
+    """``planner.end_on_signal``: with W(p) empty at the decision, the step ends (reason
+    ``signal``) at the first action whose position has an estimated path; off, it runs on."""
+    import dataclasses
+
+    scene = geometric_scene("synth-A", n_tx=2)
+    start = scene.start_pose[:2]
+    far = np.hypot(*(scene.rx_position[:, :2] - start).T) > 1.0
+    snr = scene.est_snr_db.copy()
+    snr[:, ~far] = np.nan  # no path within 1 m of the start
+    scene = dataclasses.replace(scene, est_snr_db=snr)
+    heading = float(np.arctan2(*(scene.tx_position[0, :2] - start)[::-1]))
+    for on in (True, False):
+        nav = HierarchicalNav(
+            scene, NavConfig().noise_free(), PlannerConfig(end_on_signal=on, global_interval=40)
+        )
+        obs = nav.reset([0], [0])[0]
+        assert not np.isfinite(obs.wireless[:, 0]).any()
+        (rec,) = nav.step({0: (heading, 2)})
+        has = np.isfinite(scene.wireless(np.zeros(len(rec.path_xy), int), rec.path_xy)[:, :, 0])
+        has = has.any(-1)
+        if on:
+            assert rec.reason == "signal" and has[-1] and not has[:-1].any()
+        else:
+            assert rec.reason != "signal" and has.any()

@@ -12,6 +12,8 @@ link-state estimate from a :class:`GlobalObservation`. :class:`HierarchicalNav` 
    local controller, recovery) until one of the step's ends (:attr:`StepRecord.reason`):
    ``interval`` after ``H_l = global_interval`` (25) actions, ``goal`` when the long-term goal
    is reached, ``detected`` when the target detector (if the sim has one) first sees the target,
+   ``signal`` when a step decided without any estimated path (W(p) empty) reaches a point where
+   the receiver estimates one (``PlannerConfig.end_on_signal``),
    ``success`` when the true position is within the success radius, ``cap`` at ``max_actions``;
 3. when the placed goal leaves the robot nothing to do (it stands on the only reachable cell),
    the robot turns on the spot (``rescan_turns`` actions: a fresh scan changes the map) before the
@@ -61,6 +63,7 @@ class _Robot:
         self.rescan = 0
         self.rescan_step = False
         self.was_detected = False
+        self.watch_signal = False
 
     def start(self, heading: float, link: int, requested: np.ndarray, goal: np.ndarray, xy):
         self.executing = True
@@ -158,6 +161,7 @@ class HierarchicalNav:
             goal = rb.navigator.set_goal(requested, est, sim.logodds[b])
             rb.start(heading, link, requested, goal, sim.true_pose[b, :2])
             rb.was_detected = bool(sim.detected[b])
+            rb.watch_signal = self.planner.end_on_signal and not self._has_signal(b)
             # nothing to drive to (the robot stands on the only reachable cell): turn and rescan
             rb.rescan_step = bool(rb.navigator.reached(est[:2]))
             rb.rescan = self.rescan_turns if rb.rescan_step else 0
@@ -208,6 +212,8 @@ class HierarchicalNav:
                     ended.append((b, "cap"))
                 elif newly_seen:
                     ended.append((b, "detected"))
+                elif rb.watch_signal and self._has_signal(b):
+                    ended.append((b, "signal"))
                 elif rb.rescan_step and rb.rescan == 0:
                     ended.append((b, "rescan"))
                 elif rb.n_step >= self.planner.global_interval:
@@ -215,6 +221,10 @@ class HierarchicalNav:
             for b, reason in ended:
                 records.append(self._finish(b, reason))
         return records
+
+    def _has_signal(self, b: int) -> bool:
+        """The receiver of robot ``b`` estimates at least one path (W(p) not empty)."""
+        return bool(np.isfinite(self.sim.wireless(np.array([b]))[0, :, 0]).any())
 
     def _finish(self, b: int, reason: str) -> StepRecord:
         rb = self.robots[b]

@@ -42,6 +42,13 @@ class PlannerConfig:
                            remaining path (True), or only when it lands on the path (False)
     detour_factor / detour_slack_m / min_progress_m  goal placement along the heading ray
                            (1.5, 0.5 m, 1.0 m; module docstring, step 2)
+    end_on_signal          a global step decided without any estimated path (W(p) empty) ends
+                           as soon as the receiver estimates one (reason ``signal``), as the
+                           camera's first sight of the target ends V-SLAM's step (False: on
+                           the 23 training-map targets with no path at the start it lowered
+                           wan-aoa's median NPL 3.38 -> 3.24 but raised the mean 3.83 -> 4.16,
+                           the robot dithering between weak paths and exploration;
+                           docs/navigation.md)
     retract_goal           when a newly mapped obstacle blocks the path to a goal placed on the
                            heading ray, place the goal again on that ray with the current map
                            (it retracts in front of a wall just seen instead of being reached
@@ -69,6 +76,7 @@ class PlannerConfig:
     detour_slack_m: float = 0.5
     min_progress_m: float = 1.0
     retract_goal: bool = True
+    end_on_signal: bool = False
 
     def __post_init__(self) -> None:
         for name in ("global_interval", "escape_steps"):
