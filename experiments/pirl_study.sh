@@ -56,7 +56,7 @@ export STORES WORK TRAIN_ARGS
     echo "pirl-s0 A..O --reward pirl --seed 0"
     echo "pirl-s1 A..O --reward pirl --seed 1"
     echo "pirl-s2 A..O --reward pirl --seed 2"
-    echo "nprl A..O --reward nprl --set rotation_max=$NPRL_ROTATION_MAX"
+    echo "nprl A..O --reward nprl --set rotation_max=$NPRL_ROTATION_MAX --set net.prior_logit=0 --set net.ls_trunk=false"
     echo "no-snr A..O --reward no-snr"
     echo "no-ls A..O --reward no-ls"
     echo "synth-pirl synth-A..synth-O --reward pirl --seed 0"

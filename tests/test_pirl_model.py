@@ -130,8 +130,10 @@ def test_prior_logit_starts_the_policy_on_the_strongest_aoa():
         k = int(np.round(np.radians(w[0, 1]) * 36 / (2 * np.pi))) % 36  # the strongest AoA's bin
         assert int(np.argmax(pk)) == k
         assert abs(pk[k] - np.e**4 / (np.e**4 + 35)) < 0.02
-    # the default start is uniform; the prior needs the AoA frame
-    u = _run(PolicyNet(NetConfig()).eval(), ws[:3])[0]
+    # the prior is the default start of an equivariant network; 0 (NPRL's) is uniform, and a
+    # world-frame network (no AoA frame) starts uniform by default
+    assert NetConfig().prior_logit == 4.0 and NetConfig(equivariant=False).prior_logit == 0.0
+    u = _run(PolicyNet(NetConfig(prior_logit=0.0)).eval(), ws[:3])[0]
     assert np.allclose(u, 1 / 36, atol=0.01)
     from wdtgen.errors import ConfigError
 

@@ -13,6 +13,7 @@ pytest.importorskip("skfmm")
 
 from wdtgen.errors import ConfigError, InputError  # noqa: E402
 from wdtgen.nav import NavConfig  # noqa: E402
+from wdtgen.pirl.model import NetConfig  # noqa: E402
 from wdtgen.pirl.policy import PIRLPolicy  # noqa: E402
 from wdtgen.pirl.ppo import PPOConfig, gae  # noqa: E402
 from wdtgen.pirl.rewards import RewardConfig  # noqa: E402
@@ -46,6 +47,7 @@ def _cfg(**kw) -> TrainConfig:
         checkpoint_every=1,
         ppo=PPOConfig(rollout_steps=48),
         nav=NavConfig(max_actions=300),
+        net=NetConfig(prior_logit=0.0),  # the uniform start: what PPO learns is visible
     )
     base.update(kw)
     return TrainConfig(**base)

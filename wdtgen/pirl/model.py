@@ -40,8 +40,9 @@ class NetConfig:
     ``prior_logit``: initial logit of the direction bin of the strongest path's AoA (relative
     bin 0 of the equivariant network; all other bins start at 0), so that training starts from
     the physics prior "head along the strongest path" with probability
-    e^b / (e^b + n_bins - 1) (b = 4: 0.61) instead of a uniform direction; 0 (the default)
-    keeps the uniform start. Needs ``equivariant``.
+    e^b / (e^b + n_bins - 1) (b = 4: 0.61) instead of a uniform direction; 0 keeps the uniform
+    start (NPRL's, the baseline without physics). Needs ``equivariant``; None (the default):
+    4 for an equivariant network, else 0.
 
     ``exact_heading``: the heading of a direction bin is measured from the strongest path's
     exact AoA (bin k of an equivariant network lies (k - shift) bins from that AoA, shift its
@@ -51,7 +52,12 @@ class NetConfig:
 
     ``ls_trunk``: the link-state head reads its own encoder / FC / GRU stack (trained by the
     link-state cross-entropy only) instead of the actor's, so the supervised classification does
-    not move the features the direction head reads (False keeps the shared actor trunk).
+    not move the features the direction head reads (True, the default; False shares the actor
+    trunk, through which the cross-entropy moved a prior start off the AoA in LOS).
+
+    Defaults measured on Gibson P..U (docs/pirl.md, session 5): three training seeds with the
+    prior start and the link-state trunk reach 0.93 / 1.57 / 2.12 +- 0.01 (LOS / first-order /
+    higher-order NLOS NPL); from the uniform start with a shared trunk 1.02 / 1.74 / 2.39 +- 0.36.
     """
 
     encoder: int = 32
@@ -60,11 +66,13 @@ class NetConfig:
     n_bins: int = 36
     n_link_states: int = 3
     equivariant: bool = True
-    prior_logit: float = 0.0
-    ls_trunk: bool = False
+    prior_logit: float | None = None
+    ls_trunk: bool = True
     exact_heading: bool = True
 
     def __post_init__(self) -> None:
+        if self.prior_logit is None:
+            object.__setattr__(self, "prior_logit", 4.0 if self.equivariant else 0.0)
         if self.prior_logit and not self.equivariant:
             raise ConfigError(
                 "net.prior_logit needs net.equivariant = true (the prior bin is the strongest "

@@ -45,8 +45,10 @@ def load_network(path: str | Path) -> tuple[PolicyNet, dict]:
 def _net_config(d: dict) -> NetConfig:
     """NetConfig of a saved network; files written before ``equivariant`` existed are
     world-frame networks. Files written before ``exact_heading`` existed deploy with it (the
-    default): it changes only which heading a chosen bin stands for, by less than half a bin."""
-    return NetConfig(**{"equivariant": False, **d})
+    default): it changes only which heading a chosen bin stands for, by less than half a bin.
+    Files written before ``ls_trunk`` existed share the actor trunk; ``prior_logit`` only sets
+    the initial weights, which the file overrides."""
+    return NetConfig(**{"equivariant": False, "ls_trunk": False, "prior_logit": 0.0, **d})
 
 
 class PIRLPolicy:
