@@ -9,6 +9,7 @@ import numpy as np
 
 from .chains import Chains, concat
 from .config import MIN_EDGE_DISTANCE_M
+from .diffraction_search import by_end
 from .discovery import discover_sectors
 from .geometry import Geometry, WallRays
 from .image2d import images, solve_sources
@@ -89,12 +90,15 @@ def _chains_from_edges(
     q: int,
     min_walls: int = 0,
     keep=None,
+    by_dst: bool = False,
 ) -> Chains:
     """Visible chains from each of ``edges`` through ``min_walls`` .. ``max_walls`` (per edge)
     walls to each of ``dst_xy`` (D, 2), leaving inside the free angle; ordered by (walls, edge,
-    sequence, destination cell). All edges at once: one direct-leg pass, one multi-source image
-    solve (``image2d.solve_sources``) and one batch of Embree queries per wall count.
-    ``keep(chains) -> (N,) bool`` may discard candidates before their legs are tested."""
+    sequence, destination cell), or with ``by_dst`` by destination first (a stable counting
+    sort: the records of one destination contiguous, in that order). All edges at once: one
+    direct-leg pass, one multi-source image solve (``image2d.solve_sources``) and one batch of
+    Embree queries per wall count. ``keep(chains) -> (N,) bool`` may discard candidates before
+    their legs are tested."""
     n_d = len(dst_xy)
     parts = []
 
@@ -143,11 +147,17 @@ def _chains_from_edges(
         d0, dist = _unit(chain[:, 1] - chain[:, 0])
         ok = _in_wedge(geom, e_of, d0)[1] & (dist > MIN_EDGE_DISTANCE_M)
         add(e_of, d_idx, (seq.astype(np.int64, copy=False), s_idx), chain, ok)
-    # One allocation for all wall counts (no concatenation copy).
-    out = alloc_chains(sum(len(p[0]) for p in parts), q)
+    # One allocation for all wall counts (no concatenation copy), each record written into its
+    # final row.
+    n_out = sum(len(p[0]) for p in parts)
+    out = alloc_chains(n_out, q)
+    rows = np.arange(n_out, dtype=np.int64)
+    if by_dst and n_out:
+        order, _ = by_end(np.concatenate([p[1] for p in parts]), n_d)
+        rows[order] = rows.copy()
     row = 0
     for e_of, d_idx, walls, chain in parts:
-        fill_chains(out, row, geom, e_of, d_idx, walls, chain, False)
+        fill_chains(out, rows[row : row + len(e_of)], geom, e_of, d_idx, walls, chain, False)
         row += len(e_of)
     return out
 
@@ -164,8 +174,12 @@ def tails(
     keep=None,
 ) -> Chains:
     """Step 3: tails of the ``edges`` to the receivers ``rx_xy (L, 2)`` with ``min_walls`` ..
-    ``max_walls`` (per edge) walls; ``keep`` as in ``_chains_from_edges``."""
-    return _chains_from_edges(geom, rays, cache, edges, max_walls, rx_xy, q, min_walls, keep)
+    ``max_walls`` (per edge) walls; ``keep`` as in ``_chains_from_edges``. Receiver-major
+    (``by_dst``): the search reads the tails of one receiver after the other, so they lie
+    contiguous in memory; within a receiver the order of ``_chains_from_edges``."""
+    return _chains_from_edges(
+        geom, rays, cache, edges, max_walls, rx_xy, q, min_walls, keep, by_dst=True
+    )
 
 
 def extend_heads(geom: Geometry, heads: Chains, cache: EdgeCache, max_walls: int, q: int) -> Chains:

@@ -104,7 +104,7 @@ def _from_chains(
     """Chains records of plain (wall-only) 2D chains; ``chain (N, m + 2, 2)`` runs from the TX to
     the edge (``head``) or from the edge to the end point."""
     out = alloc_chains(len(edge), q)
-    fill_chains(out, 0, geom, edge, end, walls, chain, head)
+    fill_chains(out, np.arange(len(edge), dtype=np.int64), geom, edge, end, walls, chain, head)
     return out
 
 
@@ -132,7 +132,7 @@ def alloc_chains(n: int, q: int) -> Chains:
 
 def fill_chains(
     out: Chains,
-    row0: int,
+    rows: np.ndarray,
     geom: Geometry,
     edge: np.ndarray,
     end: np.ndarray,
@@ -141,15 +141,16 @@ def fill_chains(
     head: bool,
 ) -> None:
     """Write the records of the plain 2D chains ``chain (N, m + 2, 2)`` (walls (N, m), as in
-    ``_from_chains``) into rows ``row0 .. row0 + N`` of ``out``, padding included."""
+    ``_from_chains``) into the rows ``rows (N,)`` of ``out``, padding included."""
     n = walls.shape[0]
     if n == 0:
         return
     # One pass per record (``_fill``): the arithmetic of the NumPy expressions it replaces,
     # operation by operation (2D legs with hypot, running sums, the unit direction at the edge
     # then phi below), so the records are bitwise the same.
+    d = np.empty((n, 2))  # the directions again, in record order (for phi)
     _fill(
-        row0,
+        rows,
         REFLECTION,
         head,
         float(geom.wavenumber),
@@ -172,21 +173,22 @@ def fill_chains(
         out.n_diff,
         out.ls,
         out.bound,
+        d,
     )
     # phi with NumPy's arctan2 (its SIMD loops may round differently from libm's atan2).
-    d = out.dir[row0 : row0 + n]
-    out.phi[row0 : row0 + n] = _in_wedge(geom, edge, -d if head else d)[0]
+    out.phi[rows] = _in_wedge(geom, edge, -d if head else d)[0]
 
 
 @nb.njit(cache=True)
 def _fill(
-    row0, refl, head, k, walls, chain, edge, end, wall_n,
+    rows, refl, head, k, walls, chain, edge, end, wall_n,
     kind, ident, xy, cum, wcos, o_edge, o_end, o_nv, o_length, o_dir, o_nw, o_nd, o_ls, o_bound,
+    d_seq,
 ):  # fmt: skip
     n, m = walls.shape
     q = kind.shape[1]
     for i in range(n):
-        r = row0 + i
+        r = rows[i]
         acc = 0.0
         for j in range(m + 1):
             sx = chain[i, j + 1, 0] - chain[i, j, 0]
@@ -226,6 +228,8 @@ def _fill(
         o_length[r] = length
         o_dir[r, 0] = dx
         o_dir[r, 1] = dy
+        d_seq[i, 0] = dx
+        d_seq[i, 1] = dy
         o_nw[r] = m
         o_nd[r] = 0
         o_ls[r] = length
