@@ -411,19 +411,28 @@ def _walk_link(
 
 @nb.njit(cache=True, inline="always")
 def _sift(val, idx, i, n):
-    """Sift entry i of the max-heap ``idx[:n]`` (keys val[idx], ties: smaller idx first) down."""
+    """Sift entry i of the max-heap ``idx[:n]`` (keys val[idx], ties: smaller idx first) down.
+    The entry moves down a hole (each larger child moved up), which leaves the array exactly as
+    swapping would; the larger child is picked with selects rather than branches."""
+    x = idx[i]
+    vx = val[x]
     while True:
         a = 2 * i + 1
         if a >= n:
-            return
-        b = a + 1
+            break
         m = a
-        if b < n and (
-            val[idx[b]] > val[idx[a]] or (val[idx[b]] == val[idx[a]] and idx[b] < idx[a])
-        ):
-            m = b
-        x, y = idx[i], idx[m]
-        if val[x] > val[y] or (val[x] == val[y] and x < y):
-            return
-        idx[i], idx[m] = y, x
+        im = idx[a]
+        vm = val[im]
+        b = a + 1
+        if b < n:
+            ib = idx[b]
+            vb = val[ib]
+            pick = (vb > vm) | ((vb == vm) & (ib < im))
+            m = b if pick else m
+            im = ib if pick else im
+            vm = vb if pick else vm
+        if vx > vm or (vx == vm and x < im):
+            break
+        idx[i] = im
         i = m
+    idx[i] = x
