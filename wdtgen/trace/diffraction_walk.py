@@ -17,7 +17,9 @@ from .kernels import table_reflection, wedge_term_from, wedge_trig
 
 # ``_setup`` and ``_walk`` allocate nothing and are compiled without numba's reference counting
 # (``_nrt=False``): called once per walked candidate with ~20 arrays each, the atomic
-# increments and decrements of their references took ~15 % of a Bowlus trace.
+# increments and decrements of their references took ~15 % of a Bowlus trace. Both are inlined
+# into ``_walk_link`` (``inline="always"``, numba IR): as calls, pushing the ~300 words of their
+# array arguments took ~10 % of the search.
 
 #: Facet code of a diffraction vertex in per-interaction code arrays (walls >= 0, -1 floor,
 #: -2 ceiling); the walk writes it.
@@ -30,7 +32,7 @@ def _ccw(ux, uy, dx, dy):
     return a + 2.0 * np.pi if a < 0.0 else a
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def _setup(
     h,
     t,
@@ -106,12 +108,11 @@ def _rx_image(zr, kb, up, height):
     return -kb * height + zr if kb % 2 == 0 else -(kb - 1) * height - zr
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def _walk(
     v,
-    write,
     nv,
-    n_walls,
+    spare,
     l2,
     vx,
     vy,
@@ -133,31 +134,30 @@ def _walk(
     ceil_mat,
     height,
     k,
-    max_refl,
     pts,
     kinds,
     codes,
     dirs,
-    jc,
-    j,
+    jrow,
     cached,
 ):
     """Steps 2-4 for vertical variant v (kb = (v + 1) // 2 bounces, ceiling first if v is even
     and > 0) of a join set up by ``_setup``. Returns (gain complex128, unfolded length [m],
-    interactions). With ``write`` it fills pts (q, 3), kinds (q,), codes (q,) in path order
-    and dirs (2, 3) = departure, arrival-from. ``jc[j]`` (D, 18): per edge of the join (the
-    first D), its variant-independent trigonometry (``wedge_trig`` of the four terms, the sums of
-    |sin| of the face angles), read if ``cached``, else computed and written."""
+    interactions) and fills pts (q, 3), kinds (q,), codes (q,) in path order and dirs (2, 3) =
+    departure, arrival-from. ``spare``: max_reflections minus the join's walls. ``jrow`` (D, 18):
+    per edge of the join (the first D), its variant-independent trigonometry (``wedge_trig`` of
+    the four terms, the sums of |sin| of the face angles), read if ``cached``, else computed and
+    written. Inlined into ``_walk_link`` (at most 30 arguments: more would be passed as a
+    tuple, which numba cannot inline)."""
     kb = (v + 1) // 2
     up = v > 0 and v % 2 == 0
     dz = _rx_image(zr, kb, up, height) - zt
     s_tot = np.sqrt(l2 * l2 + dz * dz)
     c = l2 / s_tot
     sz = dz / s_tot
-    shadow = n_walls + kb >= max_refl
+    shadow = kb >= spare
     dx, dy, dd = c * ux[0], c * uy[0], sz
-    if write:
-        dirs[0, 0], dirs[0, 1], dirs[0, 2] = dx, dy, dd
+    dirs[0, 0], dirs[0, 1], dirs[0, 2] = dx, dy, dd
     hh = np.sqrt(max(1.0 - sz * sz, 0.0))
     e0, e1, e2 = -sz * dx / hh + 0j, -sz * dy / hh + 0j, hh + 0j
     amp = 1.0
@@ -190,7 +190,7 @@ def _walk(
             else:
                 ed = vi[iv]
                 n = wedge_n[ed]
-                if not (cached and de < jc.shape[1]):
+                if not (cached and de < jrow.shape[0]):
                     # The angles and their trigonometry depend on the 2D chain only.
                     phi_i = _ccw(wedge_u0[ed, 0], wedge_u0[ed, 1], -ux[seg - 1], -uy[seg - 1])
                     phi_d = _ccw(wedge_u0[ed, 0], wedge_u0[ed, 1], ux[seg], uy[seg])
@@ -201,15 +201,15 @@ def _walk(
                     f0, f1, f2, f3 = wedge_trig(bp, -1, n)
                     s0 = abs(np.sin(phi_i)) + abs(np.sin(phi_d))
                     sn_ = abs(np.sin(n * np.pi - phi_i)) + abs(np.sin(n * np.pi - phi_d))
-                    if de < jc.shape[1]:
-                        w = jc[j, de]
+                    if de < jrow.shape[0]:
+                        w = jrow[de]
                         w[0], w[1], w[2], w[3] = a0, a1, a2, a3
                         w[4], w[5], w[6], w[7] = b0, b1, b2, b3
                         w[8], w[9], w[10], w[11] = c0, c1, c2, c3
                         w[12], w[13], w[14], w[15] = f0, f1, f2, f3
                         w[16], w[17] = s0, sn_
                 else:
-                    w = jc[j, de]
+                    w = jrow[de]
                     a0, a1, a2, a3 = w[0], w[1], w[2], w[3]
                     b0, b1, b2, b3 = w[4], w[5], w[6], w[7]
                     c0, c1, c2, c3 = w[8], w[9], w[10], w[11]
@@ -253,14 +253,13 @@ def _walk(
                 e0, e1, e2 = -a_b * bx - a_f * fx, -a_b * by - a_f * fy, -a_b * bz
                 prev_c = vc[iv]
                 code = -9
-            if write:
-                zz = zt + dz * vc[iv] / l2
-                zz = zz % (2.0 * height)
-                if zz > height:
-                    zz = 2.0 * height - zz
-                pts[q, 0], pts[q, 1], pts[q, 2] = vx[iv], vy[iv], zz
-                kinds[q] = 0 if vk[iv] == 0 else 1
-                codes[q] = code
+            zz = zt + dz * vc[iv] / l2
+            zz = zz % (2.0 * height)
+            if zz > height:
+                zz = 2.0 * height - zz
+            pts[q, 0], pts[q, 1], pts[q, 2] = vx[iv], vy[iv], zz
+            kinds[q] = 0 if vk[iv] == 0 else 1
+            codes[q] = code
             iv += 1
         else:
             # Floor (even crossings) or ceiling bounce ib.
@@ -271,20 +270,18 @@ def _walk(
             r_s, r_p = table_reflection(coef, mat, abs(dd))
             e0, e1, e2 = jones_reflect(e0, e1, e2, dx, dy, dd, 0.0, 0.0, nz, ox, oy, oz, r_s, r_p)
             vz = -vz
-            if write:
-                f = (s_b - vc[seg]) / (vc[seg + 1] - vc[seg])
-                pts[q, 0] = vx[seg] + f * (vx[seg + 1] - vx[seg])
-                pts[q, 1] = vy[seg] + f * (vy[seg + 1] - vy[seg])
-                pts[q, 2] = 0.0 if floor else height
-                kinds[q] = 0
-                codes[q] = -1 if floor else -2
+            f = (s_b - vc[seg]) / (vc[seg + 1] - vc[seg])
+            pts[q, 0] = vx[seg] + f * (vx[seg + 1] - vx[seg])
+            pts[q, 1] = vy[seg] + f * (vy[seg + 1] - vy[seg])
+            pts[q, 2] = 0.0 if floor else height
+            kinds[q] = 0
+            codes[q] = -1 if floor else -2
             ib += 1
         dx, dy, dd = ox, oy, oz
         q += 1
     hh = np.sqrt(max(1.0 - dd * dd, 0.0))
     proj = e0 * (-dd * dx / hh) + e1 * (-dd * dy / hh) + e2 * hh
-    if write:
-        dirs[1, 0], dirs[1, 1], dirs[1, 2] = -dx, -dy, -dd
+    dirs[1, 0], dirs[1, 1], dirs[1, 2] = -dx, -dy, -dd
     gain = amp * np.exp(-1j * k * s_tot) * proj
     return gain, s_tot, q
 
@@ -359,9 +356,8 @@ def _walk_link(
         n_walk += 1
         g, sl, nq = _walk(
             v,
-            True,
             nv,
-            n_walls,
+            max_refl - n_walls,
             l2,
             vx,
             vy,
@@ -383,13 +379,11 @@ def _walk_link(
             ceil_mat,
             height,
             k,
-            max_refl,
             pts,
             kinds,
             codes,
             dirs,
-            jc,
-            j,
+            jc[j],
             j_ok[j],
         )
         j_ok[j] = True
