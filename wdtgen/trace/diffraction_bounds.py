@@ -59,9 +59,10 @@ def _push(heap, size, best, r, p):
     return True
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def push_all(heap, size, best, link, power):
-    """``_push`` for every (link, power) pair, in order."""
+    """``_push`` for every (link, power) pair, in order (allocates nothing: without numba's
+    reference counting, ``_nrt=False``, which would take six atomic operations per pair)."""
     for i in range(len(link)):
         _push(heap, size, best, link[i], power[i])
 

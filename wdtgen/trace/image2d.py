@@ -85,27 +85,43 @@ def _backtrack(x0, x1, s, seq, img, a, u, n, length, pts, write):
 
 @nb.njit(cache=True)
 def _count(seq, img, a, u, n, length, rx):
-    s_count = seq.shape[0]
-    counts = np.zeros(s_count, dtype=np.int64)
-    dummy = np.empty((1, 2))
-    for s in range(s_count):
-        c = 0
-        for r in range(rx.shape[0]):
-            if _backtrack(rx[r, 0], rx[r, 1], s, seq, img, a, u, n, length, dummy, False):
-                c += 1
-        counts[s] = c
+    counts = np.zeros(seq.shape[0], dtype=np.int64)
+    _count_loop(seq, img, a, u, n, length, rx, counts, np.empty((1, 2)))
     return counts
 
 
 @nb.njit(cache=True)
 def _fill(seq, img, a, u, n, length, rx, offsets, out_seq, out_rx, out_pts):
+    # (a failed back-track writes into the scratch rows only, never into another slot)
+    _fill_loop(seq, img, a, u, n, length, rx, offsets, out_seq, out_rx, out_pts,
+               np.empty((seq.shape[1], 2)))  # fmt: skip
+
+
+# The loops of ``_count`` and ``_fill`` allocate nothing and are compiled without numba's
+# reference counting (``_nrt=False``): the inlined ``_backtrack``'s seven array arguments would
+# cost 14 atomic operations per (sequence, receiver) pair.
+
+
+@nb.njit(cache=True, _nrt=False)
+def _count_loop(seq, img, a, u, n, length, rx, counts, dummy):
+    for s in range(seq.shape[0]):
+        c = 0
+        for r in range(rx.shape[0]):
+            if _backtrack(rx[r, 0], rx[r, 1], s, seq, img, a, u, n, length, dummy, False):
+                c += 1
+        counts[s] = c
+
+
+@nb.njit(cache=True, _nrt=False)
+def _fill_loop(seq, img, a, u, n, length, rx, offsets, out_seq, out_rx, out_pts, scratch):
     s_count, m = seq.shape
     for s in range(s_count):
         k = offsets[s]
-        scratch = np.empty((m, 2))  # a failed back-track must not touch another slot
         for r in range(rx.shape[0]):
             if _backtrack(rx[r, 0], rx[r, 1], s, seq, img, a, u, n, length, scratch, True):
-                out_pts[k] = scratch
+                for jj in range(m):
+                    out_pts[k, jj, 0] = scratch[jj, 0]
+                    out_pts[k, jj, 1] = scratch[jj, 1]
                 out_seq[k] = s
                 out_rx[k] = r
                 k += 1

@@ -42,11 +42,7 @@ def _segment_rays(p, q, canonical, eps, z):
     dd = np.zeros((n, 3), np.float32)
     dists = np.empty(n, np.float32)
     live = np.empty(n, np.int64)
-    k = 0
-    for i in range(n):
-        k = _put_ray(
-            o, dd, dists, live, k, i, p[i, 0], p[i, 1], q[i, 0], q[i, 1], canonical, eps, z
-        )
+    k = _segment_loop(p, q, canonical, eps, z, o, dd, dists, live)
     return o[:k], dd[:k], dists[:k], live[:k]
 
 
@@ -59,10 +55,31 @@ def _leg_rays(chain, leg, idx, eps, z):
     dd = np.zeros((n, 3), np.float32)
     dists = np.empty(n, np.float32)
     live = np.empty(n, np.int64)
+    k = _leg_loop(chain, leg, idx, eps, z, o, dd, dists, live)
+    return o[:k], dd[:k], dists[:k], live[:k]
+
+
+# The loops over the rays allocate nothing and are compiled without numba's reference counting
+# (``_nrt=False``): inlined into the allocating functions, ``_put_ray``'s four array arguments
+# cost eight atomic reference count operations per ray (~40 % of these kernels).
+
+
+@nb.njit(cache=True, _nrt=False)
+def _segment_loop(p, q, canonical, eps, z, o, dd, dists, live):
     k = 0
-    for i in range(n):
+    for i in range(p.shape[0]):
+        k = _put_ray(
+            o, dd, dists, live, k, i, p[i, 0], p[i, 1], q[i, 0], q[i, 1], canonical, eps, z
+        )
+    return k
+
+
+@nb.njit(cache=True, _nrt=False)
+def _leg_loop(chain, leg, idx, eps, z, o, dd, dists, live):
+    k = 0
+    for i in range(idx.shape[0]):
         r = idx[i]
         px, py = chain[r, leg, 0], chain[r, leg, 1]
         qx, qy = chain[r, leg + 1, 0], chain[r, leg + 1, 1]
         k = _put_ray(o, dd, dists, live, k, i, px, py, qx, qy, True, eps, z)
-    return o[:k], dd[:k], dists[:k], live[:k]
+    return k
