@@ -58,7 +58,9 @@ export STORES WORK TRAIN_ARGS
     echo "pirl-s2 A..O --reward pirl --seed 2"
     echo "nprl A..O --reward nprl --set rotation_max=$NPRL_ROTATION_MAX --set net.prior_logit=0 --set net.ls_trunk=false"
     echo "no-snr A..O --reward no-snr"
-    echo "no-ls A..O --reward no-ls"
+    echo "no-ls-s0 A..O --reward no-ls --seed 0"
+    echo "no-ls-s1 A..O --reward no-ls --seed 1"
+    echo "no-ls-s2 A..O --reward no-ls --seed 2"
     echo "synth-pirl synth-A..synth-O --reward pirl --seed 0"
 } | xargs -P "$JOBS" -L1 bash -c 'train "$@"' _
 
@@ -75,7 +77,7 @@ export -f evaluate
 export SEEDS
 mkdir -p "$WORK/eval"
 {
-    for r in pirl-s0 pirl-s1 pirl-s2 nprl no-snr no-ls; do
+    for r in pirl-s0 pirl-s1 pirl-s2 nprl no-snr no-ls-s0 no-ls-s1 no-ls-s2; do
         kind=${r%-s[0-9]}
         echo "gibson-$r P..U A..O --policy $WORK/$r/$kind.pt"
     done
@@ -96,6 +98,6 @@ for d in "$WORK"/eval/gibson-*/; do gibson+=(--eval "$d"); done
 synth=()
 for d in "$WORK"/eval/synth-*/; do synth+=(--secondary-eval "$d"); done
 runs=()
-for r in pirl-s0 pirl-s1 pirl-s2 nprl no-snr no-ls synth-pirl; do runs+=(--runs "$WORK/$r"); done
+for r in pirl-s0 pirl-s1 pirl-s2 nprl no-snr no-ls-s0 no-ls-s1 no-ls-s2 synth-pirl; do runs+=(--runs "$WORK/$r"); done
 wdtgen pirl-results "${runs[@]}" "${gibson[@]}" "${synth[@]}" --stores "$STORES" \
     --map Woonsocket -o "$OUT"

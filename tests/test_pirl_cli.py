@@ -107,3 +107,10 @@ def test_goal_check_and_training_seed_spread():
     assert "pirl (3 seeds) NPL 2.20 is better than wan 3.00" in text
     # 2.3 is within PIRL's training-seed spread (2.2 +- 0.16): not a clear ablation effect
     assert "ablation no-ls NPL 2.30 is not worse" in text
+    # an ablation trained with several seeds is compared by its mean over them
+    for seed, v in ((0, 2.6), (1, 2.8), (2, 2.7)):
+        for c in ("LOS", "NLOS1", "NLOS2", "all"):
+            summary[(f"no-snr-s{seed}", "all", c)] = st(v if c == "NLOS2" else 1.0)
+    summary.update(over_training_seeds(summary))
+    text = "\n".join(goal_check(summary))
+    assert "ablation no-snr (3 seeds) NPL 2.70 is worse than pirl (3 seeds) 2.20" in text

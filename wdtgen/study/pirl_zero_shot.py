@@ -211,12 +211,14 @@ def goal_check(summary: dict) -> list[str]:
     pirl = pirl or ("pirl-s0" if ("pirl-s0", "all", "NLOS2") in summary else None)
     if pirl and (pirl, "all", "NLOS2") in summary:
         mine, spread = summary[(pirl, "all", "NLOS2")]["npl"][:2]
-        for other in ("wan", "wan-aoa", "vslam", "nprl", "no-snr", "no-ls"):
+        for base in ("wan", "wan-aoa", "vslam", "nprl", "no-snr", "no-ls"):
+            # a policy trained with several seeds is compared by its mean over them
+            other = next((k[0] for k in summary if k[0].startswith(f"{base} (")), base)
             st = summary.get((other, "all", "NLOS2"))
             if st is None:
                 continue
             v = st["npl"][0]
-            if other in ("no-snr", "no-ls"):
+            if base in ("no-snr", "no-ls"):
                 word = (
                     "worse than"
                     if v > mine + spread
