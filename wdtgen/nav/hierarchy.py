@@ -37,7 +37,7 @@ import numpy as np
 from ..constants import category_of
 from ..errors import ConfigError
 from .goals import heading_goal
-from .observation import GlobalObservation, observe
+from .observation import GlobalObservation, has_path, observe
 from .planner_config import DEFAULT_PLANNER, PlannerConfig
 from .planning import Navigator
 from .records import EpisodeRecord, StepRecord
@@ -224,7 +224,7 @@ class HierarchicalNav:
 
     def _has_signal(self, b: int) -> bool:
         """The receiver of robot ``b`` estimates at least one path (W(p) not empty)."""
-        return bool(np.isfinite(self.sim.wireless(np.array([b]))[0, :, 0]).any())
+        return has_path(self.sim.wireless(np.array([b]))[0])
 
     def _finish(self, b: int, reason: str) -> StepRecord:
         rb = self.robots[b]

@@ -65,6 +65,11 @@ class GlobalPolicy(Protocol):
     def act(self, observation: GlobalObservation) -> tuple[float, int]: ...
 
 
+def has_path(wireless: np.ndarray) -> bool:
+    """W(p) ``(5, 3)`` holds at least one estimated path (a finite SNR)."""
+    return bool(np.isfinite(np.asarray(wireless)[:, 0]).any())
+
+
 def observe(sim: NavSim, b: int, privileged: bool = False) -> GlobalObservation:
     """The :class:`GlobalObservation` of robot ``b`` of ``sim``."""
     truth = None

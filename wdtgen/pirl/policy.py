@@ -14,6 +14,7 @@ import numpy as np
 import torch
 
 from ..errors import MalformedFileError
+from ..nav.observation import has_path
 from ..nav.policies import is_stuck, outage_heading
 from .features import encode_wireless, wireless_array
 from .model import NetConfig, PolicyNet
@@ -116,9 +117,7 @@ class PIRLPolicy:
         p, q = self.distribution(observation)
         if self._stuck(observation):
             return float(self._rng.uniform(-np.pi, np.pi)), 2
-        if not np.isfinite(wireless_array(observation)[:, 0]).any() and hasattr(
-            observation, "logodds"
-        ):
+        if not has_path(wireless_array(observation)) and hasattr(observation, "logodds"):
             # no path detected: W(p) is empty and the network has nothing to go by (its output
             # is one fixed world bin); explore as WAN does
             return outage_heading(observation, self._rng), 2

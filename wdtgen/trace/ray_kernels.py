@@ -33,15 +33,23 @@ def _put_ray(o, dd, dists, live, k, i, px, py, qx, qy, canonical, eps, z):
 
 
 @nb.njit(cache=True)
+def _ray_buffers(n):
+    """Output buffers of ``n`` occlusion rays: origins, directions (zeroed), lengths (float32)
+    and source indices (int64)."""
+    return (
+        np.empty((n, 3), np.float32),
+        np.zeros((n, 3), np.float32),
+        np.empty(n, np.float32),
+        np.empty(n, np.int64),
+    )
+
+
+@nb.njit(cache=True)
 def _segment_rays(p, q, canonical, eps, z):
     """``WallRays.occluded``'s rays (``_put_ray`` per segment, float32 outputs): origins (K, 3),
     directions (K, 3), lengths (K,) float32 and the segment index (K,) of the segments with
     ``dist > 2 eps``."""
-    n = p.shape[0]
-    o = np.empty((n, 3), np.float32)
-    dd = np.zeros((n, 3), np.float32)
-    dists = np.empty(n, np.float32)
-    live = np.empty(n, np.int64)
+    o, dd, dists, live = _ray_buffers(p.shape[0])
     k = _segment_loop(p, q, canonical, eps, z, o, dd, dists, live)
     return o[:k], dd[:k], dists[:k], live[:k]
 
@@ -50,11 +58,7 @@ def _segment_rays(p, q, canonical, eps, z):
 def _leg_rays(chain, leg, idx, eps, z):
     """``_segment_rays(chain[idx, leg], chain[idx, leg + 1], True, eps, z)`` read in place (the
     same operations)."""
-    n = idx.shape[0]
-    o = np.empty((n, 3), np.float32)
-    dd = np.zeros((n, 3), np.float32)
-    dists = np.empty(n, np.float32)
-    live = np.empty(n, np.int64)
+    o, dd, dists, live = _ray_buffers(idx.shape[0])
     k = _leg_loop(chain, leg, idx, eps, z, o, dd, dists, live)
     return o[:k], dd[:k], dists[:k], live[:k]
 
