@@ -130,7 +130,7 @@ def test_global_steps_last_h_l_actions_unless_their_goal_is_reached():
     assert rec.calls[0] == 0
     for r in records:
         assert 1 <= r.n_actions <= 20
-        assert r.reason in ("interval", "goal", "rescan", "success", "cap")
+        assert r.reason in ("interval", "goal", "rescan", "los", "success", "cap")
         if r.reason == "interval":
             assert r.n_actions == 20
         # the observation after a step differs from the one before it: never re-called blind
@@ -285,3 +285,38 @@ def test_a_step_decided_without_signal_ends_where_a_path_is_first_estimated():
             assert rec.reason == "signal" and has[-1] and not has[:-1].any()
         else:
             assert rec.reason != "signal" and has.any()
+
+
+def test_a_wireless_sighting_ends_the_step_where_the_strongest_path_first_looks_direct():
+    """``planner.end_on_los``: a step decided where the strongest path does not look direct
+    (AoA and AoD not opposite) ends (reason ``los``) at the first position beyond
+    ``los_min_move_m`` whose strongest path looks direct; off, or for a robot with the camera
+    detector, it runs on."""
+    import dataclasses
+
+    from wdtgen.nav.observation import looks_direct
+
+    scene = geometric_scene("synth-A", n_tx=2)
+    start = scene.start_pose[:2]
+    near = np.hypot(*(scene.rx_position[:, :2] - start).T) < 1.5
+    aod = scene.est_aoa_az_deg + 180.0  # every strongest path direct ...
+    aod[:, near] += 90.0  # ... except within 1.5 m of the start
+    scene = dataclasses.replace(scene, est_aod_az_deg=aod.astype(np.float32))
+    heading = float(np.arctan2(*(scene.tx_position[0, :2] - start)[::-1]))
+    for on, camera in ((True, False), (False, False), (True, True)):
+        nav = HierarchicalNav(
+            scene,
+            NavConfig(target_detector=camera).noise_free(),
+            PlannerConfig(end_on_los=on, global_interval=40),
+        )
+        obs = nav.reset([0], [0])[0]
+        assert np.isfinite(obs.wireless[0, 0]) and not looks_direct(obs.wireless, 5.0)
+        (rec,) = nav.step({0: (heading, 2)})
+        w = scene.wireless(np.zeros(len(rec.path_xy), int), rec.path_xy)
+        direct = np.array([looks_direct(x, 5.0) for x in w])
+        moved = np.hypot(*(rec.path_xy - start).T) > 0.6
+        if on and not camera:
+            assert rec.reason == "los" and direct[-1] and moved[-1]
+            assert not (direct & moved)[:-1].any()
+        else:
+            assert rec.reason != "los" and (direct & moved).any()

@@ -13,7 +13,9 @@ link-state estimate from a :class:`GlobalObservation`. :class:`HierarchicalNav` 
    ``interval`` after ``H_l = global_interval`` (25) actions, ``goal`` when the long-term goal
    is reached, ``detected`` when the target detector (if the sim has one) first sees the target,
    ``signal`` when a step decided without any estimated path (W(p) empty) reaches a point where
-   the receiver estimates one (``PlannerConfig.end_on_signal``),
+   the receiver estimates one (``PlannerConfig.end_on_signal``), ``los`` when a step decided
+   where the strongest estimated path did not look direct reaches a position where it does
+   (``PlannerConfig.end_on_los``: the wireless sighting of a robot without the camera),
    ``success`` when the true position is within the success radius, ``cap`` at ``max_actions``;
 3. when the placed goal leaves the robot nothing to do (it stands on the only reachable cell),
    the robot turns on the spot (``rescan_turns`` actions: a fresh scan changes the map) before the
@@ -37,7 +39,7 @@ import numpy as np
 from ..constants import category_of
 from ..errors import ConfigError
 from .goals import heading_goal
-from .observation import GlobalObservation, has_path, observe
+from .observation import GlobalObservation, has_path, looks_direct, observe
 from .planner_config import DEFAULT_PLANNER, PlannerConfig
 from .planning import Navigator
 from .records import EpisodeRecord, StepRecord
@@ -64,6 +66,8 @@ class _Robot:
         self.rescan_step = False
         self.was_detected = False
         self.watch_signal = False
+        self.watch_los = False
+        self.start_est = np.zeros(2)
 
     def start(self, heading: float, link: int, requested: np.ndarray, goal: np.ndarray, xy):
         self.executing = True
@@ -99,6 +103,8 @@ class HierarchicalNav:
         self.B = int(batch)
         inflation = planner.inflation_for(config.robot_radius_m, config.margin_for(scene))
         self.inflation_m = inflation
+        # the wireless sighting (``los``) is for robots without the camera's (``detected``)
+        self._watch_los = planner.end_on_los and not config.target_detector
         self.robots = [
             _Robot(Navigator(self.sim.lattice, planner, inflation)) for _ in range(batch)
         ]
@@ -162,6 +168,8 @@ class HierarchicalNav:
             rb.start(heading, link, requested, goal, sim.true_pose[b, :2])
             rb.was_detected = bool(sim.detected[b])
             rb.watch_signal = self.planner.end_on_signal and not self._has_signal(b)
+            rb.watch_los = self._watch_los and not self._looks_direct(b)
+            rb.start_est = est[:2].copy()
             # nothing to drive to (the robot stands on the only reachable cell): turn and rescan
             rb.rescan_step = bool(rb.navigator.reached(est[:2]))
             rb.rescan = self.rescan_turns if rb.rescan_step else 0
@@ -214,6 +222,8 @@ class HierarchicalNav:
                     ended.append((b, "detected"))
                 elif rb.watch_signal and self._has_signal(b):
                     ended.append((b, "signal"))
+                elif rb.watch_los and self._los_sighted(b):
+                    ended.append((b, "los"))
                 elif rb.rescan_step and rb.rescan == 0:
                     ended.append((b, "rescan"))
                 elif rb.n_step >= self.planner.global_interval:
@@ -221,6 +231,16 @@ class HierarchicalNav:
             for b, reason in ended:
                 records.append(self._finish(b, reason))
         return records
+
+    def _looks_direct(self, b: int) -> bool:
+        w = self.sim.wireless(np.array([b]))[0]
+        return looks_direct(w, self.planner.los_tolerance_deg)
+
+    def _los_sighted(self, b: int) -> bool:
+        """Robot ``b`` has moved beyond ``los_min_move_m`` from its step's start (pose
+        estimate) and its strongest estimated path looks direct."""
+        moved = np.hypot(*(self.sim.est_pose[b, :2] - self.robots[b].start_est))
+        return bool(moved > self.planner.los_min_move_m) and self._looks_direct(b)
 
     def _has_signal(self, b: int) -> bool:
         """The receiver of robot ``b`` estimates at least one path (W(p) not empty)."""

@@ -70,6 +70,17 @@ def has_path(wireless: np.ndarray) -> bool:
     return bool(np.isfinite(np.asarray(wireless)[:, 0]).any())
 
 
+def looks_direct(wireless: np.ndarray, tolerance_deg: float) -> bool:
+    """The strongest estimated path of W(p) ``(5, 3)`` looks like the direct (LOS) path: its
+    arrival and departure azimuths are opposite within ``tolerance_deg`` [deg]. A reflection
+    turns the departure azimuth by twice the angle to the wall, so a reflected path is opposite
+    only at grazing incidence."""
+    w = np.asarray(wireless, np.float64)
+    if not np.isfinite(w[0]).all():
+        return False
+    return bool(abs((w[0, 1] - w[0, 2]) % 360.0 - 180.0) < tolerance_deg)
+
+
 def observe(sim: NavSim, b: int, privileged: bool = False) -> GlobalObservation:
     """The :class:`GlobalObservation` of robot ``b`` of ``sim``."""
     truth = None

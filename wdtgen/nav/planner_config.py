@@ -49,6 +49,16 @@ class PlannerConfig:
                            wan-aoa's median NPL 3.38 -> 3.24 but raised the mean 3.83 -> 4.16,
                            the robot dithering between weak paths and exploration;
                            docs/navigation.md)
+    end_on_los             a wireless sighting ends the step, as the camera's sighting
+                           (``detected``) ends V-SLAM's: a global step decided where the
+                           strongest estimated path does not look direct ends (reason ``los``)
+                           at the first position where it does (arrival and departure azimuths
+                           opposite within ``los_tolerance_deg``, 5 deg), once the robot has
+                           moved more than ``los_min_move_m`` (0.6 m, beyond the global policies'
+                           0.5 m stuck rule) from where the step began. Off for a robot with the
+                           camera detector. On the training maps A..O (150 targets, 10 seeds,
+                           ``wan-aoa``) it moved NPL 0.969 / 1.541 / 2.270 -> 0.957 / 1.511 /
+                           2.078 (docs/navigation.md)
     retract_goal           when a newly mapped obstacle blocks the path to a goal placed on the
                            heading ray, place the goal again on that ray with the current map
                            (it retracts in front of a wall just seen instead of being reached
@@ -77,6 +87,9 @@ class PlannerConfig:
     min_progress_m: float = 1.0
     retract_goal: bool = True
     end_on_signal: bool = False
+    end_on_los: bool = True
+    los_tolerance_deg: float = 5.0
+    los_min_move_m: float = 0.6
 
     def __post_init__(self) -> None:
         for name in ("global_interval", "escape_steps"):
@@ -92,6 +105,7 @@ class PlannerConfig:
             "escape_radius_m",
             "detour_factor",
             "min_progress_m",
+            "los_tolerance_deg",
         ):
             check_number(f"planner.{name}", getattr(self, name), lo=0.0, lo_open=True)
         check_number(
@@ -109,6 +123,7 @@ class PlannerConfig:
             "soft_zone_m",
             "soft_weight",
             "narrow_penalty",
+            "los_min_move_m",
         ):
             if getattr(self, name) is not None:
                 check_number(f"planner.{name}", getattr(self, name), lo=0.0)
