@@ -13,7 +13,9 @@
 # 2 cores; the study's floor((k + 1) / 2)
 # makes 5,775 stages for 150 tasks); TRAIN_ARGS extra train-pirl options for every run (e.g.
 # "--targets 2 --max-episodes 8" for a rehearsal); BUILD_ARGS extra build options (e.g.
-# "--set extract.detect_db=none" for the stores of docs/results.md); OUT (docs/results.md).
+# "--set extract.detect_db=none" for the stores of docs/results.md); SKIP_BUILD=1 uses STORES as
+# they are (stores written by an earlier version, which `wdtgen build` refuses to overwrite
+# without --overwrite); OUT (docs/results.md).
 # Every step is skipped when its output exists; an interrupted training resumes from its
 # checkpoint, an interrupted build from its last unit, an interrupted evaluation reruns.
 set -euo pipefail
@@ -32,11 +34,13 @@ fi
 mkdir -p "$STORES" "$WORK"
 
 # 1. stores (wdtgen build skips complete stores and resumes partial ones)
-# shellcheck disable=SC2086  # BUILD_ARGS is a list of options
-wdtgen build --maps A..U -o "$STORES" --no-progress $BUILD_ARGS > "$WORK/build-gibson.log" 2>&1
-# shellcheck disable=SC2086
-wdtgen build --maps synth-A..synth-U -o "$STORES" --no-progress $BUILD_ARGS \
-    > "$WORK/build-synth.log" 2>&1
+if [ -z "${SKIP_BUILD:-}" ]; then
+    # shellcheck disable=SC2086  # BUILD_ARGS is a list of options
+    wdtgen build --maps A..U -o "$STORES" --no-progress $BUILD_ARGS > "$WORK/build-gibson.log" 2>&1
+    # shellcheck disable=SC2086
+    wdtgen build --maps synth-A..synth-U -o "$STORES" --no-progress $BUILD_ARGS \
+        > "$WORK/build-synth.log" 2>&1
+fi
 
 # 2. training
 train() {  # $1 = run name, $2 = maps, the rest: train-pirl options
@@ -64,7 +68,9 @@ export STORES WORK TRAIN_ARGS
     echo "synth-pirl synth-A..synth-O --reward pirl --seed 0"
 } | xargs -P "$JOBS" -L1 bash -c 'train "$@"' _
 
-# 3. zero-shot evaluation (each policy in its own folder; the oracle comes with every one)
+# 3. zero-shot evaluation (each policy in its own folder; the oracle comes with every one). A
+# policy file's stem names the policy in the tables, so each run's network is evaluated as
+# <run>.pt (pirl-s0.pt, ...): the report groups <base>-s<k> as "<base> (k seeds)".
 evaluate() {  # $1 = folder name, $2 = test maps, $3 = training maps, the rest: --policy ...
     local name=$1 maps=$2 train_maps=$3
     shift 3
@@ -79,7 +85,8 @@ mkdir -p "$WORK/eval"
 {
     for r in pirl-s0 pirl-s1 pirl-s2 nprl no-snr no-ls-s0 no-ls-s1 no-ls-s2; do
         kind=${r%-s[0-9]}
-        echo "gibson-$r P..U A..O --policy $WORK/$r/$kind.pt"
+        [ -e "$WORK/$r/$r.pt" ] || ln -s "$kind.pt" "$WORK/$r/$r.pt"
+        echo "gibson-$r P..U A..O --policy $WORK/$r/$r.pt"
     done
     echo "gibson-wan P..U A..O --policy wan"
     echo "gibson-wan-aoa P..U A..O --policy wan-aoa"
