@@ -68,9 +68,9 @@ export STORES WORK TRAIN_ARGS
     echo "synth-pirl synth-A..synth-O --reward pirl --seed 0"
 } | xargs -P "$JOBS" -L1 bash -c 'train "$@"' _
 
-# 3. zero-shot evaluation (each policy in its own folder; the oracle comes with every one). A
-# policy file's stem names the policy in the tables, so each run's network is evaluated as
-# <run>.pt (pirl-s0.pt, ...): the report groups <base>-s<k> as "<base> (k seeds)".
+# 3. zero-shot evaluation (each policy in its own folder; the oracle comes with every one). The
+# run folder names a learned policy in the tables (pirl-s0/pirl.pt -> pirl-s0), and the report
+# groups <base>-s<k> as "<base> (k seeds)".
 evaluate() {  # $1 = folder name, $2 = test maps, $3 = training maps, the rest: --policy ...
     local name=$1 maps=$2 train_maps=$3
     shift 3
@@ -85,8 +85,7 @@ mkdir -p "$WORK/eval"
 {
     for r in pirl-s0 pirl-s1 pirl-s2 nprl no-snr no-ls-s0 no-ls-s1 no-ls-s2; do
         kind=${r%-s[0-9]}
-        [ -e "$WORK/$r/$r.pt" ] || ln -s "$kind.pt" "$WORK/$r/$r.pt"
-        echo "gibson-$r P..U A..O --policy $WORK/$r/$r.pt"
+        echo "gibson-$r P..U A..O --policy $WORK/$r/$kind.pt"
     done
     echo "gibson-wan P..U A..O --policy wan"
     echo "gibson-wan-aoa P..U A..O --policy wan-aoa"

@@ -55,10 +55,11 @@ class PlannerConfig:
                            at the first position where it does (arrival and departure azimuths
                            opposite within ``los_tolerance_deg``, 5 deg), once the robot has
                            moved more than ``los_min_move_m`` (0.6 m, beyond the global policies'
-                           0.5 m stuck rule) from where the step began. Off for a robot with the
-                           camera detector. On the training maps A..O (150 targets, 10 seeds,
-                           ``wan-aoa``) it moved NPL 0.969 / 1.541 / 2.270 -> 0.957 / 1.511 /
-                           2.078 (docs/navigation.md)
+                           0.5 m stuck rule) from where the step began; never for a robot with
+                           the camera detector. Off by default: it lowers the NPL of WAN and of
+                           the heading-oracle (test maps, ``wan-aoa`` 0.93 / 1.59 / 2.05 ->
+                           0.93 / 1.50 / 1.87), but PIRL retrained with it lost its seed
+                           agreement (LOS 0.93-1.23 over 3 seeds; docs/navigation.md)
     retract_goal           when a newly mapped obstacle blocks the path to a goal placed on the
                            heading ray, place the goal again on that ray with the current map
                            (it retracts in front of a wall just seen instead of being reached
@@ -87,7 +88,7 @@ class PlannerConfig:
     min_progress_m: float = 1.0
     retract_goal: bool = True
     end_on_signal: bool = False
-    end_on_los: bool = True
+    end_on_los: bool = False
     los_tolerance_deg: float = 5.0
     los_min_move_m: float = 0.6
 
