@@ -130,7 +130,7 @@ def test_global_steps_last_h_l_actions_unless_their_goal_is_reached():
     assert rec.calls[0] == 0
     for r in records:
         assert 1 <= r.n_actions <= 20
-        assert r.reason in ("interval", "goal", "rescan", "los", "success", "cap")
+        assert r.reason in ("interval", "goal", "rescan", "success", "cap")
         if r.reason == "interval":
             assert r.n_actions == 20
         # the observation after a step differs from the one before it: never re-called blind

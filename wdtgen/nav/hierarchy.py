@@ -232,9 +232,12 @@ class HierarchicalNav:
                 records.append(self._finish(b, reason))
         return records
 
+    def _wireless(self, b: int) -> np.ndarray:
+        """W(p) ``(5, 3)`` at robot ``b``'s true position."""
+        return self.sim.wireless(np.array([b]))[0]
+
     def _looks_direct(self, b: int) -> bool:
-        w = self.sim.wireless(np.array([b]))[0]
-        return looks_direct(w, self.planner.los_tolerance_deg)
+        return looks_direct(self._wireless(b), self.planner.los_tolerance_deg)
 
     def _los_sighted(self, b: int) -> bool:
         """Robot ``b`` has moved beyond ``los_min_move_m`` from its step's start (pose
@@ -244,7 +247,7 @@ class HierarchicalNav:
 
     def _has_signal(self, b: int) -> bool:
         """The receiver of robot ``b`` estimates at least one path (W(p) not empty)."""
-        return has_path(self.sim.wireless(np.array([b]))[0])
+        return has_path(self._wireless(b))
 
     def _finish(self, b: int, reason: str) -> StepRecord:
         rb = self.robots[b]

@@ -21,7 +21,8 @@ class StepRecord:
     n_actions       local actions of this step
     path_xy         (K + 1, 2) true positions q_0 = p_t .. q_K = p_{t+1} [m]
     collisions      actions of this step that hit an obstacle
-    reason          why it ended: interval | goal | detected | signal | rescan | success | cap
+    reason          why it ended: interval | goal | detected | signal | los | rescan | success |
+                    cap
     success         the target was reached; truncated: the action cap was reached first
     done            the episode is over (success or truncated)
     observation     the :class:`GlobalObservation` at p_{t+1}
